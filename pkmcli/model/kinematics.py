@@ -1,0 +1,586 @@
+"""Batched kinematics in joint coordinates: many poses at once.
+
+The spanning tree of the mechanism (:class:`~pkmcli.model.mechanism.Mechanism`)
+is parameterised by the relative motions of its tree joints, so the tree
+joints hold exactly and only the loop-closing joints, the actuators and the
+TCP give equations. Every array carries the batch of poses first (P).
+
+Tree joint ``j`` between body 1 and body 2 places body 2 relative to body 1
+(reference coordinates of body 1) by ``x ↦ R_rel (x − o) + o + s``: ``o``
+the joint point, ``s = Σ s_k e_k`` along its free translation axes, and
+``R_rel`` a rotation about its free rotation axes -- one axis (revolute), two
+(universal: ``Rot(e_i, θ1) Rot(e_j, θ2)``, the first axis carried by body 1,
+the second by body 2) or any (spherical: a rotation matrix updated by
+``exp(δ) R_rel``). A body that no joint ties to the ground gets a free root
+joint (three translations and a ball).
+
+A joint coordinate moves the bodies beyond it in the tree by a twist: world
+angular velocity ``ω`` and linear velocity ``v0`` at the world origin, so a
+point x moves by ``v0 + ω × x``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+
+from pkmcli.model.mechanism import _ROT_EQ, GROUND, JointEq, Mechanism
+from pkmcli.model.structure import JointType
+
+
+class Kind(enum.Enum):
+    ROTATION = "rotation"
+    TRANSLATION = "translation"
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    """One joint coordinate: about or along ``axis`` (reference coordinates
+    of its ``carrier`` body, GROUND for world axes); ``sign`` −1 where the
+    tree runs from the joint's body 2 to its body 1."""
+
+    tree_joint: int
+    kind: Kind
+    axis: np.ndarray
+    carrier: int
+    sign: float
+
+
+@dataclass(frozen=True)
+class TreeJoint:
+    """A joint of the spanning tree: ``parent`` placed before ``child``.
+
+    ``body1``/``body2`` are the joint's own ends; ``rot_axes`` the joint-frame
+    rotation axes of R_rel (0, 1 or 2 of them, or ``ball``); ``trans`` the
+    translation axes; ``first``: index of its first scalar coordinate;
+    ``ball``: index of its rotation matrix in the state, or −1.
+    """
+
+    name: str
+    body1: int
+    body2: int
+    parent: int
+    child: int
+    o: np.ndarray
+    frame: np.ndarray
+    rot_axes: tuple[int, ...]
+    ball: int
+    trans: tuple[int, ...]
+    first: int
+    reference: float
+    type: JointType
+
+    @property
+    def n_scalar(self) -> int:
+        return len(self.trans) + (0 if self.ball >= 0 else len(self.rot_axes))
+
+
+@dataclass
+class State:
+    """Joint coordinates of a batch: ``theta`` (P, n) scalar coordinates
+    (rad, m), ``balls`` (P, k, 3, 3) the relative rotations of ball joints."""
+
+    theta: np.ndarray
+    balls: np.ndarray
+
+    def copy(self) -> "State":
+        return State(self.theta.copy(), self.balls.copy())
+
+    def take(self, index) -> "State":
+        return State(self.theta[index], self.balls[index])
+
+    def put(self, index, other: "State") -> None:
+        self.theta[index] = other.theta
+        self.balls[index] = other.balls
+
+
+def rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) about unit ``axes`` (3,) or (..., 3)
+    by ``angles`` (...) (Rodrigues)."""
+    k = np.broadcast_to(axes, angles.shape + (3,))
+    K = skew_batch(k)
+    s = np.sin(angles)[..., None, None]
+    c = (1.0 - np.cos(angles))[..., None, None]
+    return np.eye(3) + s * K + c * (K @ K)
+
+
+def skew_batch(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices (..., 3, 3) of vectors (..., 3)."""
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def exp_batch(phi: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of rotation vectors (..., 3)."""
+    a = np.linalg.norm(phi, axis=-1)
+    K = skew_batch(phi)
+    small = a < 1e-8
+    safe = np.where(small, 1.0, a)
+    s = np.where(small, 1.0 - a**2 / 6.0, np.sin(safe) / safe)[..., None, None]
+    c = np.where(small, 0.5 - a**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)[..., None, None]
+    return np.eye(3) + s * K + c * (K @ K)
+
+
+def log_batch(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors (..., 3) of rotation matrices (..., 3, 3), angle in
+    [0, π] (the same as :func:`~pkmcli.model.mechanism.log_so3`)."""
+    from pkmcli.model.mechanism import log_so3
+
+    c = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    a = np.arccos(c)
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    small = a < 1e-8
+    near_pi = np.pi - a < 1e-6
+    f = np.where(small, 0.5, a / (2.0 * np.sin(np.where(small | near_pi, 1.0, a))))
+    out = f[..., None] * v
+    for idx in zip(*np.nonzero(near_pi)):
+        out[idx] = log_so3(R[idx])
+    return out
+
+
+class TreeKinematics:
+    """The joint-coordinate model of a mechanism, for batches of poses."""
+
+    def __init__(self, mech: Mechanism):
+        self.mech = mech
+        nb = mech.nb
+        by_name = {je.name: je for je in mech.joints}
+        placed = {GROUND}
+        joints: list[TreeJoint] = []
+        coords: list[Coordinate] = []
+        n_ball = 0
+
+        def add(name, b1, b2, o, frame, free, jtype, reference):
+            nonlocal n_ball
+            parent, child = (b1, b2) if b1 in placed else (b2, b1)
+            sign = 1.0 if parent == b1 else -1.0
+            rot_free = [d - 3 for d in free if d >= 3]
+            trans = tuple(d for d in free if d < 3)
+            ball = -1
+            if len(rot_free) == 3:
+                rot_axes = (0, 1, 2)
+                ball = n_ball
+                n_ball += 1
+            elif len(rot_free) == 2:
+                held = ({3, 4, 5} - {d + 3 for d in rot_free}).pop()
+                rot_axes = _ROT_EQ[held]
+            else:
+                rot_axes = tuple(rot_free)
+            tj = TreeJoint(name, b1, b2, parent, child, np.asarray(o, float), np.asarray(frame, float),
+                           rot_axes, ball, trans, sum(j.n_scalar for j in joints), reference, jtype)
+            k = len(joints)
+            for d in trans:
+                coords.append(Coordinate(k, Kind.TRANSLATION, frame[d], b1, sign))
+            for i, d in enumerate(rot_axes):
+                carrier = b2 if (len(rot_axes) == 2 and i == 1) else b1
+                coords.append(Coordinate(k, Kind.ROTATION, frame[d], carrier, sign))
+            joints.append(tj)
+            placed.add(child)
+
+        tree = set(mech.tree)
+        for name in mech.tree:  # breadth first from the ground, then from each free root
+            je = by_name[name]
+            if je.a not in placed and je.b not in placed:
+                root = min(je.a, je.b)  # the spanning tree's next root: the lowest body left
+                add(f"<free {mech.bodies[root]}>", GROUND, root, mech.centres[root], np.eye(3),
+                    (0, 1, 2, 3, 4, 5), JointType.SPHERICAL, 0.0)
+            add(je.name, je.a, je.b, je.pa, je.frame, self._free(je), je.type, je.reference)
+        for b in range(nb):
+            if b not in placed:  # a body without joints
+                add(f"<free {mech.bodies[b]}>", GROUND, b, mech.centres[b], np.eye(3),
+                    (0, 1, 2, 3, 4, 5), JointType.SPHERICAL, 0.0)
+        self.joints = joints
+        self.coords = coords
+        self.n = len(coords)
+        self.n_ball = n_ball
+        self.closures: list[JointEq] = [je for je in mech.joints if je.name not in tree]
+        # which coordinates move which body: the tree joints on its path
+        below = np.zeros((self.n, nb + 1), dtype=bool)  # column nb: the ground
+        chain: dict[int, list[int]] = {GROUND: []}
+        for k, tj in enumerate(joints):
+            chain[tj.child] = chain[tj.parent] + [k]
+        for b in range(nb):
+            for k in chain[b]:
+                below[[c for c, co in enumerate(coords) if co.tree_joint == k], b] = True
+        self.moves = below  # (n, nb + 1): coordinate c moves body b
+        self.tree_index = {tj.name: k for k, tj in enumerate(joints)}
+        self.is_translation = np.array([c.kind is Kind.TRANSLATION for c in coords], dtype=bool)
+
+    @staticmethod
+    def _free(je: JointEq) -> tuple[int, ...]:
+        held_t = set(je.trans) if len(je.trans) < 3 else {0, 1, 2}
+        held_r = {next(d for d, ij in _ROT_EQ.items() if ij == r) for r in je.rots}
+        return tuple(d for d in range(6) if d not in held_t and d not in held_r)
+
+    # -- state -------------------------------------------------------------------
+    def reference(self, count: int) -> State:
+        return State(np.zeros((count, sum(j.n_scalar for j in self.joints))), np.tile(np.eye(3), (count, self.n_ball, 1, 1)))
+
+    def update(self, state: State, delta: np.ndarray) -> State:
+        """The state after increments ``delta`` (P, n) of the coordinates."""
+        out = state.copy()
+        col = 0
+        for tj in self.joints:
+            ntr = len(tj.trans)
+            if tj.ball >= 0:
+                out.theta[:, tj.first : tj.first + ntr] += delta[:, col : col + ntr]
+                out.balls[:, tj.ball] = exp_batch(delta[:, col + ntr : col + ntr + 3]) @ state.balls[:, tj.ball]
+                col += ntr + 3
+            else:
+                m = tj.n_scalar
+                out.theta[:, tj.first : tj.first + m] += delta[:, col : col + m]
+                col += m
+        return out
+
+    def placements(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """Body placements ``R`` (P, nb, 3, 3), ``t`` (P, nb, 3) from the
+        file's configuration."""
+        P = state.theta.shape[0]
+        nb = self.mech.nb
+        R = np.empty((P, nb + 1, 3, 3))
+        t = np.empty((P, nb + 1, 3))
+        R[:, nb] = np.eye(3)  # index −1: the ground
+        t[:, nb] = 0.0
+        for tj in self.joints:
+            th = state.theta[:, tj.first : tj.first + tj.n_scalar]
+            ntr = len(tj.trans)
+            s = th[:, :ntr] @ tj.frame[list(tj.trans)] if ntr else np.zeros((P, 3))
+            if tj.ball >= 0:
+                Rr = state.balls[:, tj.ball]
+            elif len(tj.rot_axes) == 0:
+                Rr = np.broadcast_to(np.eye(3), (P, 3, 3))
+            else:
+                Rr = rotations(tj.frame[tj.rot_axes[0]], th[:, ntr])
+                if len(tj.rot_axes) == 2:
+                    Rr = Rr @ rotations(tj.frame[tj.rot_axes[1]], th[:, ntr + 1])
+            c = tj.o + s - Rr @ tj.o  # M: x ↦ Rr x + c
+            if tj.parent == tj.body1:
+                Rm, tm = Rr, c
+            else:
+                Rm = np.swapaxes(Rr, 1, 2)
+                tm = -(Rm @ c[:, :, None])[:, :, 0]
+            p = tj.parent
+            R[:, tj.child] = R[:, p] @ Rm
+            t[:, tj.child] = (R[:, p] @ tm[:, :, None])[:, :, 0] + t[:, p]
+        return R[:, :nb], t[:, :nb]
+
+    def twists(self, R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World twists of the coordinates: ``omega``, ``v0`` (P, n, 3)."""
+        P = R.shape[0]
+        Rg = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)
+        tg = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)
+        omega = np.zeros((P, self.n, 3))
+        v0 = np.zeros((P, self.n, 3))
+        for c, co in enumerate(self.coords):
+            tj = self.joints[co.tree_joint]
+            a = Rg[:, co.carrier] @ co.axis
+            if co.kind is Kind.TRANSLATION:
+                v0[:, c] = co.sign * a
+            else:
+                pivot = (Rg[:, tj.body2] @ tj.o) + tg[:, tj.body2]
+                omega[:, c] = co.sign * a
+                v0[:, c] = co.sign * np.cross(pivot, a)
+        return omega, v0
+
+    def point_velocity(self, omega, v0, x, body: int) -> np.ndarray:
+        """(P, n, 3): how world point ``x`` (P, 3) of ``body`` moves with each
+        coordinate."""
+        m = self.moves[:, body]
+        return (v0 + np.cross(omega, x[:, None, :])) * m[None, :, None]
+
+    # -- equations -------------------------------------------------------------
+    def _place(self, R, t, body: int, p: np.ndarray) -> np.ndarray:
+        if body == GROUND:
+            return np.broadcast_to(p, (R.shape[0], 3))
+        return R[:, body] @ p + t[:, body]
+
+    def _axes(self, R, body: int, frame: np.ndarray) -> np.ndarray:
+        """(P, 3, 3): rows the joint axes carried by ``body``, world."""
+        if body == GROUND:
+            return np.broadcast_to(frame, (R.shape[0], 3, 3))
+        return frame @ np.swapaxes(R[:, body], 1, 2)
+
+    def closure(self, R, t, omega, v0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Residuals (P, e), Jacobian (P, e, n) of the loop-closing joints,
+        and which rows are lengths (e,)."""
+        res, jac, lengths = [], [], []
+        for je in self.closures:
+            xa = self._place(R, t, je.a, je.pa)
+            xb = self._place(R, t, je.b, je.pb)
+            U = self._axes(R, je.a, je.frame)
+            W = self._axes(R, je.b, je.frame)
+            d = xb - xa
+            dd = self.point_velocity(omega, v0, xb, je.b) - self.point_velocity(omega, v0, xa, je.a)
+            ma = self.moves[:, je.a][None, :, None]
+            mb = self.moves[:, je.b][None, :, None]
+            if len(je.trans) == 3:
+                res.append(d)
+                jac.append(np.swapaxes(dd, 1, 2))
+                lengths += [True] * 3
+            else:
+                for k in je.trans:
+                    u = U[:, k]
+                    du = np.cross(omega, u[:, None, :]) * ma
+                    res.append(np.einsum("pi,pi->p", u, d)[:, None])
+                    jac.append((np.einsum("pci,pi->pc", du, d) + np.einsum("pi,pci->pc", u, dd))[:, None, :])
+                    lengths.append(True)
+            for i, j in je.rots:
+                res.append(np.einsum("pi,pi->p", U[:, i], W[:, j])[:, None])
+                c = np.cross(U[:, i], W[:, j])
+                jac.append((np.einsum("pci,pi->pc", omega, c) * (ma[..., 0] ^ mb[..., 0]) *
+                            np.where(ma[..., 0], 1.0, -1.0))[:, None, :])
+                lengths.append(False)
+        P = R.shape[0]
+        if not res:
+            return np.zeros((P, 0)), np.zeros((P, 0, self.n)), np.zeros(0, dtype=bool)
+        return np.concatenate(res, axis=1), np.concatenate(jac, axis=1), np.array(lengths, dtype=bool)
+
+    def joint_values(self, state: State, R, t, omega, v0, names, previous: np.ndarray | None):
+        """Values (P, k) of revolute or prismatic joints ``names`` (rad or
+        m, reference included) and their Jacobians (P, k, n); angles are
+        unwrapped next to ``previous`` (P, k) or to their reference."""
+        P = R.shape[0]
+        vals = np.empty((P, len(names)))
+        jac = np.zeros((P, len(names), self.n))
+        by_name = {je.name: je for je in self.mech.joints}
+        for k, name in enumerate(names):
+            je = by_name[name]
+            U = self._axes(R, je.a, je.frame)
+            ma = self.moves[:, je.a][None, :]
+            mb = self.moves[:, je.b][None, :]
+            if je.type is JointType.REVOLUTE:
+                W = self._axes(R, je.b, je.frame)
+                v = np.arctan2(np.einsum("pi,pi->p", U[:, 2], W[:, 1]), np.einsum("pi,pi->p", U[:, 1], W[:, 1])) + je.reference
+                near = previous[:, k] if previous is not None else je.reference
+                v = v + 2 * np.pi * np.round((near - v) / (2 * np.pi))
+                jac[:, k] = np.einsum("pci,pi->pc", omega, U[:, 0]) * (mb.astype(float) - ma)
+            else:
+                xa = self._place(R, t, je.a, je.pa)
+                xb = self._place(R, t, je.b, je.pb)
+                d = xb - xa
+                u = U[:, 0]
+                dd = self.point_velocity(omega, v0, xb, je.b) - self.point_velocity(omega, v0, xa, je.a)
+                du = np.cross(omega, u[:, None, :]) * ma[..., None]
+                v = np.einsum("pi,pi->p", u, d) + je.reference
+                jac[:, k] = np.einsum("pci,pi->pc", du, d) + np.einsum("pi,pci->pc", u, dd)
+            vals[:, k] = v
+        return vals, jac
+
+    def tcp(self, R, t, omega, v0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """TCP position (P, 3), rotation of its body (P, 3, 3) and the
+        Jacobian (P, 6, n) of [position; small rotation]."""
+        body, p = self.mech.tcp
+        P = R.shape[0]
+        x = self._place(R, t, body, p)
+        Rb = np.broadcast_to(np.eye(3), (P, 3, 3)) if body == GROUND else R[:, body]
+        J = np.zeros((P, 6, self.n))
+        J[:, :3] = np.swapaxes(self.point_velocity(omega, v0, x, body), 1, 2)
+        J[:, 3:] = np.swapaxes(omega * self.moves[:, body][None, :, None], 1, 2)
+        return x, Rb, J
+
+
+#: Gram-matrix eigenvalue ratio (σ² of the scaled Jacobian) above which a
+#: batched pose is certainly regular; poses below it go to the exact
+#: per-pose solver, which decides.
+REGULAR_GAP = 1e-8
+_DAMPING = 1e-14
+
+
+@dataclass
+class BatchPose:
+    """Solved poses of a batch.
+
+    state : joint coordinates. R (P, nb, 3, 3), t (P, nb, 3) : placements.
+    q : (P, na) actuated values (rad, m). task : (P, 6) TCP position and
+    rotation vector of its body, or None without a TCP. ok : (P,) the pose
+    converged, kept its branch and is certainly regular; the other rows
+    are to be solved one by one.
+    """
+
+    state: State
+    R: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    task: np.ndarray | None
+    ok: np.ndarray
+
+
+class BatchPoseSolver:
+    """Forward and inverse kinematics of many poses at once, by Newton's
+    method in joint coordinates and continuation from given starts.
+
+    It follows the rules of :class:`~pkmcli.model.posing.PoseSolver` (the
+    same convergence floor and largest body turn per continuation step) but
+    only certifies: a pose it cannot settle quickly and surely is marked not
+    ``ok`` and left to the exact per-pose solver.
+    """
+
+    def __init__(self, mech: Mechanism, q_ref: np.ndarray, task_ref: np.ndarray | None):
+        from pkmcli.model import posing
+
+        self.tk = TreeKinematics(mech)
+        self.mech = mech
+        self.L = mech.length
+        self.q_ref = q_ref
+        self.task_ref = task_ref
+        self._posing = posing
+        self.actuated = [je.name for je in mech.actuated]
+        self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
+        ref = self.tk.reference(1)
+        self._null_ref = self._null_counts(ref, None)
+
+    # -- systems ------------------------------------------------------------------
+    def _frame(self, state: State):
+        R, t = self.tk.placements(state)
+        om, v0 = self.tk.twists(R, t)
+        return R, t, om, v0
+
+    def _fk(self, state: State, q: np.ndarray):
+        R, t, om, v0 = self._frame(state)
+        r, J, ln = self.tk.closure(R, t, om, v0)
+        v, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q)
+        return (np.concatenate([r, v - q], axis=1), np.concatenate([J, Jq], axis=1),
+                np.concatenate([ln, self.prismatic]), t)
+
+    def _ik(self, state: State, target: np.ndarray):
+        R, t, om, v0 = self._frame(state)
+        r, J, ln = self.tk.closure(R, t, om, v0)
+        x, Rb, Jt = self.tk.tcp(R, t, om, v0)
+        err = np.concatenate([x - target[:, :3], log_batch(Rb @ np.swapaxes(exp_batch(target[:, 3:]), 1, 2))], axis=1)
+        return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
+                np.concatenate([ln, [True] * 3 + [False] * 3]), t)
+
+    def _scaled(self, r, J, lengths):
+        rs = np.where(lengths, r / self.L, r)
+        Js = np.where(lengths[:, None], J / self.L, J)
+        Js[:, :, self.tk.is_translation] *= self.L
+        return rs, Js
+
+    def _null_counts(self, state: State, q: np.ndarray | None, target: np.ndarray | None = None) -> np.ndarray:
+        """(systems, 2, P): per system (FK, then IK with a TCP), the number
+        of null directions of its scaled Jacobian and whether any singular
+        value is neither clearly null nor clearly regular."""
+        P = state.theta.shape[0]
+        q = np.tile(self.q_ref, (P, 1)) if q is None else q
+        systems = [self._fk(state, q)]
+        if self.mech.tcp is not None:
+            systems.append(self._ik(state, np.tile(self.task_ref, (P, 1)) if target is None else target))
+        out = []
+        for r, J, ln, _ in systems:
+            _, Js = self._scaled(r, J, ln)
+            w = np.linalg.eigvalsh(np.swapaxes(Js, 1, 2) @ Js)
+            top = np.maximum(w[:, -1:], 1e-300)
+            null = w < 1e-20 * top
+            out.append([null.sum(axis=1), (~null & (w <= REGULAR_GAP * top)).any(axis=1)])
+        return np.array(out)
+
+    # -- Newton ---------------------------------------------------------------------
+    def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20):
+        """Newton with a damped least-squares step; returns the state and
+        whether each pose converged."""
+        P = state.theta.shape[0]
+        L = self.L
+        floor = self._posing.TOLERANCE
+        r, J, ln, t = system(state, target)
+        rs, Js = self._scaled(r, J, ln)
+        norm = np.abs(rs).max(axis=1, initial=0.0)
+        tol = floor * (1.0 + np.abs(t).max(axis=(1, 2), initial=0.0) / L)
+        done = np.zeros(P, dtype=bool)
+        converged = norm < tol
+        for _ in range(iterations):
+            act = np.flatnonzero(~done)
+            if act.size == 0:
+                break
+            G = np.swapaxes(Js[act], 1, 2) @ Js[act]
+            G += (_DAMPING * np.trace(G, axis1=1, axis2=2) + 1e-300)[:, None, None] * np.eye(self.tk.n)
+            g = np.einsum("pei,pe->pi", Js[act], rs[act])
+            step = -np.linalg.solve(G, g[:, :, None])[:, :, 0]
+            step[:, self.tk.is_translation] *= L
+            pending = np.ones(act.size, dtype=bool)
+            alpha = 1.0
+            for _try in range(4):
+                idx = act[pending]
+                sub = state.take(idx)
+                trial = self.tk.update(sub, alpha * step[pending])
+                r2, J2, _, t2 = system(trial, target[idx])
+                rs2, Js2 = self._scaled(r2, J2, ln)
+                n2 = np.abs(rs2).max(axis=1, initial=0.0)
+                was = converged[idx]
+                accept = np.where(was, n2 <= norm[idx], (n2 < norm[idx]) | (n2 < tol[idx]))
+                a = idx[accept]
+                state.put(a, trial.take(accept))
+                rs[a], Js[a], norm[a] = rs2[accept], Js2[accept], n2[accept]
+                tol[a] = floor * (1.0 + np.abs(t2[accept]).max(axis=(1, 2), initial=0.0) / L)
+                done[idx[was]] = True  # the polishing step was taken or refused
+                converged[a] = norm[a] < tol[a]
+                still = ~accept & ~was
+                pending[np.flatnonzero(pending)] = still
+                if not pending.any():
+                    break
+                alpha *= 0.5
+            else:
+                done[act[pending]] = True  # no descent: leave it to the exact solver
+        return state, converged
+
+    def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
+        P = v0.shape[0]
+        span = np.abs(v1 - v0).max(axis=1, initial=0.0)
+        steps = np.maximum(1, np.ceil(span / max_step - 1e-12)).astype(int)
+        state = start.copy()
+        ok = np.ones(P, dtype=bool)
+        R_prev = R0
+        for k in range(1, int(steps.max(initial=1)) + 1):
+            idx = np.flatnonzero((k <= steps) & ok)
+            if idx.size == 0:
+                break
+            lam = (k / steps[idx])[:, None]
+            target = v0[idx] + (v1[idx] - v0[idx]) * lam
+            sub, conv = self._newton(state.take(idx), system, target)
+            R, _ = self.tk.placements(sub)
+            turn = np.linalg.norm(log_batch(R @ np.swapaxes(R_prev[idx], 2, 3)), axis=2).max(axis=1, initial=0.0)
+            good = conv & (turn <= self._posing.MAX_BODY_TURN)
+            ok[idx[~good]] = False
+            state.put(idx, sub)
+            R_prev = R_prev.copy()
+            R_prev[idx] = R
+        return state, ok
+
+    def _finish(self, state: State, ok, q_near, fk_q: np.ndarray | None, target: np.ndarray | None) -> BatchPose:
+        R, t, om, v0 = self._frame(state)
+        q, _ = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
+        task = None
+        if self.mech.tcp is not None:
+            x, Rb, _ = self.tk.tcp(R, t, om, v0)
+            task = np.concatenate([x, log_batch(Rb)], axis=1)
+        counts = self._null_counts(state, q if fk_q is None else fk_q, target)
+        regular = np.all(counts[:, 0] == self._null_ref[:, 0], axis=0) & ~counts[:, 1].astype(bool).any(axis=0)
+        return BatchPose(state, R, t, q, task, ok & regular)
+
+    # -- public ---------------------------------------------------------------------
+    def forward(self, q: np.ndarray, start: BatchPose | None = None) -> BatchPose:
+        """Poses at actuated values ``q`` (P, na), by continuation from
+        ``start`` (one start per pose) or from the file's configuration."""
+        P = q.shape[0]
+        s0 = self.tk.reference(P) if start is None else start.state
+        q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
+        R0 = self.tk.placements(s0)[0]
+        state, ok = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0)
+        return self._finish(state, ok, q, q, None)
+
+    def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
+        """Poses whose TCP task ``coordinates`` take the values ``task``
+        (P, k); the others keep their values in the file's configuration."""
+        P = task.shape[0]
+        target = np.tile(self.task_ref, (P, 1))
+        target[:, list(coordinates)] = task
+        s0 = self.tk.reference(P) if start is None else start.state
+        t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
+        R0 = self.tk.placements(s0)[0]
+        state, ok = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0)
+        q_near = np.tile(self.q_ref, (P, 1)) if start is None else start.q
+        return self._finish(state, ok, q_near, None, target)
