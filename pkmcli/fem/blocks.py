@@ -29,6 +29,8 @@ PIVOT_RATIO = 1e-9
 #: Eigenvalue (relative to the largest of the pivot block) of a null
 #: direction of a semidefinite pivot.
 NULL_RATIO = 1e-12
+#: A diagonal entry this small next to the largest of its block is empty.
+EMPTY_DIAGONAL = 1e-14
 
 
 @dataclass(frozen=True)
@@ -73,18 +75,20 @@ def plan(sizes: tuple[int, ...], pairs: set[tuple[int, int]], kept: int) -> Plan
     return Plan(tuple(sizes), kept, tuple(steps), frozenset(filled))
 
 
-def cholesky(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def cholesky(A: np.ndarray, original: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lower factors (P, s, s) of a batch of symmetric matrices (P, s, s)
-    and which of them (P,) are certainly positive definite (every pivot at
-    least :data:`PIVOT_RATIO` of its diagonal)."""
+    and which of them (P,) are certainly positive definite: every pivot at
+    least :data:`PIVOT_RATIO` of its diagonal, every diagonal more than
+    round-off of its ``original`` value (P, s) before any elimination."""
     P, s, _ = A.shape
     L = np.zeros_like(A)
     ok = np.ones(P, dtype=bool)
+    floor = EMPTY_DIAGONAL * np.abs(original)
     for j in range(s):
         a = A[:, j, j]
         row = L[:, j, :j]
         d = a - np.einsum("pk,pk->p", row, row)
-        good = d > PIVOT_RATIO * np.abs(a)
+        good = (d > PIVOT_RATIO * np.abs(a)) & (a > floor[:, j])
         ok &= good
         lj = np.sqrt(np.where(good, d, np.where(a > 0, a, 1.0)))
         L[:, j, j] = lj
@@ -101,22 +105,37 @@ def forward_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     return X
 
 
-def semidefinite_inverse_root(A: np.ndarray, rank: int) -> tuple[np.ndarray, np.ndarray]:
-    """(P, rank, s) ``Q = Λ^-1/2 Vᵀ`` over the ``rank`` largest eigenpairs
-    of a batch of symmetric matrices (P, s, s), so that ``Qᵀ Q = A⁺``, and
-    which matrices (P,) have exactly that rank, clearly."""
-    w, V = np.linalg.eigh(A)
+def equilibrated_eigen(A: np.ndarray, original: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigen-decomposition of a batch of symmetric matrices (P, s, s) scaled
+    to unit diagonal, ``S A S = V diag(w) Vᵀ``: returns ``w`` (P, s)
+    ascending, ``V`` and the scales ``S`` (P, s). A direction whose diagonal
+    is round-off of its ``original`` value (P, s) is scaled by that value,
+    so that it stays near zero."""
+    d = np.diagonal(A, axis1=1, axis2=2)
+    orig = np.maximum(np.abs(original), 1e-300)
+    scale = 1.0 / np.sqrt(np.where(d > EMPTY_DIAGONAL * orig, d, orig))
+    w, V = np.linalg.eigh(scale[:, :, None] * A * scale[:, None, :])
+    return w, V, scale
+
+
+def semidefinite_inverse_root(A: np.ndarray, original: np.ndarray, rank: int) -> tuple[np.ndarray, np.ndarray]:
+    """(P, rank, s) ``Q`` with ``Qᵀ Q`` a generalised inverse of each
+    matrix of a batch (P, s, s) of rank ``rank``, and which matrices (P,)
+    have that rank clearly. For a positive semidefinite pivot any
+    generalised inverse gives the same Schur complement."""
+    w, V, scale = equilibrated_eigen(A, original)
     null = A.shape[1] - rank
-    top = np.maximum(np.abs(w[:, -1:]), 1e-300)
-    ok = np.all(np.abs(w[:, :null]) < NULL_RATIO * top, axis=1) & np.all(w[:, null:] > PIVOT_RATIO * top, axis=1)
+    ok = np.all(np.abs(w[:, :null]) < NULL_RATIO, axis=1) & np.all(w[:, null:] > PIVOT_RATIO, axis=1)
     Q = np.swapaxes(V[:, :, null:], 1, 2) / np.sqrt(np.maximum(w[:, null:], 1e-300))[:, :, None]
-    return Q, ok
+    return Q * scale[:, None, :], ok
 
 
-def eliminate(pl: Plan, step: int, blocks: dict[tuple[int, int], np.ndarray], rank: int | None = None) -> np.ndarray:
+def eliminate(pl: Plan, step: int, blocks: dict[tuple[int, int], np.ndarray], original: np.ndarray,
+              rank: int | None = None) -> np.ndarray:
     """Eliminate the pivot of ``pl.steps[step]`` from ``blocks`` (in place:
-    (i, j), i <= j, to (P, s_i, s_j)); ``rank`` for a pivot known to be
-    semidefinite. Returns which matrices (P,) were certainly eliminated."""
+    (i, j), i <= j, to (P, s_i, s_j)); ``original`` (P, s) its diagonal
+    before any elimination; ``rank`` for a pivot known to be semidefinite.
+    Returns which matrices (P,) were certainly eliminated."""
     p, nbrs = pl.steps[step]
     App = blocks.pop((p, p))
     P = App.shape[0]
@@ -133,10 +152,10 @@ def eliminate(pl: Plan, step: int, blocks: dict[tuple[int, int], np.ndarray], ra
         parts.append(b)
     Apn = np.concatenate(parts, axis=2)
     if rank is not None:
-        Q, good = semidefinite_inverse_root(App, rank)
+        Q, good = semidefinite_inverse_root(App, original, rank)
         W = Q @ Apn
     else:
-        L, good = cholesky(App)
+        L, good = cholesky(App, original)
         W = forward_solve(L, Apn)
     S = np.swapaxes(W, 1, 2) @ W
     offs = np.cumsum([0] + [pl.sizes[n] for n in nbrs])
@@ -158,8 +177,9 @@ def condense(pl: Plan, blocks: dict[tuple[int, int], np.ndarray], ranks: dict[in
     """
     ranks = ranks or {}
     ok = None
+    original = {p: np.diagonal(blocks[(p, p)], axis1=1, axis2=2).copy() for p, _ in pl.steps}
     for k, (p, _) in enumerate(pl.steps):
-        good = eliminate(pl, k, blocks, ranks.get(p))
+        good = eliminate(pl, k, blocks, original[p], ranks.get(p))
         ok = good if ok is None else ok & good
     K = blocks[(pl.kept, pl.kept)]
     return K, np.ones(K.shape[0], dtype=bool) if ok is None else ok

@@ -13,21 +13,27 @@ _PARALLEL_TOL = 1e-9
 
 
 def unit(v: np.ndarray) -> np.ndarray:
-    """Vector ``v`` (3,) scaled to unit length; raises ValueError for ~0."""
+    """Vectors ``v`` (..., 3) scaled to unit length; raises ValueError for
+    any of length ~0."""
     v = np.asarray(v, dtype=float)
-    n = float(np.linalg.norm(v))
-    if not np.isfinite(n) or n < 1e-300:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(n)) or np.any(n < 1e-300):
         raise ValueError("zero-length direction")
     return v / n
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.sum(a * b, axis=-1, keepdims=True)
+
+
 def frame_from_x(x: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
-    """Frame (3, 3) with rows ``[x, y, z]`` whose first axis is ``unit(x)``.
+    """Frames (..., 3, 3) with rows ``[x, y, z]`` whose first axis is
+    ``unit(x)``.
 
     Parameters
     ----------
-    x : (3,) direction of the frame's x axis (any length but zero).
-    hint : (3,) optional direction of the frame's z axis; its component
+    x : (..., 3) direction of the frame's x axis (any length but zero).
+    hint : (..., 3) optional direction of the frame's z axis; its component
         along x is removed. Without it, z is taken as the world axis least
         aligned with x, made orthogonal, which is deterministic.
 
@@ -38,38 +44,43 @@ def frame_from_x(x: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
     """
     ex = unit(x)
     if hint is None:
-        hint = np.eye(3)[int(np.argmin(np.abs(ex)))]
-    h = np.asarray(hint, dtype=float)
-    h_norm = float(np.linalg.norm(h))
-    if h_norm == 0.0:
+        hint = np.eye(3)[np.argmin(np.abs(ex), axis=-1)]
+    h = np.broadcast_to(np.asarray(hint, dtype=float), ex.shape)
+    h_norm = np.linalg.norm(h, axis=-1, keepdims=True)
+    if np.any(h_norm == 0.0):
         raise ValueError("zero-length orientation vector")
-    ez = h - ex * float(ex @ h)
-    if float(np.linalg.norm(ez)) <= _PARALLEL_TOL * h_norm:
+    ez = h - ex * _dot(ex, h)
+    if np.any(np.linalg.norm(ez, axis=-1, keepdims=True) <= _PARALLEL_TOL * h_norm):
         raise ValueError("orientation vector is parallel to the axis")
     ez = unit(ez)
     ey = np.cross(ez, ex)
-    return np.vstack([ex, ey, ez])
+    return np.stack([ex, ey, ez], axis=-2)
 
 
 def frame_from_xy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Frame (3, 3) with rows ``[x, y, z]``: x = unit(x), y = the part of
-    ``y`` orthogonal to x, z = x × y.
+    """Frames (..., 3, 3) with rows ``[x, y, z]``: x = unit(x), y = the part
+    of ``y`` orthogonal to x, z = x × y.
 
     Raises ValueError if ``y`` is parallel to ``x``.
     """
     ex = unit(x)
-    y = np.asarray(y, dtype=float)
-    ey = y - ex * float(ex @ y)
-    if float(np.linalg.norm(ey)) <= _PARALLEL_TOL * float(np.linalg.norm(y)):
+    y = np.broadcast_to(np.asarray(y, dtype=float), ex.shape)
+    ey = y - ex * _dot(ex, y)
+    if np.any(np.linalg.norm(ey, axis=-1, keepdims=True) <= _PARALLEL_TOL * np.linalg.norm(y, axis=-1, keepdims=True)):
         raise ValueError("second axis is parallel to the first")
     ey = unit(ey)
-    return np.vstack([ex, ey, np.cross(ex, ey)])
+    return np.stack([ex, ey, np.cross(ex, ey)], axis=-2)
 
 
 def skew(r: np.ndarray) -> np.ndarray:
-    """Cross-product matrix (3, 3): ``skew(r) @ v == np.cross(r, v)``."""
-    x, y, z = np.asarray(r, dtype=float)
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    """Cross-product matrices (..., 3, 3) of vectors (..., 3):
+    ``skew(r) @ v == np.cross(r, v)``."""
+    r = np.asarray(r, dtype=float)
+    out = np.zeros(r.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -r[..., 2], r[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = r[..., 2], -r[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -r[..., 1], r[..., 0]
+    return out
 
 
 def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:

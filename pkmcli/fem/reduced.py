@@ -30,9 +30,17 @@ import numpy as np
 
 from pkmcli.fem import blocks
 from pkmcli.fem.beam import beam_stiffness_local
+from pkmcli.fem.frames import skew
+from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.fem.graph import NodeGraph, RelationKind
 
 GROUND = -1
+#: Relative singular value below which closing relation rows are dependent
+#: (as in :mod:`pkmcli.fem.solve`).
+RANK_TOL = 1e-10
+#: Relative singular value above which they are clearly independent; in
+#: between, the geometry is left to the general solver.
+CLEAR_RANK = 1e-6
 
 
 class Unsupported(Exception):
@@ -71,18 +79,31 @@ class _Link:
 
 @dataclass(frozen=True)
 class _Component:
+    """A connected set of nodes under relations.
+
+    ``tree_size`` unknowns along the spanning tree (root DOFs, then joint
+    parameters); ``closures``: the relations that close loops, whose rows
+    restrict them to ``size`` independent ones; ``through_point``: the point
+    is in this component but is not its root, so the unknowns are changed to
+    the point's six DOFs first. ``blocks``: (block, first, end column).
+    """
+
     root: int  # a node, or GROUND
-    size: int
+    tree_size: int
     links: tuple[_Link, ...]
-    blocks: tuple[tuple[int, int, int], ...]  # (block, first column, end column)
+    closures: tuple[int, ...]
+    through_point: bool
+    size: int
+    blocks: tuple[tuple[int, int, int], ...]
 
 
-def _skew(r: np.ndarray) -> np.ndarray:
-    out = np.zeros(r.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -r[..., 2], r[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = r[..., 2], -r[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -r[..., 1], r[..., 0]
-    return out
+def relation_rows(rel, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """Rows (P, r, 12) of relation ``rel`` at a batch of geometries: its
+    joint ``frames`` (P, 3, 3) or its nodes' ``positions`` (P, n, 3)."""
+    if rel.kind is RelationKind.RIGID:
+        slave, master = rel.nodes
+        return rigid_rows(positions[:, slave], positions[:, master])
+    return joint_rows(frames, rel.directions)
 
 
 class ReducedModel:
@@ -122,6 +143,7 @@ class ReducedModel:
             seen.add(root)
             size = 0 if root == GROUND else 6
             links = []
+            closures = []
             queue = deque([root])
             used = set()
             while queue:
@@ -131,7 +153,8 @@ class ReducedModel:
                         continue
                     used.add(k)
                     if w in seen:
-                        raise Unsupported("the relations close a loop")
+                        closures.append(k)
+                        continue
                     seen.add(w)
                     rel = graph.relations[k]
                     first = int(vert[rel.nodes[0]])
@@ -144,28 +167,40 @@ class ReducedModel:
             for v in members:
                 if v != GROUND:
                     comp_of[v] = c
-            if root == point:
-                parts = [(n_blocks, 0, 6)] + ([(n_blocks + 1, 6, size)] if size > 6 else [])
-            else:
-                parts = [(n_blocks, 0, size)] if size else []
-            n_blocks += len(parts)
-            comps.append(_Component(root, size, tuple(links), tuple(parts)))
+            comps.append(_Component(root, size, tuple(links), tuple(closures),
+                                    point in members and root != point, size, ()))
         # ground nodes without relations belong to the ground component
         ground = next((c for c, cp in enumerate(comps) if cp.root == GROUND), None)
         if ground is None:
             ground = len(comps)
-            comps.append(_Component(GROUND, 0, (), ()))
+            comps.append(_Component(GROUND, 0, (), (), False, 0, ()))
         comp_of[fixed] = ground
         self.graph = graph
         self.point = point
-        self.components = comps
         self.comp_of = comp_of
+        self.length = float(np.ptp(graph.positions, axis=0).max()) or 1.0
+        self.components = comps
+        # the independent unknowns of components with closing relations, in
+        # the graph's own geometry
+        ref = self._reference_geometry()
+        final = []
+        for c, cp in enumerate(comps):
+            size = cp.tree_size
+            if cp.closures or cp.through_point:
+                size = self._constrained_size(c, ref)
+            if c == comp_of[point]:
+                parts = [(n_blocks, 0, 6)] + ([(n_blocks + 1, 6, size)] if size > 6 else [])
+            else:
+                parts = [(n_blocks, 0, size)] if size else []
+            n_blocks += len(parts)
+            final.append(_Component(cp.root, cp.tree_size, cp.links, cp.closures, cp.through_point, size, tuple(parts)))
+        self.components = final
         sizes = [0] * n_blocks
-        for cp in comps:
+        for cp in final:
             for b, s, e in cp.blocks:
                 sizes[b] = e - s
         self.sizes = tuple(sizes)
-        self.kept = comps[comp_of[point]].blocks[0][0]
+        self.kept = self.components[comp_of[point]].blocks[0][0]
 
         # elements: beams and springs, each a local 12×12 matrix turned by a frame
         self.elements: list[tuple[tuple[int, int], str, int, np.ndarray]] = []
@@ -177,49 +212,121 @@ class ReducedModel:
             self.elements.append((spring.nodes, "spring", k, np.block([[d, -d], [-d, d]])))
         pairs = set()
         for (v, w), *_ in self.elements:
-            bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in comps[c].blocks]
+            bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in self.components[c].blocks]
             pairs |= {(min(a, b), max(a, b)) for a in bl for b in bl}
         self.plan = blocks.plan(self.sizes, pairs, self.kept)
         self.ranks = self._reference_ranks()
 
     # -- numbers ---------------------------------------------------------------------
-    def _maps(self, geo: Geometry) -> dict[int, np.ndarray]:
-        """M_v (P, 6, size of v's component) for every node in a component
-        with unknowns."""
+    def _tree_maps(self, c: int, geo: Geometry) -> dict[int, np.ndarray]:
+        """M_v (P, 6, tree size) for the nodes of component ``c``, GROUND
+        included, along its spanning tree."""
+        cp = self.components[c]
         P = geo.positions.shape[0]
-        M: dict[int, np.ndarray] = {}
         eye = np.eye(6)
-        for cp in self.components:
-            if cp.root != GROUND:
-                base = np.zeros((P, 6, cp.size))
-                base[:, :, :6] = eye
-                M[cp.root] = base
+        base = np.zeros((P, 6, cp.tree_size))
+        if cp.root != GROUND:
+            base[:, :, :6] = eye
+        M = {cp.root: base}
+        for lk in cp.links:
+            rel = self.graph.relations[lk.relation]
+            Mu = M[lk.parent]
+            if rel.kind is RelationKind.RIGID:
+                slave, master = rel.nodes
+                r = geo.positions[:, slave] - geo.positions[:, master]
+                X = np.broadcast_to(eye, (P, 6, 6)).copy()
+                # slave from master: dP_s = dP_m − r × δ_m; the inverse: + r × δ_s
+                X[:, :3, 3:] = skew(r) if lk.forward else -skew(r)
+                Mv = X @ Mu
             else:
-                M[GROUND] = np.zeros((P, 6, cp.size))
-            for lk in cp.links:
-                rel = self.graph.relations[lk.relation]
-                Mu = M[lk.parent] if lk.parent != GROUND else M[GROUND]
-                if rel.kind is RelationKind.RIGID:
-                    slave, master = rel.nodes
-                    r = geo.positions[:, slave] - geo.positions[:, master]
-                    X = np.broadcast_to(eye, (P, 6, 6)).copy()
-                    # slave from master: dP_s = dP_m − r × δ_m; the inverse: + r × δ_s
-                    X[:, :3, 3:] = -_skew(r) if not lk.forward else _skew(r)
-                    Mv = X @ Mu
-                else:
-                    F = geo.relation_frames[:, lk.relation]
-                    Mv = Mu.copy()
-                    sign = 1.0 if lk.forward else -1.0
-                    for col, d in zip(lk.params, lk.free):
-                        off = 0 if d < 3 else 3
-                        Mv[:, off : off + 3, col] += sign * F[:, d % 3]
-                M[lk.node] = Mv
+                F = geo.relation_frames[:, lk.relation]
+                Mv = Mu.copy()
+                sign = 1.0 if lk.forward else -1.0
+                for col, d in zip(lk.params, lk.free):
+                    off = 0 if d < 3 else 3
+                    Mv[:, off : off + 3, col] += sign * F[:, d % 3]
+            M[lk.node] = Mv
         return M
 
-    def assemble(self, geo: Geometry) -> dict[tuple[int, int], np.ndarray]:
-        """The blocks (P, s_i, s_j) of the reduced stiffness."""
+    def _column_scale(self, c: int) -> np.ndarray:
+        """Length scale of each tree unknown of component ``c``: rotations
+        times the structure's size, so that rows and columns compare."""
+        cp = self.components[c]
+        scale = np.ones(cp.tree_size)
+        if cp.root != GROUND:
+            scale[3:6] = self.length
+        for lk in cp.links:
+            for col, d in zip(lk.params, lk.free):
+                scale[col] = self.length if d >= 3 else 1.0
+        return scale
+
+    def _constraint_basis(self, c: int, geo: Geometry, M: dict[int, np.ndarray], size: int | None):
+        """(P, tree size, size) basis ``B`` of the component's unknowns that
+        satisfies its closing relations -- first the point's six DOFs when
+        the point is in it -- and which geometries (P,) have the expected
+        rank clearly."""
+        cp = self.components[c]
         P = geo.positions.shape[0]
-        M = self._maps(geo)
+        scale = self._column_scale(c)
+        N = np.broadcast_to(np.diag(scale), (P, cp.tree_size, cp.tree_size))
+        ok = np.ones(P, dtype=bool)
+        vert = lambda v: GROUND if self.graph.fixed[v] else v  # noqa: E731
+        if cp.closures:
+            rows = []
+            for k in cp.closures:
+                rel = self.graph.relations[k]
+                a, b = (vert(v) for v in rel.nodes)
+                R = relation_rows(rel, geo.relation_frames[:, k], geo.positions)
+                rows.append(R[:, :, :6] @ M[a] + R[:, :, 6:] @ M[b])
+            C = np.concatenate(rows, axis=1) @ N
+            C /= np.maximum(np.linalg.norm(C, axis=2, keepdims=True), 1e-300)
+            _, sv, Vt = np.linalg.svd(C, full_matrices=True)
+            top = np.maximum(sv[:, :1], 1e-300)
+            rank = (sv > RANK_TOL * top).sum(axis=1)
+            r = int(rank[0]) if size is None else cp.tree_size - size
+            ok &= (rank == r) & ~((sv > RANK_TOL * top) & (sv < CLEAR_RANK * top)).any(axis=1)
+            N = N @ np.swapaxes(Vt[:, r:], 1, 2)
+        if cp.through_point:
+            A = M[self.point] @ N  # (P, 6, k): the point's DOFs
+            U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+            good = sv[:, -1] > CLEAR_RANK * np.maximum(sv[:, 0], 1e-300) if sv.shape[1] == 6 else np.zeros(P, bool)
+            ok &= good
+            V = np.swapaxes(Vt, 1, 2)
+            Z1 = (V[:, :, :6] / np.where(good[:, None], sv, 1.0)[:, None, :]) @ np.swapaxes(U, 1, 2)
+            N = np.concatenate([N @ Z1, N @ V[:, :, 6:]], axis=2)
+        return N, ok
+
+    def _constrained_size(self, c: int, geo: Geometry) -> int:
+        M = self._tree_maps(c, geo)
+        N, ok = self._constraint_basis(c, geo, M, None)
+        if not ok[0]:
+            raise Unsupported("the closing relations or the point's DOFs are not clearly independent")
+        return N.shape[2]
+
+    def _maps(self, geo: Geometry) -> tuple[dict[int, np.ndarray], np.ndarray]:
+        """M_v (P, 6, size of v's component) for every node, GROUND per
+        component ground maps, and which geometries (P,) are certain."""
+        P = geo.positions.shape[0]
+        out: dict[int, np.ndarray] = {}
+        ok = np.ones(P, dtype=bool)
+        for c, cp in enumerate(self.components):
+            M = self._tree_maps(c, geo)
+            if cp.closures or cp.through_point:
+                N, good = self._constraint_basis(c, geo, M, cp.size)
+                ok &= good
+                M = {v: m @ N for v, m in M.items()}
+            for v, m in M.items():
+                if v != GROUND:
+                    out[v] = m
+            if cp.root == GROUND:
+                out[GROUND] = M[GROUND]
+        return out, ok
+
+    def assemble(self, geo: Geometry) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray]:
+        """The blocks (P, s_i, s_j) of the reduced stiffness, and which
+        geometries (P,) have their closing relations clearly of full rank."""
+        P = geo.positions.shape[0]
+        M, ok = self._maps(geo)
         out: dict[tuple[int, int], np.ndarray] = {}
         for (v, w), kind, k, kl in self.elements:
             cv, cw = self.comp_of[v], self.comp_of[w]
@@ -246,44 +353,46 @@ class ReducedModel:
                     if a == b and (si, ei) != (sj, ej):
                         continue
                     out[(a, b)] = blk.copy() if (a, b) not in out else out[(a, b)] + blk
-        return out
+        return out, ok
 
     def stiffness(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
         """The point's 6×6 stiffness (P, 6, 6) [N/m, N, N·m/rad], world
         axes, and which geometries (P,) were condensed with certainty."""
         P = geo.positions.shape[0]
-        parts = self.assemble(geo)
+        parts, ok = self.assemble(geo)
         for i, s in enumerate(self.sizes):
             parts.setdefault((i, i), np.zeros((P, s, s)))
-        K, ok = blocks.condense(self.plan, parts, self.ranks)
-        return 0.5 * (K + np.swapaxes(K, 1, 2)), ok
+        K, good = blocks.condense(self.plan, parts, self.ranks)
+        return 0.5 * (K + np.swapaxes(K, 1, 2)), ok & good
 
-    def _reference_ranks(self) -> dict[int, int]:
-        """Pivots that are singular in the graph's own geometry (idle
-        motions), with their rank; Unsupported if some pivot is not even
-        semidefinite."""
+    def _reference_geometry(self) -> Geometry:
         g = self.graph
-        geo = Geometry(
+        return Geometry(
             positions=g.positions[None],
             beam_frames=np.array([b.frame for b in g.beams]).reshape(1, -1, 3, 3),
             relation_frames=np.array([r.frame for r in g.relations]).reshape(1, -1, 3, 3),
             spring_frames=np.array([s.frame for s in g.springs]).reshape(1, -1, 3, 3),
         )
-        parts = self.assemble(geo)
+
+    def _reference_ranks(self) -> dict[int, int]:
+        """Pivots that are singular in the graph's own geometry (idle
+        motions), with their rank; Unsupported if some pivot is not even
+        semidefinite."""
+        geo = self._reference_geometry()
+        parts, _ = self.assemble(geo)
         for i, s in enumerate(self.sizes):
             parts.setdefault((i, i), np.zeros((1, s, s)))
         ranks: dict[int, int] = {}
+        original = {p: np.diagonal(parts[(p, p)], axis1=1, axis2=2).copy() for p, _ in self.plan.steps}
         for step, (p, _) in enumerate(self.plan.steps):
             App = parts[(p, p)]
-            _, good = blocks.cholesky(App)
+            _, good = blocks.cholesky(App, original[p])
             if not good[0]:
-                w = np.linalg.eigvalsh(App[0])
-                top = max(abs(w[-1]), 1e-300)
-                if w[0] < -1e-9 * top:
+                w = blocks.equilibrated_eigen(App, original[p])[0][0]
+                if w[0] < -blocks.PIVOT_RATIO:
                     raise Unsupported("a pivot is indefinite")
-                r = int(np.sum(w > blocks.PIVOT_RATIO * top))
-                if r and np.any((w > blocks.NULL_RATIO * top) & (w <= blocks.PIVOT_RATIO * top)):
+                if np.any((w > blocks.NULL_RATIO) & (w <= blocks.PIVOT_RATIO)):
                     raise Unsupported("a pivot is nearly singular")
-                ranks[p] = r
-            blocks.eliminate(self.plan, step, parts, ranks.get(p))
+                ranks[p] = int(np.sum(w > blocks.PIVOT_RATIO))
+            blocks.eliminate(self.plan, step, parts, original[p], ranks.get(p))
         return ranks

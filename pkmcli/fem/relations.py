@@ -12,37 +12,40 @@ from pkmcli.fem.frames import skew
 
 
 def joint_rows(frame: np.ndarray, directions: tuple[int, ...]) -> np.ndarray:
-    """Rows (r, 12) holding node b to node a along joint-frame directions.
+    """Rows (..., r, 12) holding node b to node a along joint-frame
+    directions; ``frame`` (..., 3, 3).
 
     Direction d in 0–2 is the translation along ``frame[d]``, 3–5 the small
     rotation about ``frame[d-3]``. Row k reads
     ``e·(ΔX_b − ΔX_a) = 0`` on the translation or rotation part (eq. 7–8).
     The nodes are coincident, so no lever arm enters.
     """
-    rows = np.zeros((len(directions), 12))
+    frame = np.asarray(frame, dtype=float)
+    rows = np.zeros(frame.shape[:-2] + (len(directions), 12))
     for k, d in enumerate(directions):
-        e = frame[d % 3]
+        e = frame[..., d % 3, :]
         off = 0 if d < 3 else 3
-        rows[k, off : off + 3] = -e
-        rows[k, 6 + off : 6 + off + 3] = e
+        rows[..., k, off : off + 3] = -e
+        rows[..., k, 6 + off : 6 + off + 3] = e
     return rows
 
 
 def rigid_rows(p_slave: np.ndarray, p_master: np.ndarray) -> np.ndarray:
-    """Rows (6, 12) tying a slave node to a master node of one rigid body.
+    """Rows (..., 6, 12) tying a slave node to a master node of one rigid
+    body, positions (..., 3).
 
     With r = P_slave − P_master (eq. 9–12):
     ``δ_s − δ_m = 0`` and ``dP_s − dP_m − δ_m × r = 0``.
     Node order in the 12 columns: ``[slave, master]``.
     """
     r = np.asarray(p_slave, dtype=float) - np.asarray(p_master, dtype=float)
-    rows = np.zeros((6, 12))
+    rows = np.zeros(r.shape[:-1] + (6, 12))
     eye = np.eye(3)
-    rows[0:3, 0:3] = eye
-    rows[0:3, 6:9] = -eye
-    rows[0:3, 9:12] = skew(r)  # −δ_m × r = r × δ_m = skew(r) δ_m
-    rows[3:6, 3:6] = eye
-    rows[3:6, 9:12] = -eye
+    rows[..., 0:3, 0:3] = eye
+    rows[..., 0:3, 6:9] = -eye
+    rows[..., 0:3, 9:12] = skew(r)  # −δ_m × r = r × δ_m = skew(r) δ_m
+    rows[..., 3:6, 3:6] = eye
+    rows[..., 3:6, 9:12] = -eye
     return rows
 
 

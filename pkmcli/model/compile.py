@@ -172,3 +172,59 @@ def compile_graph(
         springs=tuple(springs),
         loads=loads,
     )
+
+
+class GeometryMap:
+    """The numbers of :func:`compile_graph` for a batch of placements at
+    once: node positions, beam and joint frames, in the same order as the
+    graph's nodes, beams, relations and springs.
+
+    ``bodies``: the moving bodies, in the order of the placement arrays.
+    """
+
+    def __init__(self, structure: Structure, topo: Topology, bodies: list[str]):
+        index = {n: i for i, n in enumerate(bodies)}
+        ref = compile_graph(structure, None, topo)
+        self.p0 = ref.positions
+        self.node_body = np.array([index.get(nd[0], -1) for nd in topo.nodes])
+        self.beams = []  # (body, whole-beam vector, z axis or None), per element
+        for (body, k), chain in topo.beam_nodes.items():
+            bdef = structure.bodies[body].beams[k]
+            d0 = self.p0[chain[-1]] - self.p0[chain[0]]
+            self.beams += [(index.get(body, -1), d0, bdef.z_axis)] * (len(chain) - 1)
+        self.n_rigid = sum(r.kind is RelationKind.RIGID for r in ref.relations)
+        self.joints = []  # (frame, body 1, universal: body 2 or None), per joint relation
+        self.springs = []
+        for joint in structure.joints.values():
+            b1 = index.get(joint.ends[0][0], -1)
+            b2 = index.get(joint.ends[1][0], -1) if joint.type is JointType.UNIVERSAL else None
+            if joint.held:
+                self.joints.append((joint.frame, b1, b2))
+            if joint.elastic:
+                self.springs.append((joint.frame, b1, b2))
+
+    def __call__(self, R: np.ndarray, t: np.ndarray):
+        """:class:`~pkmcli.fem.reduced.Geometry` of placements ``R``
+        (P, nb, 3, 3), ``t`` (P, nb, 3)."""
+        from pkmcli.fem.reduced import Geometry
+
+        P = R.shape[0]
+        Rg = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)  # index −1: ground
+        tg = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)
+        Rn = Rg[:, self.node_body]
+        pos = (Rn @ self.p0[None, :, :, None])[..., 0] + tg[:, self.node_body]
+        beams = np.empty((P, len(self.beams), 3, 3))
+        for k, (b, d0, z) in enumerate(self.beams):
+            beams[:, k] = frame_from_x(Rg[:, b] @ d0, None if z is None else Rg[:, b] @ z)
+
+        def joint_frames(items):
+            out = np.empty((P, len(items), 3, 3))
+            for k, (frame, b1, b2) in enumerate(items):
+                f = frame @ np.swapaxes(Rg[:, b1], 1, 2)  # carried by body 1
+                if b2 is not None:
+                    f = frame_from_xy(f[:, 0], Rg[:, b2] @ frame[1])
+                out[:, k] = f
+            return out
+
+        rel = np.concatenate([np.broadcast_to(np.eye(3), (P, self.n_rigid, 3, 3)), joint_frames(self.joints)], axis=1)
+        return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=joint_frames(self.springs))

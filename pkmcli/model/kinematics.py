@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkmcli.fem.frames import skew
 from pkmcli.model.mechanism import _ROT_EQ, GROUND, JointEq, Mechanism
 from pkmcli.model.structure import JointType
 
@@ -100,25 +101,16 @@ def rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) about unit ``axes`` (3,) or (..., 3)
     by ``angles`` (...) (Rodrigues)."""
     k = np.broadcast_to(axes, angles.shape + (3,))
-    K = skew_batch(k)
+    K = skew(k)
     s = np.sin(angles)[..., None, None]
     c = (1.0 - np.cos(angles))[..., None, None]
     return np.eye(3) + s * K + c * (K @ K)
 
 
-def skew_batch(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices (..., 3, 3) of vectors (..., 3)."""
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
-
-
 def exp_batch(phi: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of rotation vectors (..., 3)."""
     a = np.linalg.norm(phi, axis=-1)
-    K = skew_batch(phi)
+    K = skew(phi)
     small = a < 1e-8
     safe = np.where(small, 1.0, a)
     s = np.where(small, 1.0 - a**2 / 6.0, np.sin(safe) / safe)[..., None, None]
@@ -229,7 +221,9 @@ class TreeKinematics:
             ntr = len(tj.trans)
             if tj.ball >= 0:
                 out.theta[:, tj.first : tj.first + ntr] += delta[:, col : col + ntr]
-                out.balls[:, tj.ball] = exp_batch(delta[:, col + ntr : col + ntr + 3]) @ state.balls[:, tj.ball]
+                # about the joint axes (rows of its frame), in body 1's reference coordinates
+                phi = delta[:, col + ntr : col + ntr + 3] @ tj.frame
+                out.balls[:, tj.ball] = exp_batch(phi) @ state.balls[:, tj.ball]
                 col += ntr + 3
             else:
                 m = tj.n_scalar
@@ -388,6 +382,9 @@ class TreeKinematics:
 #: batched pose is certainly regular; poses below it go to the exact
 #: per-pose solver, which decides.
 REGULAR_GAP = 1e-8
+#: Below this ratio a Gram eigenvalue is null: an idle motion (the Gram
+#: matrix resolves no better than round-off of its largest eigenvalue).
+NULL_GAP = 1e-13
 _DAMPING = 1e-14
 
 
@@ -433,6 +430,11 @@ class BatchPoseSolver:
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
         ref = self.tk.reference(1)
         self._null_ref = self._null_counts(ref, None)
+        # idle motions (a rod spinning between ball joints) leave the pose
+        # undetermined along them, and the stiffness can depend on them (a
+        # section that is not round): the exact solver's path fixes them, so
+        # such mechanisms are left to it
+        self.certifies = bool(np.all(self._null_ref[:, 0] == 0))
 
     # -- systems ------------------------------------------------------------------
     def _frame(self, state: State):
@@ -475,7 +477,7 @@ class BatchPoseSolver:
             _, Js = self._scaled(r, J, ln)
             w = np.linalg.eigvalsh(np.swapaxes(Js, 1, 2) @ Js)
             top = np.maximum(w[:, -1:], 1e-300)
-            null = w < 1e-20 * top
+            null = w < NULL_GAP * top
             out.append([null.sum(axis=1), (~null & (w <= REGULAR_GAP * top)).any(axis=1)])
         return np.array(out)
 
@@ -527,7 +529,22 @@ class BatchPoseSolver:
                 done[act[pending]] = True  # no descent: leave it to the exact solver
         return state, converged
 
-    def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
+    def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2):
+        """Continuation from ``start`` (values ``v0``) to ``v1`` in equal
+        steps of at most ``max_step``; poses that fail are tried again with
+        four times as many steps, ``retries`` times."""
+        state, ok = self._march(start, v0, v1, system, max_step, R0)
+        for _ in range(retries):
+            bad = np.flatnonzero(~ok)
+            if bad.size == 0:
+                break
+            max_step /= 4.0
+            sub, good = self._march(start.take(bad), v0[bad], v1[bad], system, max_step, R0[bad])
+            state.put(bad, sub)
+            ok[bad] = good
+        return state, ok
+
+    def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
         P = v0.shape[0]
         span = np.abs(v1 - v0).max(axis=1, initial=0.0)
         steps = np.maximum(1, np.ceil(span / max_step - 1e-12)).astype(int)
@@ -559,7 +576,7 @@ class BatchPoseSolver:
             task = np.concatenate([x, log_batch(Rb)], axis=1)
         counts = self._null_counts(state, q if fk_q is None else fk_q, target)
         regular = np.all(counts[:, 0] == self._null_ref[:, 0], axis=0) & ~counts[:, 1].astype(bool).any(axis=0)
-        return BatchPose(state, R, t, q, task, ok & regular)
+        return BatchPose(state, R, t, q, task, ok & regular & self.certifies)
 
     # -- public ---------------------------------------------------------------------
     def forward(self, q: np.ndarray, start: BatchPose | None = None) -> BatchPose:

@@ -1,0 +1,207 @@
+"""The compiled robot: many poses at once, for maps, benchmarks and
+real-time use.
+
+Compiled once per robot file: the joint-coordinate kinematics
+(:mod:`pkmcli.model.kinematics`), the placement-to-geometry map
+(:class:`~pkmcli.model.compile.GeometryMap`) and the node graph with its
+relations eliminated (:mod:`pkmcli.fem.reduced`). A batch of poses then
+costs array arithmetic only: inverse (or forward) kinematics, element
+matrices, the block condensation to the 6×6 stiffness at the point, its
+inverse and the deflection.
+
+The batched path only answers where it is sure: a pose that did not
+converge quickly, left its assembly branch, came near a singularity, or
+whose condensation was not clearly positive definite is solved again by
+the exact per-pose path (:meth:`~pkmcli.analysis.robot.Robot.solve`),
+which also gives the reason when it fails. Both paths agree to 1e-10.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pkmcli.errors import AnalysisError
+from pkmcli.fem.reduced import ReducedModel, Unsupported
+from pkmcli.model.compile import GeometryMap
+from pkmcli.model.kinematics import BatchPose, BatchPoseSolver
+
+#: Smallest eigenvalue of the unit-diagonal stiffness at the point for the
+#: batched answer; below it the exact path decides (free directions).
+DEFINITE = 1e-8
+#: Seeds of a batch: every SEED_STRIDE-th pose is solved from the file's
+#: configuration, the others from their nearest seed.
+SEED_STRIDE = 16
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Results of P poses, SI, world axes, DOF order [x, y, z, θx, θy, θz].
+
+    q : (P, na) actuated values or None. task : (P, 6) TCP position and
+    rotation vector of its body, or None. stiffness, compliance :
+    (P, 6, 6), NaN for a failed pose (compliance also where the point has
+    free directions). displacement : (P, 6) under the wrench, or None.
+    status : "ok" or the failure (:class:`~pkmcli.errors.Failure` value);
+    message : why, or "". batched : (P,) rows answered by the batched path.
+    """
+
+    q: np.ndarray | None
+    task: np.ndarray | None
+    stiffness: np.ndarray
+    compliance: np.ndarray
+    displacement: np.ndarray | None
+    status: list[str]
+    message: list[str]
+    batched: np.ndarray
+
+
+def unit_diagonal(K: np.ndarray) -> np.ndarray:
+    """(..., 6, 6) ``D K D`` with ``D = diag(K)^-1/2`` (zero where the
+    diagonal is not positive): a stiffness without units."""
+    d = np.diagonal(K, axis1=-2, axis2=-1)
+    s = np.where(d > 0, 1.0 / np.sqrt(np.where(d > 0, d, 1.0)), 0.0)
+    return s[..., :, None] * K * s[..., None, :]
+
+
+class CompiledRobot:
+    """A robot compiled for batches of poses; ``point`` as in
+    :meth:`~pkmcli.analysis.robot.Robot.point`."""
+
+    def __init__(self, robot, point: str | None = None):
+        self.robot = robot
+        self.point_name = point
+        key = robot.point(point)
+        self.node = robot.topology.point_node[key]
+        s = robot.structure
+        self.kinematics = None
+        if s.actuated:
+            solver = robot.pose_solver
+            self.kinematics = BatchPoseSolver(solver.mech, solver.q_ref, solver.task_ref)
+            self.geometry = GeometryMap(s, robot.topology, solver.mech.bodies)
+        try:
+            self.model: ReducedModel | None = ReducedModel(robot.graph(), self.node)
+        except Unsupported:
+            self.model = None  # every pose by the exact path
+        self._last: BatchPose | None = None
+
+    # -- poses -------------------------------------------------------------------
+    def _poses(self, kind, values: np.ndarray) -> BatchPose:
+        """Kinematics of a batch: seeds from the file's configuration, the
+        rest from their nearest seed (deterministic for a given batch)."""
+        from pkmcli.analysis.maps import PoseKind
+
+        kin = self.kinematics
+        coords = self.robot.structure.task_coordinates
+        solve = (lambda v, start: kin.inverse(v, coords, start)) if kind is PoseKind.TASK else kin.forward
+        P = values.shape[0]
+        seeds = np.arange(0, P, SEED_STRIDE)
+        first = solve(values[seeds], None)
+        if seeds.size == P:
+            return first
+        rest = np.setdiff1d(np.arange(P), seeds)
+        scale = np.where(np.array(coords) >= 3, kin.L, 1.0) if kind is PoseKind.TASK else 1.0
+        good = np.flatnonzero(first.ok)
+        out = _empty_like(first, P)
+        _put(out, seeds, first)
+        if good.size:
+            d = np.abs((values[rest][:, None, :] - values[seeds][good][None, :, :]) * scale).max(axis=2)
+            nearest = good[np.argmin(d, axis=1)]
+            _put(out, rest, solve(values[rest], _take(first, nearest)))
+        else:
+            _put(out, rest, solve(values[rest], None))
+        return out
+
+    # -- public ------------------------------------------------------------------------
+    def evaluate(self, kind, values: np.ndarray | None, wrench: np.ndarray | None = None) -> BatchResult:
+        """Stiffness at the point for poses ``values`` (P, k) of ``kind``
+        (:class:`~pkmcli.analysis.maps.PoseKind`: task coordinates in the
+        file's order, or actuated values; SI), and the deflection under
+        ``wrench`` (6,) at the point. ``values`` is None for a structure
+        without actuated joints (one result)."""
+        w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)
+        if self.kinematics is None:
+            return self._exact(kind, np.zeros((1, 0)), w, np.zeros(1, dtype=bool), None)
+        values = np.asarray(values, dtype=float).reshape(len(values), -1)
+        P = values.shape[0]
+        if self.model is None or not self.kinematics.certifies:
+            return self._exact(kind, values, w, np.zeros(P, dtype=bool), None)
+        poses = self._poses(kind, values)
+        K = np.full((P, 6, 6), np.nan)
+        ok = poses.ok.copy()
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            Kb, good = self.model.stiffness(self.geometry(poses.R[idx], poses.t[idx]))
+            w_min = np.linalg.eigvalsh(unit_diagonal(Kb))[:, 0]
+            good &= w_min > DEFINITE
+            K[idx[good]] = Kb[good]
+            ok[idx[~good]] = False
+        return self._exact(kind, values, w, ok, poses, K)
+
+    def _exact(self, kind, values, w, ok, poses: BatchPose | None, K=None) -> BatchResult:
+        """Fill the rows not ``ok`` by the exact per-pose path."""
+        from pkmcli.analysis.maps import PoseKind
+
+        robot = self.robot
+        P = values.shape[0]
+        K = np.full((P, 6, 6), np.nan) if K is None else K
+        C = np.full((P, 6, 6), np.nan)
+        if ok.any():
+            C[ok] = np.linalg.inv(K[ok])
+            C[ok] = 0.5 * (C[ok] + np.swapaxes(C[ok], 1, 2))
+        disp = None if w is None else np.full((P, 6), np.nan)
+        if w is not None and ok.any():
+            disp[ok] = C[ok] @ w
+        kin = self.kinematics
+        q = task = None
+        if kin is not None:
+            q = np.full((P, len(kin.actuated)), np.nan) if poses is None else poses.q.copy()
+            if kin.mech.tcp is not None:
+                task = np.full((P, 6), np.nan) if poses is None else poses.task.copy()
+        status = ["ok"] * P
+        message = [""] * P
+        for i in np.flatnonzero(~ok):
+            kwargs = {}
+            if kin is not None:
+                kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
+            try:
+                res = robot.solve(point=self.point_name, wrench=w, **kwargs)
+            except AnalysisError as exc:
+                status[i], message[i] = exc.failure.value, str(exc)
+                if q is not None:
+                    q[i] = np.nan
+                if task is not None:
+                    task[i] = np.nan
+                continue
+            K[i] = res.stiffness
+            if res.compliance is not None:
+                C[i] = res.compliance
+            if w is not None:
+                disp[i] = res.displacement
+            if res.pose is not None:
+                q[i] = res.pose.q
+                if task is not None:
+                    task[i] = res.pose.task
+        return BatchResult(q, task, K, C, disp, status, message, ok.copy())
+
+
+def _empty_like(bp: BatchPose, P: int) -> BatchPose:
+    from pkmcli.model.kinematics import State
+
+    st = State(np.zeros((P,) + bp.state.theta.shape[1:]), np.zeros((P,) + bp.state.balls.shape[1:]))
+    return BatchPose(st, np.zeros((P,) + bp.R.shape[1:]), np.zeros((P,) + bp.t.shape[1:]),
+                     np.zeros((P,) + bp.q.shape[1:]), None if bp.task is None else np.zeros((P, 6)),
+                     np.zeros(P, dtype=bool))
+
+
+def _put(out: BatchPose, idx, bp: BatchPose) -> None:
+    out.state.put(idx, bp.state)
+    out.R[idx], out.t[idx], out.q[idx], out.ok[idx] = bp.R, bp.t, bp.q, bp.ok
+    if out.task is not None:
+        out.task[idx] = bp.task
+
+
+def _take(bp: BatchPose, idx) -> BatchPose:
+    return BatchPose(bp.state.take(idx), bp.R[idx], bp.t[idx], bp.q[idx],
+                     None if bp.task is None else bp.task[idx], bp.ok[idx])
