@@ -24,6 +24,11 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+#: Maps are solved in batches by the compiled robot, single solves by the
+#: plain Lagrange path; issue 6 requires them equal to 1e-10.
+BATCH_RTOL = 1e-10
+
+
 def test_map_rows_equal_single_solves(tmp_path):
     out = tmp_path / "m.csv"
     r = run("map", DELTA, "--grid", "x=-0.2:0.2:2", "--grid", "y=-0.1:0.1:2", "--grid", "z=-1.2:-1.0:2",
@@ -35,20 +40,20 @@ def test_map_rows_equal_single_solves(tmp_path):
         tcp = ",".join(row[c] for c in ("x", "y", "z"))
         single = solve_json(DELTA, "--tcp", tcp, "--wrench", WRENCH)
         d = [float(row[c]) for c in ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")]
-        np.testing.assert_allclose(d, single["displacement"], rtol=1e-12, atol=1e-12 * np.abs(d).max())
+        np.testing.assert_allclose(d, single["displacement"], rtol=BATCH_RTOL, atol=BATCH_RTOL * np.abs(d).max())
         K = np.array(single["stiffness"])
         names = ["x", "y", "z", "rx", "ry", "rz"]
         for i in range(6):
             for j in range(i, 6):
                 assert float(row[f"K_{names[i]}_{names[j]}"]) == pytest.approx(
-                    K[i, j], rel=1e-12, abs=1e-12 * np.sqrt(abs(K[i, i] * K[j, j])))
+                    K[i, j], rel=BATCH_RTOL, abs=BATCH_RTOL * np.sqrt(abs(K[i, i] * K[j, j])))
         q = [float(row[c]) for c in ("c1.motor", "c2.motor", "c3.motor")]
-        np.testing.assert_allclose(q, single["pose"]["q"], atol=1e-12)
+        np.testing.assert_allclose(q, single["pose"]["q"], atol=BATCH_RTOL)
         # indices from their definitions
         C = np.array(single["compliance"])
-        assert float(row["kt_min"]) == pytest.approx(np.linalg.eigvalsh(K[:3, :3])[0], rel=1e-12)
-        assert float(row["ct_max"]) == pytest.approx(np.linalg.eigvalsh(C[:3, :3])[-1], rel=1e-12)
-        assert float(row["k_z"]) == pytest.approx(1 / C[2, 2], rel=1e-12)
+        assert float(row["kt_min"]) == pytest.approx(np.linalg.eigvalsh(K[:3, :3])[0], rel=BATCH_RTOL)
+        assert float(row["ct_max"]) == pytest.approx(np.linalg.eigvalsh(C[:3, :3])[-1], rel=BATCH_RTOL)
+        assert float(row["k_z"]) == pytest.approx(1 / C[2, 2], rel=BATCH_RTOL)
         assert row["status"] == "ok"
 
 
@@ -100,16 +105,19 @@ def test_bad_grid_is_a_usage_error(tmp_path):
 
 
 GRID = ["--grid", "x=-0.2:0.2:5", "--grid", "y=-0.2:0.2:5", "--grid", "z=-1.15:-1.05:3"]  # 75 poses
+# 3362 poses: four chunks of the map (CHUNK = 1024 rows), so that workers
+# share the work and a run can be killed between two chunks
+BIG = ["--grid", "x=-0.25:0.25:41", "--grid", "y=-0.25:0.25:41", "--grid", "z=-1.15:-1.05:2"]
 
 
 def test_serial_workers_and_dask_give_identical_files(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     serial, workers, dask_out = tmp_path / "s.csv", tmp_path / "w.csv", tmp_path / "d.csv"
-    assert run("map", DELTA, *GRID, "--wrench", WRENCH, "-o", serial).exit_code == 0
-    assert run("map", DELTA, *GRID, "--wrench", WRENCH, "--workers", "2", "-o", workers).exit_code == 0
+    assert run("map", DELTA, *BIG, "--wrench", WRENCH, "-o", serial).exit_code == 0
+    assert run("map", DELTA, *BIG, "--wrench", WRENCH, "--workers", "2", "-o", workers).exit_code == 0
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
                                   dashboard_address=None, processes=True) as cluster:
-        r = run("map", DELTA, *GRID, "--wrench", WRENCH, "--scheduler", cluster.scheduler_address, "-o", dask_out)
+        r = run("map", DELTA, *BIG, "--wrench", WRENCH, "--scheduler", cluster.scheduler_address, "-o", dask_out)
         assert r.exit_code == 0, r.output
     assert serial.read_bytes() == workers.read_bytes()
     assert serial.read_bytes() == dask_out.read_bytes()
@@ -117,11 +125,11 @@ def test_serial_workers_and_dask_give_identical_files(tmp_path):
 
 def test_killed_run_resumes_to_the_same_file(tmp_path):
     full, killed = tmp_path / "full.csv", tmp_path / "killed.csv"
-    args = [sys.executable, "-m", "pkmcli", "map", str(DELTA), *GRID, "--wrench", WRENCH]
+    args = [sys.executable, "-m", "pkmcli", "map", str(DELTA), *BIG, "--wrench", WRENCH]
     subprocess.run(args + ["-o", str(full)], check=True, capture_output=True, timeout=300)
     proc = subprocess.Popen(args + ["-o", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rng = np.random.default_rng()
-    target = int(rng.integers(10, 60))  # kill at a random row
+    target = int(rng.integers(1, 2500))  # kill after a random row (chunks are written whole)
     deadline = time.time() + 120
     while time.time() < deadline:
         if killed.exists() and killed.read_text().count("\n") > target:

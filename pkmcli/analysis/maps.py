@@ -1,10 +1,10 @@
 """Workspace maps: many poses, one row each.
 
-Every pose is solved exactly as ``pkm solve`` solves it, by continuation
-from the file's configuration, so a row equals the single solve to the last
-bit and depends neither on its neighbours nor on where it runs: a serial
-run, local worker processes and a Dask cluster write identical files. The
-poses are cut into fixed chunks, the unit of work and of writing.
+The poses are cut into fixed chunks, the unit of work and of writing; a
+chunk is one batch of the compiled robot (:mod:`pkmcli.analysis.compiled`),
+whose rows equal ``pkm solve`` at the same pose to 1e-10 and depend only on
+the chunk, not on where it runs: a serial run, local worker processes and a
+Dask cluster write identical files.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 from pkmcli.errors import AnalysisError, InputError, Problem, did_you_mean
 
 #: Poses per chunk: the unit of work and of writing.
-CHUNK = 32
+CHUNK = 1024
 DOF = ("x", "y", "z", "rx", "ry", "rz")
 DISPLACEMENT_COLUMNS = ["disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z"]
 INDEX_COLUMNS = [
@@ -130,65 +130,81 @@ def columns(robot, wrench: bool, matrix: bool) -> list[str]:
     return cols
 
 
-def indices(stiffness: np.ndarray, compliance: np.ndarray | None) -> dict[str, float]:
-    """Stiffness indices of a 6×6 stiffness and its compliance (SI)."""
-    K = stiffness
-    out = {}
-    for name, block in (("kt", K[:3, :3]), ("kr", K[3:, 3:])):
-        w = np.linalg.eigvalsh(block)
-        out[f"{name}_min"], out[f"{name}_max"] = float(w[0]), float(w[-1])
-    if compliance is None:
-        for name in ("ct_min", "ct_max", "cr_min", "cr_max", "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz"):
-            out[name] = None
-        return out
-    C = compliance
-    for name, block in (("ct", C[:3, :3]), ("cr", C[3:, 3:])):
-        w = np.linalg.eigvalsh(block)
-        out[f"{name}_min"], out[f"{name}_max"] = float(w[0]), float(w[-1])
+def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarray]:
+    """Stiffness indices of P stiffness matrices (P, 6, 6) and their
+    compliances (NaN where there is none), SI: each (P,), NaN where
+    undefined. ``condition`` is the condition number of the stiffness
+    scaled to unit diagonal (no units; large near a singularity)."""
+    from pkmcli.analysis.compiled import unit_diagonal
+
+    P = stiffness.shape[0]
+    out: dict[str, np.ndarray] = {}
+    K = np.nan_to_num(stiffness)
+    C = np.nan_to_num(compliance)
+    has_k = np.isfinite(stiffness).all(axis=(1, 2))
+    has_c = np.isfinite(compliance).all(axis=(1, 2))
+    for name, M, ok in (("kt", K[:, :3, :3], has_k), ("kr", K[:, 3:, 3:], has_k),
+                        ("ct", C[:, :3, :3], has_c), ("cr", C[:, 3:, 3:], has_c)):
+        w = np.linalg.eigvalsh(M)
+        out[f"{name}_min"] = np.where(ok, w[:, 0], np.nan)
+        out[f"{name}_max"] = np.where(ok, w[:, -1], np.nan)
+    diag = np.diagonal(C, axis1=1, axis2=2)
     for i, n in enumerate(("k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz")):
-        out[n] = float(1.0 / C[i, i])
+        out[n] = np.where(has_c, 1.0 / np.where(has_c, diag[:, i], 1.0), np.nan)
+    w = np.linalg.eigvalsh(unit_diagonal(K))
+    good = has_k & (w[:, 0] > 0)
+    out["condition"] = np.where(good, w[:, -1] / np.where(good, w[:, 0], 1.0), np.nan) if P else np.zeros(0)
     return out
 
 
 def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> list[dict]:
-    """Rows ``start:stop`` of a map."""
-    rows = []
+    """Rows ``start:stop`` of a map, computed as one batch by the compiled
+    robot (:mod:`pkmcli.analysis.compiled`)."""
     task_names = _task_names(robot)
     cols = columns(robot, wrench is not None, matrix)
+    given = poses.values[start:stop]
     if poses.kind is PoseKind.TASK:
         ref = dict(zip(task_names, robot.task_values(robot.pose_solver.task_ref)))
-    for i in range(start, stop):
-        given = dict(zip(poses.names, poses.values[i]))
-        row: dict = dict.fromkeys(cols)
-        row.update({k: float(v) for k, v in given.items()})
-        kwargs = {}
-        if poses.kind is PoseKind.TASK:
-            kwargs["tcp"] = np.array([given.get(n, ref[n]) for n in task_names])
-            row.update(zip(task_names, map(float, kwargs["tcp"])))  # failed rows keep them too
-        elif poses.kind is PoseKind.JOINTS:
-            kwargs["q"] = np.array([given[n] for n in robot.actuated])
-        result = None
-        try:
-            result = robot.solve(point=point, wrench=wrench, **kwargs)
-        except AnalysisError as exc:
-            error = exc
-        if result is None:
-            row["status"], row["message"] = error.failure.value, str(error)
-            rows.append(row)
-            continue
-        pose = result.pose
-        if pose is not None:
-            if task_names:
-                row.update(zip(task_names, map(float, pose.task_values)))
-            row.update(zip(robot.actuated, map(float, pose.q)))
-            row.update({k: float(v) for k, v in given.items()})  # the requested values, exactly
-        row["status"], row["message"] = "ok", ""
-        if wrench is not None:
-            row.update(zip(DISPLACEMENT_COLUMNS, map(float, result.displacement)))
-        row.update(indices(result.stiffness, result.compliance))
-        row["condition"] = float(result.condition)
-        if matrix:
-            K = result.stiffness
-            row.update({f"K_{DOF[i]}_{DOF[j]}": float(K[i, j]) for i in range(6) for j in range(i, 6)})
+        at = {n: given[:, poses.names.index(n)] if n in poses.names else np.full(len(given), ref[n]) for n in task_names}
+        values = np.stack([at[n] for n in task_names], axis=1)
+    else:
+        values = np.stack([given[:, poses.names.index(n)] for n in robot.actuated], axis=1)
+    res = robot.compiled(point).evaluate(poses.kind, values, wrench)
+    table: dict[str, list] = {}
+    ok = np.array([st == "ok" for st in res.status], dtype=bool)
+    if poses.kind is PoseKind.TASK:
+        for j, n in enumerate(task_names):
+            table[n] = values[:, j]
+    if res.task is not None and poses.kind is PoseKind.JOINTS:
+        for j, c in enumerate(robot.structure.task_coordinates):
+            table[task_names[j]] = res.task[:, c]
+    for j, n in enumerate(robot.actuated):
+        table[n] = res.q[:, j] if res.q is not None else np.full(len(given), np.nan)
+    for j, n in enumerate(poses.names):
+        table[n] = given[:, j]  # the requested values, exactly
+    if wrench is not None:
+        for j, n in enumerate(DISPLACEMENT_COLUMNS):
+            table[n] = res.displacement[:, j]
+    table.update(indices(res.stiffness, res.compliance))
+    if matrix:
+        for i in range(6):
+            for j in range(i, 6):
+                table[f"K_{DOF[i]}_{DOF[j]}"] = res.stiffness[:, i, j]
+    # plain Python values, None where undefined (a failed pose: no numbers
+    # but its coordinates)
+    lists = {}
+    for n, v in table.items():
+        v = np.asarray(v, dtype=float)
+        lists[n] = [None if x != x else x for x in v.tolist()]
+    rows = []
+    for i in range(len(given)):
+        row = dict.fromkeys(cols)
+        for n, v in lists.items():
+            row[n] = v[i]
+        row["status"], row["message"] = res.status[i], res.message[i]
+        if not ok[i]:
+            for n in cols:
+                if n not in task_names and n not in poses.names and n not in ("status", "message"):
+                    row[n] = None
         rows.append(row)
     return rows

@@ -45,6 +45,7 @@ class Robot:
         self.structure = structure
         self.topology = topology(structure)
         self._solver: PoseSolver | None = None
+        self._compiled: dict = {}
 
     @property
     def mechanism(self) -> Mechanism:
@@ -55,6 +56,15 @@ class Robot:
         if self._solver is None:
             self._solver = PoseSolver(Mechanism(self.structure))
         return self._solver
+
+    def compiled(self, point: str | None = None):
+        """The robot compiled for batches of poses at ``point`` (see
+        :mod:`pkmcli.analysis.compiled`), built once."""
+        if point not in self._compiled:
+            from pkmcli.analysis.compiled import CompiledRobot
+
+            self._compiled[point] = CompiledRobot(self, point)
+        return self._compiled[point]
 
     def mobility(self) -> tuple[Mobility, list[list[str]]]:
         """Mobility, redundancy and idle motions in the file's configuration,

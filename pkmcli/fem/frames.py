@@ -53,7 +53,7 @@ def frame_from_x(x: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
     if np.any(np.linalg.norm(ez, axis=-1, keepdims=True) <= _PARALLEL_TOL * h_norm):
         raise ValueError("orientation vector is parallel to the axis")
     ez = unit(ez)
-    ey = np.cross(ez, ex)
+    ey = cross(ez, ex)
     return np.stack([ex, ey, ez], axis=-2)
 
 
@@ -69,7 +69,15 @@ def frame_from_xy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     if np.any(np.linalg.norm(ey, axis=-1, keepdims=True) <= _PARALLEL_TOL * np.linalg.norm(y, axis=-1, keepdims=True)):
         raise ValueError("second axis is parallel to the first")
     ey = unit(ey)
-    return np.stack([ex, ey, np.cross(ex, ey)], axis=-2)
+    return np.stack([ex, ey, cross(ex, ey)], axis=-2)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a × b`` for vectors (..., 3), broadcasting (np.cross is slow on
+    small and batched arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def skew(r: np.ndarray) -> np.ndarray:

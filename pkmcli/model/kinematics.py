@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkmcli.fem.frames import skew
+from pkmcli.fem.frames import cross, skew
 from pkmcli.model.mechanism import _ROT_EQ, GROUND, JointEq, Mechanism
 from pkmcli.model.structure import JointType
 
@@ -95,16 +95,6 @@ class State:
     def put(self, index, other: "State") -> None:
         self.theta[index] = other.theta
         self.balls[index] = other.balls
-
-
-def rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) about unit ``axes`` (3,) or (..., 3)
-    by ``angles`` (...) (Rodrigues)."""
-    k = np.broadcast_to(axes, angles.shape + (3,))
-    K = skew(k)
-    s = np.sin(angles)[..., None, None]
-    c = (1.0 - np.cos(angles))[..., None, None]
-    return np.eye(3) + s * K + c * (K @ K)
 
 
 def exp_batch(phi: np.ndarray) -> np.ndarray:
@@ -201,6 +191,15 @@ class TreeKinematics:
                 below[[c for c, co in enumerate(coords) if co.tree_joint == k], b] = True
         self.moves = below  # (n, nb + 1): coordinate c moves body b
         self.tree_index = {tj.name: k for k, tj in enumerate(joints)}
+        # per coordinate, for the twists: carrier body, axis, sign, pivot
+        self._carrier = np.array([c.carrier for c in coords], dtype=int)
+        self._axis = np.array([c.axis for c in coords]).reshape(-1, 3)
+        self._sign = np.array([c.sign for c in coords])
+        self._rot = np.array([c.kind is Kind.ROTATION for c in coords], dtype=bool)
+        self._body2 = np.array([joints[c.tree_joint].body2 for c in coords], dtype=int)
+        self._pivot = np.array([joints[c.tree_joint].o for c in coords]).reshape(-1, 3)
+        self._rodrigues = [[(skew(tj.frame[i]), skew(tj.frame[i]) @ skew(tj.frame[i])) for i in tj.rot_axes]
+                           for tj in joints]
         self.is_translation = np.array([c.kind is Kind.TRANSLATION for c in coords], dtype=bool)
 
     @staticmethod
@@ -234,58 +233,60 @@ class TreeKinematics:
     def placements(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """Body placements ``R`` (P, nb, 3, 3), ``t`` (P, nb, 3) from the
         file's configuration."""
+        R, t = self._placements(state)
+        return R[:, :-1], t[:, :-1]
+
+    def _placements(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """Placements with the ground appended (index −1)."""
         P = state.theta.shape[0]
         nb = self.mech.nb
         R = np.empty((P, nb + 1, 3, 3))
         t = np.empty((P, nb + 1, 3))
-        R[:, nb] = np.eye(3)  # index −1: the ground
+        R[:, nb] = np.eye(3)
         t[:, nb] = 0.0
-        for tj in self.joints:
+        for k, tj in enumerate(self.joints):
             th = state.theta[:, tj.first : tj.first + tj.n_scalar]
             ntr = len(tj.trans)
-            s = th[:, :ntr] @ tj.frame[list(tj.trans)] if ntr else np.zeros((P, 3))
             if tj.ball >= 0:
                 Rr = state.balls[:, tj.ball]
             elif len(tj.rot_axes) == 0:
                 Rr = np.broadcast_to(np.eye(3), (P, 3, 3))
             else:
-                Rr = rotations(tj.frame[tj.rot_axes[0]], th[:, ntr])
+                # Rodrigues with the axis' cross-product matrices precomputed
+                K1, K2 = self._rodrigues[k][0]
+                Rr = np.eye(3) + np.sin(th[:, ntr])[:, None, None] * K1 + (1.0 - np.cos(th[:, ntr]))[:, None, None] * K2
                 if len(tj.rot_axes) == 2:
-                    Rr = Rr @ rotations(tj.frame[tj.rot_axes[1]], th[:, ntr + 1])
-            c = tj.o + s - Rr @ tj.o  # M: x ↦ Rr x + c
+                    K1, K2 = self._rodrigues[k][1]
+                    th2 = th[:, ntr + 1]
+                    Rr = Rr @ (np.eye(3) + np.sin(th2)[:, None, None] * K1 + (1.0 - np.cos(th2))[:, None, None] * K2)
+            c = tj.o - Rr @ tj.o  # M: x ↦ Rr x + c
+            if ntr:
+                c = c + th[:, :ntr] @ tj.frame[list(tj.trans)]
+            p = tj.parent
             if tj.parent == tj.body1:
-                Rm, tm = Rr, c
+                R[:, tj.child] = R[:, p] @ Rr
+                t[:, tj.child] = (R[:, p] @ c[:, :, None])[:, :, 0] + t[:, p]
             else:
                 Rm = np.swapaxes(Rr, 1, 2)
-                tm = -(Rm @ c[:, :, None])[:, :, 0]
-            p = tj.parent
-            R[:, tj.child] = R[:, p] @ Rm
-            t[:, tj.child] = (R[:, p] @ tm[:, :, None])[:, :, 0] + t[:, p]
-        return R[:, :nb], t[:, :nb]
+                R[:, tj.child] = R[:, p] @ Rm
+                t[:, tj.child] = t[:, p] - (R[:, tj.child] @ c[:, :, None])[:, :, 0]
+        return R, t
 
     def twists(self, R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World twists of the coordinates: ``omega``, ``v0`` (P, n, 3)."""
-        P = R.shape[0]
-        Rg = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)
-        tg = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)
-        omega = np.zeros((P, self.n, 3))
-        v0 = np.zeros((P, self.n, 3))
-        for c, co in enumerate(self.coords):
-            tj = self.joints[co.tree_joint]
-            a = Rg[:, co.carrier] @ co.axis
-            if co.kind is Kind.TRANSLATION:
-                v0[:, c] = co.sign * a
-            else:
-                pivot = (Rg[:, tj.body2] @ tj.o) + tg[:, tj.body2]
-                omega[:, c] = co.sign * a
-                v0[:, c] = co.sign * np.cross(pivot, a)
+        """World twists of the coordinates, ``omega``, ``v0`` (P, n, 3), at
+        placements with the ground appended (see :meth:`_placements`)."""
+        a = np.einsum("pnij,nj->pni", R[:, self._carrier], self._axis)
+        pivot = np.einsum("pnij,nj->pni", R[:, self._body2], self._pivot) + t[:, self._body2]
+        a *= self._sign[None, :, None]
+        omega = a * self._rot[None, :, None]
+        v0 = np.where(self._rot[None, :, None], cross(pivot, a), a)
         return omega, v0
 
     def point_velocity(self, omega, v0, x, body: int) -> np.ndarray:
         """(P, n, 3): how world point ``x`` (P, 3) of ``body`` moves with each
         coordinate."""
         m = self.moves[:, body]
-        return (v0 + np.cross(omega, x[:, None, :])) * m[None, :, None]
+        return (v0 + cross(omega, x[:, None, :])) * m[None, :, None]
 
     # -- equations -------------------------------------------------------------
     def _place(self, R, t, body: int, p: np.ndarray) -> np.ndarray:
@@ -319,13 +320,13 @@ class TreeKinematics:
             else:
                 for k in je.trans:
                     u = U[:, k]
-                    du = np.cross(omega, u[:, None, :]) * ma
+                    du = cross(omega, u[:, None, :]) * ma
                     res.append(np.einsum("pi,pi->p", u, d)[:, None])
                     jac.append((np.einsum("pci,pi->pc", du, d) + np.einsum("pi,pci->pc", u, dd))[:, None, :])
                     lengths.append(True)
             for i, j in je.rots:
                 res.append(np.einsum("pi,pi->p", U[:, i], W[:, j])[:, None])
-                c = np.cross(U[:, i], W[:, j])
+                c = cross(U[:, i], W[:, j])
                 jac.append((np.einsum("pci,pi->pc", omega, c) * (ma[..., 0] ^ mb[..., 0]) *
                             np.where(ma[..., 0], 1.0, -1.0))[:, None, :])
                 lengths.append(False)
@@ -359,7 +360,7 @@ class TreeKinematics:
                 d = xb - xa
                 u = U[:, 0]
                 dd = self.point_velocity(omega, v0, xb, je.b) - self.point_velocity(omega, v0, xa, je.a)
-                du = np.cross(omega, u[:, None, :]) * ma[..., None]
+                du = cross(omega, u[:, None, :]) * ma[..., None]
                 v = np.einsum("pi,pi->p", u, d) + je.reference
                 jac[:, k] = np.einsum("pci,pi->pc", du, d) + np.einsum("pi,pci->pc", u, dd)
             vals[:, k] = v
@@ -428,19 +429,18 @@ class BatchPoseSolver:
         self._posing = posing
         self.actuated = [je.name for je in mech.actuated]
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
-        ref = self.tk.reference(1)
-        self._null_ref = self._null_counts(ref, None)
+        self._null_ref = self._null_counts(self.tk.reference(1))
         # idle motions (a rod spinning between ball joints) leave the pose
         # undetermined along them, and the stiffness can depend on them (a
         # section that is not round): the exact solver's path fixes them, so
         # such mechanisms are left to it
-        self.certifies = bool(np.all(self._null_ref[:, 0] == 0))
+        self.certifies = bool(np.all(self._null_ref == 0))
 
     # -- systems ------------------------------------------------------------------
     def _frame(self, state: State):
-        R, t = self.tk.placements(state)
+        R, t = self.tk._placements(state)
         om, v0 = self.tk.twists(R, t)
-        return R, t, om, v0
+        return R[:, :-1], t[:, :-1], om, v0
 
     def _fk(self, state: State, q: np.ndarray):
         R, t, om, v0 = self._frame(state)
@@ -458,33 +458,61 @@ class BatchPoseSolver:
                 np.concatenate([ln, [True] * 3 + [False] * 3]), t)
 
     def _scaled(self, r, J, lengths):
-        rs = np.where(lengths, r / self.L, r)
-        Js = np.where(lengths[:, None], J / self.L, J)
-        Js[:, :, self.tk.is_translation] *= self.L
-        return rs, Js
+        """Dimensionless residuals and Jacobian: length rows / L,
+        translation coordinates · L."""
+        rows = np.where(lengths, 1.0 / self.L, 1.0)
+        cols = np.where(self.tk.is_translation, self.L, 1.0)
+        return (None if r is None else r * rows), J * (rows[:, None] * cols[None, :])
 
-    def _null_counts(self, state: State, q: np.ndarray | None, target: np.ndarray | None = None) -> np.ndarray:
-        """(systems, 2, P): per system (FK, then IK with a TCP), the number
-        of null directions of its scaled Jacobian and whether any singular
-        value is neither clearly null nor clearly regular."""
-        P = state.theta.shape[0]
-        q = np.tile(self.q_ref, (P, 1)) if q is None else q
-        systems = [self._fk(state, q)]
+    def _jacobians(self, state: State, q_near: np.ndarray):
+        """At ``state``: the scaled Jacobians of the FK system (closure and
+        actuated rows) and, with a TCP, of the IK system (closure and TCP
+        rows), the actuated values (unwrapped next to ``q_near``), the TCP
+        task values, and the placements -- from one evaluation."""
+        R, t, om, v0 = self._frame(state)
+        r, J, ln = self.tk.closure(R, t, om, v0)
+        q, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
+        systems = [self._scaled(None, np.concatenate([J, Jq], axis=1), np.concatenate([ln, self.prismatic]))[1]]
+        task = None
         if self.mech.tcp is not None:
-            systems.append(self._ik(state, np.tile(self.task_ref, (P, 1)) if target is None else target))
+            x, Rb, Jt = self.tk.tcp(R, t, om, v0)
+            task = np.concatenate([x, log_batch(Rb)], axis=1)
+            systems.append(self._scaled(None, np.concatenate([J, Jt], axis=1), np.concatenate([ln, [True] * 3 + [False] * 3]))[1])
+        return systems, q, task, R, t
+
+    def _null_counts(self, state: State) -> np.ndarray:
+        """(systems,) numbers of null directions of the FK and IK systems of
+        one pose (its idle motions, in the file's configuration)."""
+        systems, *_ = self._jacobians(state, self.q_ref[None])
         out = []
-        for r, J, ln, _ in systems:
-            _, Js = self._scaled(r, J, ln)
-            w = np.linalg.eigvalsh(np.swapaxes(Js, 1, 2) @ Js)
-            top = np.maximum(w[:, -1:], 1e-300)
-            null = w < NULL_GAP * top
-            out.append([null.sum(axis=1), (~null & (w <= REGULAR_GAP * top)).any(axis=1)])
+        for Js in systems:
+            w = np.linalg.eigvalsh(Js[0].T @ Js[0])
+            out.append(int(np.sum(w < NULL_GAP * max(w[-1], 1e-300))))
         return np.array(out)
+
+    @staticmethod
+    def _clearly_regular(Js: np.ndarray) -> np.ndarray:
+        """(P,) the scaled Jacobians (P, e, n) are certainly of full column
+        rank: with G = JᵀJ scaled to unit diagonal, the bound
+        ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
+        REGULAR_GAP times ``trace(G) ≥ λ_max``."""
+        from pkmcli.fem.blocks import cholesky, forward_solve
+
+        G = np.swapaxes(Js, 1, 2) @ Js
+        d = np.diagonal(G, axis1=1, axis2=2)
+        ok = np.all(d > 0, axis=1)
+        s = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
+        G = s[:, :, None] * G * s[:, None, :]
+        n = G.shape[1]
+        L, good = cholesky(G, np.ones((G.shape[0], n)))
+        Linv = forward_solve(L, np.broadcast_to(np.eye(n), G.shape).copy())
+        trace_inv = np.einsum("pij,pij->p", Linv, Linv)
+        return ok & good & (1.0 / trace_inv > REGULAR_GAP * n)
 
     # -- Newton ---------------------------------------------------------------------
     def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20):
-        """Newton with a damped least-squares step; returns the state and
-        whether each pose converged."""
+        """Newton with a damped least-squares step and backtracking; returns
+        the state and whether each pose converged."""
         P = state.theta.shape[0]
         L = self.L
         floor = self._posing.TOLERANCE
@@ -492,10 +520,10 @@ class BatchPoseSolver:
         rs, Js = self._scaled(r, J, ln)
         norm = np.abs(rs).max(axis=1, initial=0.0)
         tol = floor * (1.0 + np.abs(t).max(axis=(1, 2), initial=0.0) / L)
-        done = np.zeros(P, dtype=bool)
         converged = norm < tol
+        stuck = np.zeros(P, dtype=bool)
         for _ in range(iterations):
-            act = np.flatnonzero(~done)
+            act = np.flatnonzero(~converged & ~stuck)
             if act.size == 0:
                 break
             G = np.swapaxes(Js[act], 1, 2) @ Js[act]
@@ -507,26 +535,22 @@ class BatchPoseSolver:
             alpha = 1.0
             for _try in range(4):
                 idx = act[pending]
-                sub = state.take(idx)
-                trial = self.tk.update(sub, alpha * step[pending])
+                trial = self.tk.update(state.take(idx), alpha * step[pending])
                 r2, J2, _, t2 = system(trial, target[idx])
                 rs2, Js2 = self._scaled(r2, J2, ln)
                 n2 = np.abs(rs2).max(axis=1, initial=0.0)
-                was = converged[idx]
-                accept = np.where(was, n2 <= norm[idx], (n2 < norm[idx]) | (n2 < tol[idx]))
+                accept = (n2 < norm[idx]) | (n2 < tol[idx])
                 a = idx[accept]
                 state.put(a, trial.take(accept))
                 rs[a], Js[a], norm[a] = rs2[accept], Js2[accept], n2[accept]
                 tol[a] = floor * (1.0 + np.abs(t2[accept]).max(axis=(1, 2), initial=0.0) / L)
-                done[idx[was]] = True  # the polishing step was taken or refused
                 converged[a] = norm[a] < tol[a]
-                still = ~accept & ~was
-                pending[np.flatnonzero(pending)] = still
+                pending[np.flatnonzero(pending)] = ~accept
                 if not pending.any():
                     break
                 alpha *= 0.5
             else:
-                done[act[pending]] = True  # no descent: leave it to the exact solver
+                stuck[act[pending]] = True  # no descent: leave it to the exact solver
         return state, converged
 
     def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2):
@@ -567,15 +591,11 @@ class BatchPoseSolver:
             R_prev[idx] = R
         return state, ok
 
-    def _finish(self, state: State, ok, q_near, fk_q: np.ndarray | None, target: np.ndarray | None) -> BatchPose:
-        R, t, om, v0 = self._frame(state)
-        q, _ = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
-        task = None
-        if self.mech.tcp is not None:
-            x, Rb, _ = self.tk.tcp(R, t, om, v0)
-            task = np.concatenate([x, log_batch(Rb)], axis=1)
-        counts = self._null_counts(state, q if fk_q is None else fk_q, target)
-        regular = np.all(counts[:, 0] == self._null_ref[:, 0], axis=0) & ~counts[:, 1].astype(bool).any(axis=0)
+    def _finish(self, state: State, ok, q_near) -> BatchPose:
+        systems, q, task, R, t = self._jacobians(state, q_near)
+        regular = np.ones(len(q), dtype=bool)
+        for Js in systems:
+            regular &= self._clearly_regular(Js)
         return BatchPose(state, R, t, q, task, ok & regular & self.certifies)
 
     # -- public ---------------------------------------------------------------------
@@ -587,7 +607,7 @@ class BatchPoseSolver:
         q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
         R0 = self.tk.placements(s0)[0]
         state, ok = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0)
-        return self._finish(state, ok, q, q, None)
+        return self._finish(state, ok, q)
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
         """Poses whose TCP task ``coordinates`` take the values ``task``
@@ -600,4 +620,4 @@ class BatchPoseSolver:
         R0 = self.tk.placements(s0)[0]
         state, ok = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0)
         q_near = np.tile(self.q_ref, (P, 1)) if start is None else start.q
-        return self._finish(state, ok, q_near, None, target)
+        return self._finish(state, ok, q_near)

@@ -18,17 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkmcli.fem.frames import echelon_basis, extent, skew
+from pkmcli.fem.frames import cross, echelon_basis, extent, skew
 from pkmcli.fem.motion import describe_twist
 from pkmcli.model.compile import Placement
 from pkmcli.model.structure import BodyKind, JointType, Structure
 
 GROUND = -1
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b for two 3-vectors (np.cross is slow on small arrays)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def exp_so3(phi: np.ndarray) -> np.ndarray:
