@@ -46,8 +46,23 @@ def _run_chunk(args):
         return evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
 
 
-def _results(robot, poses, chunks, wrench, point, matrix, workers: int, scheduler: str | None) -> Iterator[list[dict]]:
-    jobs = [(robot, poses, a, b, wrench, point, matrix) for a, b in chunks]
+_WORK: tuple = ()
+
+
+def _init_worker(robot, poses, wrench, point, matrix) -> None:
+    """A local worker process receives the compiled robot and the poses
+    once, then chunk boundaries only."""
+    global _WORK
+    _WORK = (robot, poses, wrench, point, matrix)
+
+
+def _run_local(bounds):
+    robot, poses, wrench, point, matrix = _WORK
+    return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix))
+
+
+def _results(robot, poses, chunks, wrench, point, matrix, workers: int, scheduler: str | None) -> Iterator[dict]:
+    robot.compiled(point)  # compiled once, here: workers receive it ready
     if scheduler:
         try:
             from dask.distributed import Client
@@ -58,6 +73,8 @@ def _results(robot, poses, chunks, wrench, point, matrix, workers: int, schedule
         except OSError as exc:
             raise InputError(Problem("--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}")) from None
         try:
+            [robot_f, poses_f] = client.scatter([robot, poses], broadcast=True)
+            jobs = [(robot_f, poses_f, a, b, wrench, point, matrix) for a, b in chunks]
             futures = client.map(_run_chunk, jobs, pure=False)
             for fut in futures:  # in order: rows stay in the order of the poses
                 yield fut.result()
@@ -65,11 +82,12 @@ def _results(robot, poses, chunks, wrench, point, matrix, workers: int, schedule
             client.close()
         return
     if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            yield from pool.map(_run_chunk, jobs)
+        with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                                 initargs=(robot, poses, wrench, point, matrix)) as pool:
+            yield from pool.map(_run_local, chunks)
         return
-    for job in jobs:
-        yield _run_chunk(job)
+    for a, b in chunks:
+        yield _run_chunk((robot, poses, a, b, wrench, point, matrix))
 
 
 def run_map(
@@ -99,12 +117,13 @@ def run_map(
     written = 0
     complete = False
     try:
-        for rows in _results(robot, poses, _chunks(len(poses), done), wrench, point, matrix, workers, scheduler):
-            writer.write(rows)
-            written += len(rows)
-            failed.update(r["status"] for r in rows if r["status"] != "ok")
+        for table in _results(robot, poses, _chunks(len(poses), done), wrench, point, matrix, workers, scheduler):
+            writer.write(table)
+            count = len(table["status"])
+            written += count
+            failed.update(st for st in table["status"] if st != "ok")
             if progress:
-                progress(len(rows))
+                progress(count)
         complete = True
     finally:
         writer.close(complete)

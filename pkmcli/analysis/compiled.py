@@ -30,9 +30,10 @@ from pkmcli.model.kinematics import BatchPose, BatchPoseSolver
 #: Smallest eigenvalue of the unit-diagonal stiffness at the point for the
 #: batched answer; below it the exact path decides (free directions).
 DEFINITE = 1e-8
-#: Seeds of a batch: every SEED_STRIDE-th pose is solved from the file's
-#: configuration, the others from their nearest seed.
-SEED_STRIDE = 16
+#: Strides of the coarse-to-fine kinematics of a batch: every 256th pose
+#: from the file's configuration, then every 16th and the rest from the
+#: nearest pose already solved.
+SEED_STRIDES = (256, 16, 1)
 
 
 @dataclass(frozen=True)
@@ -88,29 +89,32 @@ class CompiledRobot:
 
     # -- poses -------------------------------------------------------------------
     def _poses(self, kind, values: np.ndarray) -> BatchPose:
-        """Kinematics of a batch: seeds from the file's configuration, the
-        rest from their nearest seed (deterministic for a given batch)."""
+        """Kinematics of a batch, coarse to fine: every SEED_STRIDES[0]-th
+        pose from the file's configuration, then at each finer stride the
+        poses not yet solved from their nearest solved one (deterministic
+        for a given batch)."""
         from pkmcli.analysis.maps import PoseKind
 
         kin = self.kinematics
         coords = self.robot.structure.task_coordinates
         solve = (lambda v, start: kin.inverse(v, coords, start)) if kind is PoseKind.TASK else kin.forward
         P = values.shape[0]
-        seeds = np.arange(0, P, SEED_STRIDE)
-        first = solve(values[seeds], None)
-        if seeds.size == P:
-            return first
-        rest = np.setdiff1d(np.arange(P), seeds)
         scale = np.where(np.array(coords) >= 3, kin.L, 1.0) if kind is PoseKind.TASK else 1.0
-        good = np.flatnonzero(first.ok)
-        out = _empty_like(first, P)
-        _put(out, seeds, first)
-        if good.size:
-            d = np.abs((values[rest][:, None, :] - values[seeds][good][None, :, :]) * scale).max(axis=2)
-            nearest = good[np.argmin(d, axis=1)]
-            _put(out, rest, solve(values[rest], _take(first, nearest)))
-        else:
-            _put(out, rest, solve(values[rest], None))
+        out: BatchPose | None = None
+        solved = np.zeros(P, dtype=bool)
+        for stride in SEED_STRIDES:
+            level = np.flatnonzero(~solved & (np.arange(P) % stride == 0))
+            if level.size == 0:
+                continue
+            good = np.flatnonzero(solved & out.ok) if out is not None else np.zeros(0, dtype=int)
+            if good.size:
+                d = np.abs((values[level][:, None, :] - values[good][None, :, :]) * scale).max(axis=2)
+                res = solve(values[level], out.take(good[np.argmin(d, axis=1)]))
+            else:
+                res = solve(values[level], None)
+            out = res.empty(P) if out is None else out
+            out.put(level, res)
+            solved[level] = True
         return out
 
     # -- public ------------------------------------------------------------------------
@@ -184,24 +188,3 @@ class CompiledRobot:
                 if task is not None:
                     task[i] = res.pose.task
         return BatchResult(q, task, K, C, disp, status, message, ok.copy())
-
-
-def _empty_like(bp: BatchPose, P: int) -> BatchPose:
-    from pkmcli.model.kinematics import State
-
-    st = State(np.zeros((P,) + bp.state.theta.shape[1:]), np.zeros((P,) + bp.state.balls.shape[1:]))
-    return BatchPose(st, np.zeros((P,) + bp.R.shape[1:]), np.zeros((P,) + bp.t.shape[1:]),
-                     np.zeros((P,) + bp.q.shape[1:]), None if bp.task is None else np.zeros((P, 6)),
-                     np.zeros(P, dtype=bool))
-
-
-def _put(out: BatchPose, idx, bp: BatchPose) -> None:
-    out.state.put(idx, bp.state)
-    out.R[idx], out.t[idx], out.q[idx], out.ok[idx] = bp.R, bp.t, bp.q, bp.ok
-    if out.task is not None:
-        out.task[idx] = bp.task
-
-
-def _take(bp: BatchPose, idx) -> BatchPose:
-    return BatchPose(bp.state.take(idx), bp.R[idx], bp.t[idx], bp.q[idx],
-                     None if bp.task is None else bp.task[idx], bp.ok[idx])

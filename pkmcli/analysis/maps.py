@@ -157,9 +157,10 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
     return out
 
 
-def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> list[dict]:
-    """Rows ``start:stop`` of a map, computed as one batch by the compiled
-    robot (:mod:`pkmcli.analysis.compiled`)."""
+def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list]:
+    """Rows ``start:stop`` of a map as columns (name → values, None where
+    undefined), computed as one batch by the compiled robot
+    (:mod:`pkmcli.analysis.compiled`)."""
     task_names = _task_names(robot)
     cols = columns(robot, wrench is not None, matrix)
     given = poses.values[start:stop]
@@ -190,21 +191,21 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
         for i in range(6):
             for j in range(i, 6):
                 table[f"K_{DOF[i]}_{DOF[j]}"] = res.stiffness[:, i, j]
-    # plain Python values, None where undefined (a failed pose: no numbers
-    # but its coordinates)
-    lists = {}
-    for n, v in table.items():
-        v = np.asarray(v, dtype=float)
-        lists[n] = [None if x != x else x for x in v.tolist()]
-    rows = []
-    for i in range(len(given)):
-        row = dict.fromkeys(cols)
-        for n, v in lists.items():
-            row[n] = v[i]
-        row["status"], row["message"] = res.status[i], res.message[i]
-        if not ok[i]:
-            for n in cols:
-                if n not in task_names and n not in poses.names and n not in ("status", "message"):
-                    row[n] = None
-        rows.append(row)
-    return rows
+    # columns of plain Python values, None where undefined: a failed pose
+    # keeps its coordinates and its reason only
+    n = len(given)
+    out: dict[str, list] = {}
+    keep = set(task_names) | set(poses.names)
+    for c in cols:
+        if c == "status":
+            out[c] = list(res.status)
+        elif c == "message":
+            out[c] = list(res.message)
+        elif c in table:
+            v = np.asarray(table[c], dtype=float)
+            if c not in keep:
+                v = np.where(ok, v, np.nan)
+            out[c] = [None if x != x else x for x in v.tolist()]
+        else:
+            out[c] = [None] * n
+    return out

@@ -60,3 +60,24 @@ def to_world(k_local: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """
     p = np.kron(np.eye(4), frame)
     return p.T @ k_local @ p
+
+
+def beam_factor(E: float, G: float, A: float, Iy: float, Iz: float, J: float, L: float) -> np.ndarray:
+    """(6, 12) ``B`` with ``Bᵀ B`` equal to :func:`beam_stiffness_local`:
+    one row per independent deformation of the element (stretch, twist, and
+    per bending plane the sum and the difference of the end rotations
+    measured from the chord), so the element is assembled as a Gram matrix.
+
+    With chord rotation ψ = (v2 − v1)/L and end rotations φi = θi − ψ the
+    bending energy is ``(EI/L)(3/2 (φ1+φ2)² + 1/2 (φ1−φ2)²)``.
+    """
+    B = np.zeros((6, 12))
+    B[0, [0, 6]] = np.sqrt(E * A / L) * np.array([-1.0, 1.0])
+    B[1, [3, 9]] = np.sqrt(G * J / L) * np.array([-1.0, 1.0])
+    # x–y plane (v, θz): φ1 + φ2 = θz1 + θz2 − 2(v2 − v1)/L
+    B[2, [1, 5, 7, 11]] = np.sqrt(3 * E * Iz / L) * np.array([2 / L, 1.0, -2 / L, 1.0])
+    B[3, [5, 11]] = np.sqrt(E * Iz / L) * np.array([1.0, -1.0])
+    # x–z plane (w, θy), θy = −dw/dx: φ1 + φ2 = θy1 + θy2 + 2(w2 − w1)/L
+    B[4, [2, 4, 8, 10]] = np.sqrt(3 * E * Iy / L) * np.array([-2 / L, 1.0, 2 / L, 1.0])
+    B[5, [4, 10]] = np.sqrt(E * Iy / L) * np.array([1.0, -1.0])
+    return B

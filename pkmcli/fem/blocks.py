@@ -97,6 +97,21 @@ def cholesky(A: np.ndarray, original: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return L, ok
 
 
+def fast_cholesky(A: np.ndarray, original: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cholesky` by LAPACK when every matrix is clearly positive
+    definite (the usual case), by :func:`cholesky` otherwise."""
+    try:
+        L = np.linalg.cholesky(A)
+    except np.linalg.LinAlgError:
+        return cholesky(A, original)
+    d = np.diagonal(L, axis1=1, axis2=2) ** 2
+    a = np.diagonal(A, axis1=1, axis2=2)
+    good = np.all((d > PIVOT_RATIO * np.abs(a)) & (a > EMPTY_DIAGONAL * np.abs(original)), axis=1)
+    if good.all():
+        return L, good
+    return cholesky(A, original)
+
+
 def forward_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``L⁻¹ B`` for lower-triangular ``L`` (P, s, s) and ``B`` (P, s, m)."""
     X = np.empty_like(B)
@@ -155,7 +170,7 @@ def eliminate(pl: Plan, step: int, blocks: dict[tuple[int, int], np.ndarray], or
         Q, good = semidefinite_inverse_root(App, original, rank)
         W = Q @ Apn
     else:
-        L, good = cholesky(App, original)
+        L, good = fast_cholesky(App, original)
         W = forward_solve(L, Apn)
     S = np.swapaxes(W, 1, 2) @ W
     offs = np.cumsum([0] + [pl.sizes[n] for n in nbrs])

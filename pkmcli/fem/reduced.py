@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pkmcli.fem import blocks
-from pkmcli.fem.beam import beam_stiffness_local
+from pkmcli.fem.beam import beam_factor
 from pkmcli.fem.frames import skew
 from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.fem.graph import NodeGraph, RelationKind
@@ -202,14 +202,20 @@ class ReducedModel:
         self.sizes = tuple(sizes)
         self.kept = self.components[comp_of[point]].blocks[0][0]
 
-        # elements: beams and springs, each a local 12×12 matrix turned by a frame
+        # elements: beams and springs, each ``Bᵀ B`` in its local frame, so
+        # that its reduced matrix is the Gram matrix of ``B P T``
         self.elements: list[tuple[tuple[int, int], str, int, np.ndarray]] = []
         for k, beam in enumerate(graph.beams):
-            kl = beam_stiffness_local(beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length)
-            self.elements.append((beam.nodes, "beam", k, kl))
+            B = beam_factor(beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length)
+            self.elements.append((beam.nodes, "beam", k, B))
         for k, spring in enumerate(graph.springs):
-            d = np.diag(np.asarray(spring.stiffness, dtype=float))
-            self.elements.append((spring.nodes, "spring", k, np.block([[d, -d], [-d, d]])))
+            # [[D, −D], [−D, D]] = Bᵀ B with B = √D [−I, I], one row per stiff direction
+            stiff = np.asarray(spring.stiffness, dtype=float)
+            rows = np.flatnonzero(stiff > 0)
+            B = np.zeros((rows.size, 12))
+            B[np.arange(rows.size), rows] = -np.sqrt(stiff[rows])
+            B[np.arange(rows.size), 6 + rows] = np.sqrt(stiff[rows])
+            self.elements.append((spring.nodes, "spring", k, B))
         pairs = set()
         for (v, w), *_ in self.elements:
             bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in self.components[c].blocks]
@@ -324,35 +330,43 @@ class ReducedModel:
 
     def assemble(self, geo: Geometry) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray]:
         """The blocks (P, s_i, s_j) of the reduced stiffness, and which
-        geometries (P,) have their closing relations clearly of full rank."""
+        geometries (P,) have their closing relations clearly of full rank.
+
+        Element e with local factor B (its matrix is ``Bᵀ B``), frame F and
+        node maps M_v, M_w contributes the Gram matrix of
+        ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]``."""
         P = geo.positions.shape[0]
         M, ok = self._maps(geo)
         out: dict[tuple[int, int], np.ndarray] = {}
-        for (v, w), kind, k, kl in self.elements:
-            cv, cw = self.comp_of[v], self.comp_of[w]
-            Mv = M[v] if not self.graph.fixed[v] else M[GROUND]
-            Mw = M[w] if not self.graph.fixed[w] else M[GROUND]
-            if cv == cw:
-                T = np.concatenate([Mv, Mw], axis=1)
-                segs = [(b, s, e) for b, s, e in self.components[cv].blocks]
+
+        def add(key, blk):
+            if key in out:
+                out[key] += blk
             else:
-                nv = self.components[cv].size
-                T = np.zeros((P, 12, nv + self.components[cw].size))
-                T[:, :6, :nv] = Mv
-                T[:, 6:, nv:] = Mw
-                segs = list(self.components[cv].blocks) + [(b, s + nv, e + nv) for b, s, e in self.components[cw].blocks]
-            if T.shape[2] == 0:
+                out[key] = blk
+
+        for (v, w), kind, k, B in self.elements:
+            cv, cw = self.comp_of[v], self.comp_of[w]
+            if not (self.components[cv].size or self.components[cw].size):
                 continue
             F = geo.beam_frames[:, k] if kind == "beam" else geo.spring_frames[:, k]
-            Q = (F[:, None] @ T.reshape(P, 4, 3, -1)).reshape(P, 12, -1)
-            C = np.swapaxes(Q, 1, 2) @ (kl @ Q)
-            for i, (bi, si, ei) in enumerate(segs):
-                for bj, sj, ej in segs[i:]:
-                    a, b = (bi, bj) if bi <= bj else (bj, bi)
-                    blk = C[:, si:ei, sj:ej] if bi <= bj else C[:, sj:ej, si:ei]
-                    if a == b and (si, ei) != (sj, ej):
-                        continue
-                    out[(a, b)] = blk.copy() if (a, b) not in out else out[(a, b)] + blk
+            # B·blockdiag(F, ...): the factor in world axes, (P, rows, 12)
+            BF = np.moveaxis(np.tensordot(B.reshape(-1, 4, 3), F, axes=([2], [1])), 2, 0).reshape(P, -1, 12)
+            Mv = M[v] if not self.graph.fixed[v] else M[GROUND]
+            Mw = M[w] if not self.graph.fixed[w] else M[GROUND]
+            Zv = BF[:, :, :6] @ Mv
+            Zw = BF[:, :, 6:] @ Mw
+            if cv == cw:
+                parts = [(b, Zv[:, :, s:e] + Zw[:, :, s:e]) for b, s, e in self.components[cv].blocks]
+            else:
+                parts = [(b, Zv[:, :, s:e]) for b, s, e in self.components[cv].blocks]
+                parts += [(b, Zw[:, :, s:e]) for b, s, e in self.components[cw].blocks]
+            for i, (bi, Zi) in enumerate(parts):
+                for bj, Zj in parts[i:]:
+                    if bi <= bj:
+                        add((bi, bj), np.swapaxes(Zi, 1, 2) @ Zj)
+                    else:
+                        add((bj, bi), np.swapaxes(Zj, 1, 2) @ Zi)
         return out, ok
 
     def stiffness(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:

@@ -120,11 +120,17 @@ class TableWriter:
         self.file.flush()
         os.fsync(self.file.fileno())
 
-    def write(self, rows: list[dict]) -> None:
+    def write(self, table: dict[str, list]) -> None:
+        """Append rows given as columns (name → values, None for empty)."""
+        cols = [table.get(c) for c in self.columns]
+        n = len(next(iter(table.values()), []))
+        cols = [c if c is not None else [None] * n for c in cols]
         if self.fmt == "csv":
-            text = "".join(self._csv_line([_cell(r.get(c)) for c in self.columns]) for r in rows)
+            buf = io.StringIO()
+            csv.writer(buf, lineterminator="\n").writerows(zip(*[[_cell(v) for v in c] for c in cols]))
+            text = buf.getvalue()
         else:
-            text = "".join(json.dumps({c: _clean(r.get(c)) for c in self.columns}) + "\n" for r in rows)
+            text = "".join(json.dumps(dict(zip(self.columns, map(_clean, row)))) + "\n" for row in zip(*cols))
         self.file.write(text)
         self._sync()
 

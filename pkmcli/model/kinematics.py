@@ -78,6 +78,25 @@ class TreeJoint:
         return len(self.trans) + (0 if self.ball >= 0 else len(self.rot_axes))
 
 
+@dataclass(frozen=True)
+class _ClosureGroup:
+    """Loop-closing joints with the same equations: bodies ``a``, ``b``
+    (k,), points (k, 3), frames (k, 3, 3); ``full``: all three translations
+    held, else the held translation axes ``trans``; held rotations
+    ``rots``; ``ma``, ``mb`` (n, k): which coordinates move each body."""
+
+    a: np.ndarray
+    b: np.ndarray
+    pa: np.ndarray
+    pb: np.ndarray
+    frame: np.ndarray
+    full: bool
+    trans: tuple[int, ...]
+    rots: tuple[tuple[int, int], ...]
+    ma: np.ndarray
+    mb: np.ndarray
+
+
 @dataclass
 class State:
     """Joint coordinates of a batch: ``theta`` (P, n) scalar coordinates
@@ -181,6 +200,11 @@ class TreeKinematics:
         self.n = len(coords)
         self.n_ball = n_ball
         self.closures: list[JointEq] = [je for je in mech.joints if je.name not in tree]
+        self._closure_groups = []
+        kinds: dict[tuple, list[JointEq]] = {}
+        for je in self.closures:
+            full = len(je.trans) == 3
+            kinds.setdefault((full, () if full else je.trans, je.rots), []).append(je)
         # which coordinates move which body: the tree joints on its path
         below = np.zeros((self.n, nb + 1), dtype=bool)  # column nb: the ground
         chain: dict[int, list[int]] = {GROUND: []}
@@ -190,6 +214,13 @@ class TreeKinematics:
             for k in chain[b]:
                 below[[c for c, co in enumerate(coords) if co.tree_joint == k], b] = True
         self.moves = below  # (n, nb + 1): coordinate c moves body b
+        for (full, trans, rots), group in kinds.items():
+            self._closure_groups.append(_ClosureGroup(
+                a=np.array([je.a for je in group]), b=np.array([je.b for je in group]),
+                pa=np.array([je.pa for je in group]), pb=np.array([je.pb for je in group]),
+                frame=np.array([je.frame for je in group]), full=full, trans=trans, rots=rots,
+                ma=below[:, [je.a for je in group]].astype(float), mb=below[:, [je.b for je in group]].astype(float),
+            ))
         self.tree_index = {tj.name: k for k, tj in enumerate(joints)}
         # per coordinate, for the twists: carrier body, axis, sign, pivot
         self._carrier = np.array([c.carrier for c in coords], dtype=int)
@@ -302,34 +333,37 @@ class TreeKinematics:
 
     def closure(self, R, t, omega, v0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Residuals (P, e), Jacobian (P, e, n) of the loop-closing joints,
-        and which rows are lengths (e,)."""
+        and which rows are lengths (e,); ``R``, ``t`` with the ground
+        appended. Joints with the same equations are evaluated together."""
         res, jac, lengths = [], [], []
-        for je in self.closures:
-            xa = self._place(R, t, je.a, je.pa)
-            xb = self._place(R, t, je.b, je.pb)
-            U = self._axes(R, je.a, je.frame)
-            W = self._axes(R, je.b, je.frame)
+        omT = np.swapaxes(omega, 1, 2)[:, None]  # (P, 1, 3, n)
+        v0T = np.swapaxes(v0, 1, 2)[:, None]
+        for g in self._closure_groups:
+            Ra, Rb = R[:, g.a], R[:, g.b]  # (P, k, 3, 3)
+            xa = (Ra @ g.pa[..., None])[..., 0] + t[:, g.a]
+            xb = (Rb @ g.pb[..., None])[..., 0] + t[:, g.b]
+            U = g.frame @ np.swapaxes(Ra, 2, 3)  # rows: axes carried by body a
+            W = g.frame @ np.swapaxes(Rb, 2, 3)
             d = xb - xa
-            dd = self.point_velocity(omega, v0, xb, je.b) - self.point_velocity(omega, v0, xa, je.a)
-            ma = self.moves[:, je.a][None, :, None]
-            mb = self.moves[:, je.b][None, :, None]
-            if len(je.trans) == 3:
-                res.append(d)
-                jac.append(np.swapaxes(dd, 1, 2))
-                lengths += [True] * 3
-            else:
-                for k in je.trans:
-                    u = U[:, k]
-                    du = cross(omega, u[:, None, :]) * ma
-                    res.append(np.einsum("pi,pi->p", u, d)[:, None])
-                    jac.append((np.einsum("pci,pi->pc", du, d) + np.einsum("pi,pci->pc", u, dd))[:, None, :])
-                    lengths.append(True)
-            for i, j in je.rots:
-                res.append(np.einsum("pi,pi->p", U[:, i], W[:, j])[:, None])
-                c = cross(U[:, i], W[:, j])
-                jac.append((np.einsum("pci,pi->pc", omega, c) * (ma[..., 0] ^ mb[..., 0]) *
-                            np.where(ma[..., 0], 1.0, -1.0))[:, None, :])
-                lengths.append(False)
+            # point velocities v0 + ω × x = v0 − [x]× ω, (P, k, 3, n), per body
+            VA = (v0T - skew(xa) @ omT) * g.ma.T[None, :, None, :]
+            DD = (v0T - skew(xb) @ omT) * g.mb.T[None, :, None, :] - VA
+            P, k = d.shape[:2]
+            if g.full:
+                res.append(d.reshape(P, -1))
+                jac.append(DD.reshape(P, 3 * k, self.n))
+                lengths += [True] * (3 * k)
+            for m in g.trans:
+                u = U[:, :, m]  # (P, k, 3)
+                dU = -(skew(u) @ omT) * g.ma.T[None, :, None, :]  # ω × u where body a moves
+                res.append(np.einsum("pki,pki->pk", u, d))
+                jac.append((u[:, :, None, :] @ DD)[:, :, 0] + (d[:, :, None, :] @ dU)[:, :, 0])
+                lengths += [True] * k
+            for i, j in g.rots:
+                res.append(np.einsum("pki,pki->pk", U[:, :, i], W[:, :, j]))
+                c = cross(U[:, :, i], W[:, :, j])
+                jac.append((c[:, :, None, :] @ omT)[:, :, 0] * (g.ma - g.mb).T[None])
+                lengths += [False] * k
         P = R.shape[0]
         if not res:
             return np.zeros((P, 0)), np.zeros((P, 0, self.n)), np.zeros(0, dtype=bool)
@@ -407,6 +441,22 @@ class BatchPose:
     task: np.ndarray | None
     ok: np.ndarray
 
+    def take(self, index) -> "BatchPose":
+        return BatchPose(self.state.take(index), self.R[index], self.t[index], self.q[index],
+                         None if self.task is None else self.task[index], self.ok[index])
+
+    def empty(self, count: int) -> "BatchPose":
+        """A batch of ``count`` unsolved poses shaped like this one."""
+        z = lambda a: np.zeros((count,) + a.shape[1:])  # noqa: E731
+        return BatchPose(State(z(self.state.theta), z(self.state.balls)), z(self.R), z(self.t), z(self.q),
+                         None if self.task is None else z(self.task), np.zeros(count, dtype=bool))
+
+    def put(self, index, other: "BatchPose") -> None:
+        self.state.put(index, other.state)
+        self.R[index], self.t[index], self.q[index], self.ok[index] = other.R, other.t, other.q, other.ok
+        if self.task is not None:
+            self.task[index] = other.task
+
 
 class BatchPoseSolver:
     """Forward and inverse kinematics of many poses at once, by Newton's
@@ -426,9 +476,11 @@ class BatchPoseSolver:
         self.L = mech.length
         self.q_ref = q_ref
         self.task_ref = task_ref
-        self._posing = posing
+        self.tolerance, self.max_turn = posing.TOLERANCE, posing.MAX_BODY_TURN
         self.actuated = [je.name for je in mech.actuated]
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
+        self._closure_lengths = self.tk.closure(*self._frame(self.tk.reference(1)))[2]
+        self._tcp_lengths = np.array([True] * 3 + [False] * 3)
         self._null_ref = self._null_counts(self.tk.reference(1))
         # idle motions (a rod spinning between ball joints) leave the pose
         # undetermined along them, and the stiffness can depend on them (a
@@ -438,16 +490,17 @@ class BatchPoseSolver:
 
     # -- systems ------------------------------------------------------------------
     def _frame(self, state: State):
+        """Placements with the ground appended, and the twists."""
         R, t = self.tk._placements(state)
         om, v0 = self.tk.twists(R, t)
-        return R[:, :-1], t[:, :-1], om, v0
+        return R, t, om, v0
 
     def _fk(self, state: State, q: np.ndarray):
         R, t, om, v0 = self._frame(state)
         r, J, ln = self.tk.closure(R, t, om, v0)
         v, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q)
         return (np.concatenate([r, v - q], axis=1), np.concatenate([J, Jq], axis=1),
-                np.concatenate([ln, self.prismatic]), t)
+                np.concatenate([ln, self.prismatic]), R, t)
 
     def _ik(self, state: State, target: np.ndarray):
         R, t, om, v0 = self._frame(state)
@@ -455,7 +508,7 @@ class BatchPoseSolver:
         x, Rb, Jt = self.tk.tcp(R, t, om, v0)
         err = np.concatenate([x - target[:, :3], log_batch(Rb @ np.swapaxes(exp_batch(target[:, 3:]), 1, 2))], axis=1)
         return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
-                np.concatenate([ln, [True] * 3 + [False] * 3]), t)
+                np.concatenate([ln, [True] * 3 + [False] * 3]), R, t)
 
     def _scaled(self, r, J, lengths):
         """Dimensionless residuals and Jacobian: length rows / L,
@@ -478,7 +531,7 @@ class BatchPoseSolver:
             x, Rb, Jt = self.tk.tcp(R, t, om, v0)
             task = np.concatenate([x, log_batch(Rb)], axis=1)
             systems.append(self._scaled(None, np.concatenate([J, Jt], axis=1), np.concatenate([ln, [True] * 3 + [False] * 3]))[1])
-        return systems, q, task, R, t
+        return systems, q, task, R[:, :-1], t[:, :-1]
 
     def _null_counts(self, state: State) -> np.ndarray:
         """(systems,) numbers of null directions of the FK and IK systems of
@@ -496,7 +549,7 @@ class BatchPoseSolver:
         rank: with G = JᵀJ scaled to unit diagonal, the bound
         ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
         REGULAR_GAP times ``trace(G) ≥ λ_max``."""
-        from pkmcli.fem.blocks import cholesky, forward_solve
+        from pkmcli.fem.blocks import cholesky, forward_solve  # noqa: F401
 
         G = np.swapaxes(Js, 1, 2) @ Js
         d = np.diagonal(G, axis1=1, axis2=2)
@@ -504,7 +557,10 @@ class BatchPoseSolver:
         s = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
         G = s[:, :, None] * G * s[:, None, :]
         n = G.shape[1]
-        L, good = cholesky(G, np.ones((G.shape[0], n)))
+        try:
+            L, good = np.linalg.cholesky(G), np.ones(G.shape[0], dtype=bool)
+        except np.linalg.LinAlgError:  # some matrix is not positive definite
+            L, good = cholesky(G, np.ones((G.shape[0], n)))
         Linv = forward_solve(L, np.broadcast_to(np.eye(n), G.shape).copy())
         trace_inv = np.einsum("pij,pij->p", Linv, Linv)
         return ok & good & (1.0 / trace_inv > REGULAR_GAP * n)
@@ -512,11 +568,12 @@ class BatchPoseSolver:
     # -- Newton ---------------------------------------------------------------------
     def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20):
         """Newton with a damped least-squares step and backtracking; returns
-        the state and whether each pose converged."""
+        the state, whether each pose converged, and its last evaluation:
+        placements with the ground appended and the scaled Jacobian."""
         P = state.theta.shape[0]
         L = self.L
-        floor = self._posing.TOLERANCE
-        r, J, ln, t = system(state, target)
+        floor = self.tolerance
+        r, J, ln, R, t = system(state, target)
         rs, Js = self._scaled(r, J, ln)
         norm = np.abs(rs).max(axis=1, initial=0.0)
         tol = floor * (1.0 + np.abs(t).max(axis=(1, 2), initial=0.0) / L)
@@ -536,13 +593,14 @@ class BatchPoseSolver:
             for _try in range(4):
                 idx = act[pending]
                 trial = self.tk.update(state.take(idx), alpha * step[pending])
-                r2, J2, _, t2 = system(trial, target[idx])
+                r2, J2, _, R2, t2 = system(trial, target[idx])
                 rs2, Js2 = self._scaled(r2, J2, ln)
                 n2 = np.abs(rs2).max(axis=1, initial=0.0)
                 accept = (n2 < norm[idx]) | (n2 < tol[idx])
                 a = idx[accept]
                 state.put(a, trial.take(accept))
                 rs[a], Js[a], norm[a] = rs2[accept], Js2[accept], n2[accept]
+                R[a], t[a] = R2[accept], t2[accept]
                 tol[a] = floor * (1.0 + np.abs(t2[accept]).max(axis=(1, 2), initial=0.0) / L)
                 converged[a] = norm[a] < tol[a]
                 pending[np.flatnonzero(pending)] = ~accept
@@ -551,22 +609,25 @@ class BatchPoseSolver:
                 alpha *= 0.5
             else:
                 stuck[act[pending]] = True  # no descent: leave it to the exact solver
-        return state, converged
+        return state, converged, (R, t, Js)
 
     def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2):
         """Continuation from ``start`` (values ``v0``) to ``v1`` in equal
         steps of at most ``max_step``; poses that fail are tried again with
-        four times as many steps, ``retries`` times."""
-        state, ok = self._march(start, v0, v1, system, max_step, R0)
+        four times as many steps, ``retries`` times. Returns the state,
+        which poses got there, and the last evaluation (see :meth:`_newton`)."""
+        state, ok, last = self._march(start, v0, v1, system, max_step, R0)
         for _ in range(retries):
             bad = np.flatnonzero(~ok)
             if bad.size == 0:
                 break
             max_step /= 4.0
-            sub, good = self._march(start.take(bad), v0[bad], v1[bad], system, max_step, R0[bad])
+            sub, good, sub_last = self._march(start.take(bad), v0[bad], v1[bad], system, max_step, R0[bad])
             state.put(bad, sub)
             ok[bad] = good
-        return state, ok
+            for full, part in zip(last, sub_last):
+                full[bad] = part
+        return state, ok, last
 
     def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
         P = v0.shape[0]
@@ -575,28 +636,48 @@ class BatchPoseSolver:
         state = start.copy()
         ok = np.ones(P, dtype=bool)
         R_prev = R0
+        last = None
         for k in range(1, int(steps.max(initial=1)) + 1):
             idx = np.flatnonzero((k <= steps) & ok)
             if idx.size == 0:
                 break
             lam = (k / steps[idx])[:, None]
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
-            sub, conv = self._newton(state.take(idx), system, target)
-            R, _ = self.tk.placements(sub)
+            sub, conv, ev = self._newton(state.take(idx), system, target)
+            if last is None:
+                last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
+            for full, part in zip(last, ev):
+                full[idx] = part
+            R = ev[0][:, :-1]
             turn = np.linalg.norm(log_batch(R @ np.swapaxes(R_prev[idx], 2, 3)), axis=2).max(axis=1, initial=0.0)
-            good = conv & (turn <= self._posing.MAX_BODY_TURN)
+            good = conv & (turn <= self.max_turn)
             ok[idx[~good]] = False
             state.put(idx, sub)
             R_prev = R_prev.copy()
             R_prev[idx] = R
-        return state, ok
+        return state, ok, last
 
-    def _finish(self, state: State, ok, q_near) -> BatchPose:
-        systems, q, task, R, t = self._jacobians(state, q_near)
+    def _finish(self, state: State, ok, q_near, last, ik: bool) -> BatchPose:
+        """The solved poses, certified regular: the Jacobians of the FK and
+        IK systems at the final state come from the last Newton evaluation
+        (its own system) and the rows of the other system."""
+        R, t, Js = last
+        om, v0 = self.tk.twists(R, t)
+        e = len(self._closure_lengths)
+        q, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
+        task = None
+        systems = [Js]
+        if self.mech.tcp is not None:
+            x, Rb, Jt = self.tk.tcp(R, t, om, v0)
+            task = np.concatenate([x, log_batch(Rb)], axis=1)
+            if not ik:
+                systems.append(np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_lengths)[1]], axis=1))
+        if ik:
+            systems.append(np.concatenate([Js[:, :e], self._scaled(None, Jq, self.prismatic)[1]], axis=1))
         regular = np.ones(len(q), dtype=bool)
-        for Js in systems:
-            regular &= self._clearly_regular(Js)
-        return BatchPose(state, R, t, q, task, ok & regular & self.certifies)
+        for J in systems:
+            regular &= self._clearly_regular(J)
+        return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies)
 
     # -- public ---------------------------------------------------------------------
     def forward(self, q: np.ndarray, start: BatchPose | None = None) -> BatchPose:
@@ -606,8 +687,8 @@ class BatchPoseSolver:
         s0 = self.tk.reference(P) if start is None else start.state
         q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
         R0 = self.tk.placements(s0)[0]
-        state, ok = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0)
-        return self._finish(state, ok, q)
+        state, ok, last = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0)
+        return self._finish(state, ok, q, last, ik=False)
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
         """Poses whose TCP task ``coordinates`` take the values ``task``
@@ -618,6 +699,6 @@ class BatchPoseSolver:
         s0 = self.tk.reference(P) if start is None else start.state
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
         R0 = self.tk.placements(s0)[0]
-        state, ok = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0)
+        state, ok, last = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0)
         q_near = np.tile(self.q_ref, (P, 1)) if start is None else start.q
-        return self._finish(state, ok, q_near)
+        return self._finish(state, ok, q_near, last, ik=True)
