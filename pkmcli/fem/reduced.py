@@ -35,6 +35,9 @@ from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.fem.graph import NodeGraph, RelationKind
 
 GROUND = -1
+#: Batches up to this size are condensed as dense matrices (fewer, larger
+#: operations); larger ones block by block.
+DENSE_BATCH = 8
 #: Relative singular value below which closing relation rows are dependent
 #: (as in :mod:`pkmcli.fem.solve`).
 RANK_TOL = 1e-10
@@ -75,6 +78,25 @@ class _Link:
     forward: bool
     params: tuple[int, ...]
     free: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Elements computed together: same kind, factor rows and component
+    shapes. ``v``, ``w`` their nodes, ``index`` into the beams or springs,
+    ``B`` (E, rows, 4, 3) their factors, ``blocks_v``/``blocks_w`` the
+    blocks of each element's two components."""
+
+    kind: str
+    same: bool
+    segs_v: tuple[tuple[int, int], ...]
+    segs_w: tuple[tuple[int, int], ...]
+    v: tuple[int, ...]
+    w: tuple[int, ...]
+    index: np.ndarray
+    B: np.ndarray
+    blocks_v: tuple[tuple[int, ...], ...]
+    blocks_w: tuple[tuple[int, ...], ...]
 
 
 @dataclass(frozen=True)
@@ -221,6 +243,12 @@ class ReducedModel:
             bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in self.components[c].blocks]
             pairs |= {(min(a, b), max(a, b)) for a in bl for b in bl}
         self.plan = blocks.plan(self.sizes, pairs, self.kept)
+        self.groups = self._group_elements()
+        # the dense order for small batches: the kept block last
+        order = [b for b in range(len(self.sizes)) if b != self.kept] + [self.kept]
+        offs = np.cumsum([0] + [self.sizes[b] for b in order])
+        self.offsets = {b: int(offs[i]) for i, b in enumerate(order)}
+        self.n = int(offs[-1])
         self.ranks = self._reference_ranks()
 
     # -- numbers ---------------------------------------------------------------------
@@ -328,55 +356,114 @@ class ReducedModel:
                 out[GROUND] = M[GROUND]
         return out, ok
 
-    def assemble(self, geo: Geometry) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray]:
-        """The blocks (P, s_i, s_j) of the reduced stiffness, and which
+    def _group_elements(self) -> list[_Group]:
+        """Elements with the same shapes, to be computed together."""
+        by: dict[tuple, list] = {}
+        for (v, w), kind, k, B in self.elements:
+            cv, cw = self.comp_of[v], self.comp_of[w]
+            if not (self.components[cv].size or self.components[cw].size):
+                continue
+            segs_v = tuple((s, e) for _, s, e in self.components[cv].blocks)
+            segs_w = tuple((s, e) for _, s, e in self.components[cw].blocks)
+            key = (kind, B.shape[0], cv == cw, segs_v, segs_w, self.components[cv].size, self.components[cw].size)
+            by.setdefault(key, []).append((v, w, k, B, cv, cw))
+        out = []
+        for (kind, _, same, segs_v, segs_w, _, _), items in by.items():
+            out.append(_Group(
+                kind=kind, same=same, segs_v=segs_v, segs_w=segs_w,
+                v=tuple(it[0] for it in items), w=tuple(it[1] for it in items),
+                index=np.array([it[2] for it in items], dtype=int),
+                B=np.array([it[3] for it in items]).reshape(len(items), -1, 4, 3),
+                blocks_v=tuple(tuple(b for b, _, _ in self.components[it[4]].blocks) for it in items),
+                blocks_w=tuple(tuple(b for b, _, _ in self.components[it[5]].blocks) for it in items),
+            ))
+        return out
+
+    def contributions(self, geo: Geometry):
+        """Yield ((i, j), (P, s_i, s_j)) element contributions to the
+        reduced stiffness, i <= j, and finally ``None, ok``: which
         geometries (P,) have their closing relations clearly of full rank.
 
         Element e with local factor B (its matrix is ``Bᵀ B``), frame F and
         node maps M_v, M_w contributes the Gram matrix of
         ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]``."""
-        P = geo.positions.shape[0]
         M, ok = self._maps(geo)
-        out: dict[tuple[int, int], np.ndarray] = {}
+        fixed = self.graph.fixed
 
-        def add(key, blk):
+        def node_map(v):
+            return M[GROUND] if fixed[v] else M[v]
+
+        for g in self.groups:
+            F = (geo.beam_frames if g.kind == "beam" else geo.spring_frames)[:, g.index]  # (P, E, 3, 3)
+            # B·blockdiag(F, ...): the factor in world axes, (P, E, rows, 12)
+            BF = np.concatenate([g.B[None, :, :, b, :] @ F for b in range(4)], axis=3)
+            Zv = BF[..., :6] @ np.stack([node_map(v) for v in g.v], axis=1)
+            Zw = BF[..., 6:] @ np.stack([node_map(w) for w in g.w], axis=1)
+            if g.same:
+                Z = Zv + Zw
+                parts = [(i, Z[..., s:e]) for i, (s, e) in enumerate(g.segs_v)]
+                ids = g.blocks_v
+            else:
+                parts = [(i, Zv[..., s:e]) for i, (s, e) in enumerate(g.segs_v)]
+                parts += [(len(g.segs_v) + i, Zw[..., s:e]) for i, (s, e) in enumerate(g.segs_w)]
+                ids = tuple(bv + bw for bv, bw in zip(g.blocks_v, g.blocks_w))
+            for a, (ia, Za) in enumerate(parts):
+                for ib, Zb in parts[a:]:
+                    G = np.swapaxes(Za, 2, 3) @ Zb  # (P, E, s_a, s_b)
+                    for e in range(G.shape[1]):
+                        bi, bj = ids[e][ia], ids[e][ib]
+                        if bi <= bj:
+                            yield (bi, bj), G[:, e]
+                        else:
+                            yield (bj, bi), np.swapaxes(G[:, e], 1, 2)
+        yield None, ok
+
+    def assemble(self, geo: Geometry) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray]:
+        """The blocks (P, s_i, s_j), i <= j, of the reduced stiffness, and
+        which geometries (P,) have their closing relations clearly of full
+        rank."""
+        out: dict[tuple[int, int], np.ndarray] = {}
+        for key, blk in self.contributions(geo):
+            if key is None:
+                return out, blk
             if key in out:
                 out[key] += blk
             else:
-                out[key] = blk
+                out[key] = blk.copy()
+        raise AssertionError("unreachable")
 
-        for (v, w), kind, k, B in self.elements:
-            cv, cw = self.comp_of[v], self.comp_of[w]
-            if not (self.components[cv].size or self.components[cw].size):
-                continue
-            F = geo.beam_frames[:, k] if kind == "beam" else geo.spring_frames[:, k]
-            # B·blockdiag(F, ...): the factor in world axes, (P, rows, 12)
-            BF = np.moveaxis(np.tensordot(B.reshape(-1, 4, 3), F, axes=([2], [1])), 2, 0).reshape(P, -1, 12)
-            Mv = M[v] if not self.graph.fixed[v] else M[GROUND]
-            Mw = M[w] if not self.graph.fixed[w] else M[GROUND]
-            Zv = BF[:, :, :6] @ Mv
-            Zw = BF[:, :, 6:] @ Mw
-            if cv == cw:
-                parts = [(b, Zv[:, :, s:e] + Zw[:, :, s:e]) for b, s, e in self.components[cv].blocks]
-            else:
-                parts = [(b, Zv[:, :, s:e]) for b, s, e in self.components[cv].blocks]
-                parts += [(b, Zw[:, :, s:e]) for b, s, e in self.components[cw].blocks]
-            for i, (bi, Zi) in enumerate(parts):
-                for bj, Zj in parts[i:]:
-                    if bi <= bj:
-                        add((bi, bj), np.swapaxes(Zi, 1, 2) @ Zj)
-                    else:
-                        add((bj, bi), np.swapaxes(Zj, 1, 2) @ Zi)
-        return out, ok
+    def _dense(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
+        """The reduced stiffness as dense matrices (P, n, n), kept block
+        last, for small batches."""
+        P = geo.positions.shape[0]
+        A = np.zeros((P, self.n, self.n))
+        o = self.offsets
+        for key, blk in self.contributions(geo):
+            if key is None:
+                return A, blk
+            i, j = key
+            si, sj = self.sizes[i], self.sizes[j]
+            A[:, o[i] : o[i] + si, o[j] : o[j] + sj] += blk
+            if i != j:
+                A[:, o[j] : o[j] + sj, o[i] : o[i] + si] += np.swapaxes(blk, 1, 2)
+        raise AssertionError("unreachable")
 
     def stiffness(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
         """The point's 6×6 stiffness (P, 6, 6) [N/m, N, N·m/rad], world
         axes, and which geometries (P,) were condensed with certainty."""
         P = geo.positions.shape[0]
-        parts, ok = self.assemble(geo)
-        for i, s in enumerate(self.sizes):
-            parts.setdefault((i, i), np.zeros((P, s, s)))
-        K, good = blocks.condense(self.plan, parts, self.ranks)
+        if P <= DENSE_BATCH and not self.ranks:
+            # a few matrices: one dense Cholesky each, the kept block last, so
+            # that its trailing factor L_kk gives the Schur complement L_kk L_kkᵀ
+            A, ok = self._dense(geo)
+            L, good = blocks.fast_cholesky(A, np.diagonal(A, axis1=1, axis2=2))
+            Lk = L[:, -6:, -6:]
+            K = Lk @ np.swapaxes(Lk, 1, 2)
+        else:
+            parts, ok = self.assemble(geo)
+            for i, s in enumerate(self.sizes):
+                parts.setdefault((i, i), np.zeros((P, s, s)))
+            K, good = blocks.condense(self.plan, parts, self.ranks)
         return 0.5 * (K + np.swapaxes(K, 1, 2)), ok & good
 
     def _reference_geometry(self) -> Geometry:

@@ -186,22 +186,44 @@ class GeometryMap:
         index = {n: i for i, n in enumerate(bodies)}
         ref = compile_graph(structure, None, topo)
         self.p0 = ref.positions
-        self.node_body = np.array([index.get(nd[0], -1) for nd in topo.nodes])
-        self.beams = []  # (body, whole-beam vector, z axis or None), per element
-        for (body, k), chain in topo.beam_nodes.items():
-            bdef = structure.bodies[body].beams[k]
-            d0 = self.p0[chain[-1]] - self.p0[chain[0]]
-            self.beams += [(index.get(body, -1), d0, bdef.z_axis)] * (len(chain) - 1)
+        self.node_body = np.array([index.get(nd[0], -1) for nd in topo.nodes], dtype=int)
+        body, d0, z0 = [], [], []  # per beam element: its body, the whole beam, its z axis
+        for (name, k), chain in topo.beam_nodes.items():
+            bdef = structure.bodies[name].beams[k]
+            for _ in range(len(chain) - 1):
+                body.append(index.get(name, -1))
+                d0.append(self.p0[chain[-1]] - self.p0[chain[0]])
+                z0.append(np.full(3, np.nan) if bdef.z_axis is None else bdef.z_axis)
+        self.beam_body = np.array(body, dtype=int)
+        self.beam_d0 = np.array(d0).reshape(-1, 3)
+        self.beam_z0 = np.array(z0).reshape(-1, 3)
+        self.beam_has_z = ~np.isnan(self.beam_z0[:, 0])
         self.n_rigid = sum(r.kind is RelationKind.RIGID for r in ref.relations)
-        self.joints = []  # (frame, body 1, universal: body 2 or None), per joint relation
-        self.springs = []
-        for joint in structure.joints.values():
-            b1 = index.get(joint.ends[0][0], -1)
-            b2 = index.get(joint.ends[1][0], -1) if joint.type is JointType.UNIVERSAL else None
-            if joint.held:
-                self.joints.append((joint.frame, b1, b2))
-            if joint.elastic:
-                self.springs.append((joint.frame, b1, b2))
+        held = [j for j in structure.joints.values() if j.held]
+        elastic = [j for j in structure.joints.values() if j.elastic]
+        self.joints = self._joint_table(held, index)
+        self.springs = self._joint_table(elastic, index)
+
+    @staticmethod
+    def _joint_table(joints, index):
+        """(frames (k, 3, 3), body 1 (k,), body 2 (k,), universal (k,))."""
+        frames = np.array([j.frame for j in joints]).reshape(-1, 3, 3)
+        b1 = np.array([index.get(j.ends[0][0], -1) for j in joints], dtype=int)
+        b2 = np.array([index.get(j.ends[1][0], -1) for j in joints], dtype=int)
+        universal = np.array([j.type is JointType.UNIVERSAL for j in joints], dtype=bool)
+        return frames, b1, b2, universal
+
+    @staticmethod
+    def _joint_frames(table, Rg: np.ndarray) -> np.ndarray:
+        frames, b1, b2, universal = table
+        # carried by body 1: rows frame · R1ᵀ
+        out = frames[None] @ np.swapaxes(Rg[:, b1], 2, 3)
+        if universal.any():
+            # the cross: axis 1 turns with body 1, axis 2 with body 2
+            u = np.flatnonzero(universal)
+            y = (Rg[:, b2[u]] @ frames[u, 1][..., None])[..., 0]
+            out[:, u] = frame_from_xy(out[:, u, 0], y)
+        return out
 
     def __call__(self, R: np.ndarray, t: np.ndarray):
         """:class:`~pkmcli.fem.reduced.Geometry` of placements ``R``
@@ -211,20 +233,17 @@ class GeometryMap:
         P = R.shape[0]
         Rg = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)  # index −1: ground
         tg = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)
-        Rn = Rg[:, self.node_body]
-        pos = (Rn @ self.p0[None, :, :, None])[..., 0] + tg[:, self.node_body]
-        beams = np.empty((P, len(self.beams), 3, 3))
-        for k, (b, d0, z) in enumerate(self.beams):
-            beams[:, k] = frame_from_x(Rg[:, b] @ d0, None if z is None else Rg[:, b] @ z)
-
-        def joint_frames(items):
-            out = np.empty((P, len(items), 3, 3))
-            for k, (frame, b1, b2) in enumerate(items):
-                f = frame @ np.swapaxes(Rg[:, b1], 1, 2)  # carried by body 1
-                if b2 is not None:
-                    f = frame_from_xy(f[:, 0], Rg[:, b2] @ frame[1])
-                out[:, k] = f
-            return out
-
-        rel = np.concatenate([np.broadcast_to(np.eye(3), (P, self.n_rigid, 3, 3)), joint_frames(self.joints)], axis=1)
-        return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=joint_frames(self.springs))
+        pos = (Rg[:, self.node_body] @ self.p0[None, :, :, None])[..., 0] + tg[:, self.node_body]
+        Rb = Rg[:, self.beam_body]
+        x = (Rb @ self.beam_d0[None, :, :, None])[..., 0]
+        beams = np.empty((P, len(self.beam_body), 3, 3))
+        hz = self.beam_has_z
+        if hz.any():
+            z = (Rb[:, hz] @ self.beam_z0[hz][None, :, :, None])[..., 0]
+            beams[:, hz] = frame_from_x(x[:, hz], z)
+        if (~hz).any():
+            beams[:, ~hz] = frame_from_x(x[:, ~hz])
+        rel = np.concatenate([np.broadcast_to(np.eye(3), (P, self.n_rigid, 3, 3)),
+                              self._joint_frames(self.joints, Rg)], axis=1)
+        return Geometry(positions=pos, beam_frames=beams, relation_frames=rel,
+                        spring_frames=self._joint_frames(self.springs, Rg))
