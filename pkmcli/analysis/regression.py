@@ -11,7 +11,8 @@ against ``max(|baseline entry|, scale)`` where the scale is that of its
 group, so that entries that are zero up to round-off do not count as
 relative changes of 100 %:
 
-* position: the largest coordinate of the baseline position;
+* position: the largest coordinate of the baseline positions of all cases
+  (a point at the origin has coordinates that are round-off of that size);
 * displacement: the largest translation (u, v, w) or the largest rotation
   (θx, θy, θz) of the baseline, for the entries of each group;
 * stiffness: ``sqrt(|K_ii K_jj|)`` of the baseline for entry ``K_ij``.
@@ -331,12 +332,13 @@ def _relative(b: np.ndarray, n: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(n), rel, np.nan)
 
 
-def scales(res: CaseResult) -> dict[str, np.ndarray]:
-    """The group scale of every entry (see the module docstring)."""
+def scales(res: CaseResult, position: float) -> dict[str, np.ndarray]:
+    """The group scale of every entry (see the module docstring);
+    ``position``: the largest baseline coordinate over all cases (m)."""
     d = np.abs(res.displacement)
     k = np.abs(np.diag(res.stiffness))
     return {
-        "position": np.full(3, np.abs(res.position).max()),
+        "position": np.full(3, position),
         "displacement": np.concatenate([np.full(3, d[:3].max()), np.full(3, d[3:].max())]),
         "stiffness": np.sqrt(np.outer(k, k)),
     }
@@ -350,9 +352,10 @@ def _components(quantity: str) -> list[str]:
     return [f"{a},{b}" for a in DOF for b in DOF]
 
 
-def compare(name: str, base: CaseResult, now: CaseResult) -> list[Change]:
-    """Every compared value of one case."""
-    sc = scales(base)
+def compare(name: str, base: CaseResult, now: CaseResult, position_scale: float) -> list[Change]:
+    """Every compared value of one case; ``position_scale`` as in
+    :func:`scales`."""
+    sc = scales(base, position_scale)
     out = []
     for qn in QUANTITIES:
         b = base.quantity(qn).ravel()
@@ -369,10 +372,11 @@ def compare_cases(base_cases: Sequence[Case], now_cases: Sequence[Case], rtol: f
     moved: list[Change] = []
     largest: Change | None = None
     n_values = 0
+    position = max((float(np.abs(b.results.position).max()) for b in base_cases if b.results is not None), default=0.0)
     for b, n in zip(base_cases, now_cases):
         if n.results is None or b.results is None:
             continue
-        for ch in compare(b.name, b.results, n.results):
+        for ch in compare(b.name, b.results, n.results, position):
             n_values += 1
             if ch.moved(rtol):
                 moved.append(ch)
