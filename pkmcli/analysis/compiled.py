@@ -25,7 +25,7 @@ import numpy as np
 from pkmcli.errors import AnalysisError
 from pkmcli.fem.reduced import ReducedModel, Unsupported
 from pkmcli.model.compile import GeometryMap
-from pkmcli.model.kinematics import BatchPose, BatchPoseSolver
+from pkmcli.model.kinematics import BatchPose
 
 #: Smallest eigenvalue of the unit-diagonal stiffness at the point for the
 #: batched answer; below it the exact path decides (free directions).
@@ -78,9 +78,8 @@ class CompiledRobot:
         s = robot.structure
         self.kinematics = None
         if s.actuated:
-            solver = robot.pose_solver
-            self.kinematics = BatchPoseSolver(solver.mech, solver.q_ref, solver.task_ref)
-            self.geometry = GeometryMap(s, robot.topology, solver.mech.bodies)
+            self.kinematics = robot.batch_pose_solver
+            self.geometry = GeometryMap(s, robot.topology, self.kinematics.mech.bodies)
         try:
             self.model: ReducedModel | None = ReducedModel(robot.graph(), self.node)
         except Unsupported:
@@ -131,7 +130,34 @@ class CompiledRobot:
         P = values.shape[0]
         if self.model is None or not self.kinematics.certifies:
             return self._exact(kind, values, w, np.zeros(P, dtype=bool), None)
-        poses = self._poses(kind, values)
+        return self._stiffness(kind, values, w, self._poses(kind, values))
+
+    def solve(self, q=None, tcp=None, wrench=None) -> BatchResult:
+        """One pose, for real-time use: actuated values ``q`` or task
+        coordinates ``tcp`` (SI), continued from the previous call's pose
+        (the file's configuration the first time), so that a stream of
+        nearby poses costs a few Newton steps each. A one-row result."""
+        from pkmcli.analysis.maps import PoseKind
+
+        if (q is None) == (tcp is None):
+            raise ValueError("give either q or tcp")
+        kind = PoseKind.JOINTS if q is not None else PoseKind.TASK
+        values = np.asarray(q if q is not None else tcp, dtype=float).reshape(1, -1)
+        kin = self.kinematics
+        w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)
+        if kin is None or self.model is None or not kin.certifies:
+            return self._exact(kind, values, w, np.zeros(1, dtype=bool), None)
+        start = self._last if self._last is not None and self._last.ok[0] else None
+        if kind is PoseKind.TASK:
+            poses = kin.inverse(values, self.robot.structure.task_coordinates, start)
+        else:
+            poses = kin.forward(values, start)
+        self._last = poses
+        return self._stiffness(kind, values, w, poses)
+
+    def _stiffness(self, kind, values, w, poses: BatchPose) -> BatchResult:
+        """Stiffness of solved poses; the uncertain ones by the exact path."""
+        P = values.shape[0]
         K = np.full((P, 6, 6), np.nan)
         ok = poses.ok.copy()
         if ok.any():

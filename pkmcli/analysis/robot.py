@@ -20,6 +20,7 @@ from pkmcli.fem.graph import NodeGraph
 from pkmcli.io.robot_file import read_robot_spec
 from pkmcli.model.build import build_structure, split_ref
 from pkmcli.model.compile import compile_graph, topology
+from pkmcli.model.kinematics import BatchPoseSolver
 from pkmcli.model.mechanism import Mechanism, Mobility, describe_body_motion, mobility
 from pkmcli.model.posing import PoseSolver, SolvedPose
 from pkmcli.model.structure import JointType, PointKey, Structure, point_name
@@ -45,6 +46,7 @@ class Robot:
         self.structure = structure
         self.topology = topology(structure)
         self._solver: PoseSolver | None = None
+        self._batch: BatchPoseSolver | None = None
         self._compiled: dict = {}
 
     @property
@@ -53,9 +55,30 @@ class Robot:
 
     @property
     def pose_solver(self) -> PoseSolver:
+        """The exact per-pose solver (continuation, reasons for failures)."""
         if self._solver is None:
             self._solver = PoseSolver(Mechanism(self.structure))
         return self._solver
+
+    @property
+    def batch_pose_solver(self) -> BatchPoseSolver:
+        """The joint-coordinate solver for many poses at once."""
+        if self._batch is None:
+            s = self.pose_solver
+            self._batch = BatchPoseSolver(s.mech, s.q_ref, s.task_ref)
+        return self._batch
+
+    def _quick_pose(self, q=None, tcp=None) -> SolvedPose | None:
+        """The pose by the batched solver from the file's configuration, or
+        None when it cannot certify it (the exact solver then decides)."""
+        batch = self.batch_pose_solver
+        if not batch.certifies:
+            return None
+        if q is not None:
+            bp = batch.forward(np.asarray(q, dtype=float).reshape(1, -1))
+        else:
+            bp = batch.inverse(np.asarray(tcp, dtype=float).reshape(1, -1), self.structure.task_coordinates)
+        return batch.solved(bp, 0) if bp.ok[0] else None
 
     def compiled(self, point: str | None = None):
         """The robot compiled for batches of poses at ``point`` (see
@@ -136,7 +159,7 @@ class Robot:
             q = np.asarray(q, dtype=float).ravel()
             if q.size != len(s.actuated):
                 raise InputError(Problem("--q", f"expected {len(s.actuated)} actuated values ({', '.join(s.actuated)}), got {q.size}"))
-            return self.pose_solver.forward(q, start)
+            return (start is None and self._quick_pose(q=q)) or self.pose_solver.forward(q, start)
         if tcp is not None:
             if s.tcp is None:
                 raise InputError(Problem("--tcp", "this robot declares no tcp: give its pose with --q"))
@@ -145,7 +168,7 @@ class Robot:
             if tcp.size != len(coords):
                 names = ", ".join(list(TaskCoordinate)[i].value for i in coords)
                 raise InputError(Problem("--tcp", f"expected {len(coords)} task coordinates ({names}), got {tcp.size}"))
-            return self.pose_solver.inverse(tcp, coords, start)
+            return (start is None and self._quick_pose(tcp=tcp)) or self.pose_solver.inverse(tcp, coords, start)
         return self.pose_solver.forward(self.pose_solver.q_ref)
 
     @property

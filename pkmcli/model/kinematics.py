@@ -79,6 +79,31 @@ class TreeJoint:
 
 
 @dataclass(frozen=True)
+class _Level:
+    """Tree joints placed together: one depth, one kind, one direction.
+    ``parent``/``child`` (k,) bodies (the ground as index nb), ``columns``
+    (k, m) their scalar coordinates, ``balls`` (k,) their ball rotations,
+    ``o`` (k, 3) joint points, ``trans_axes`` (k, n_trans, 3), Rodrigues
+    matrices ``K1``, ``K2`` (k, 3, 3) of the first rotation axis (``K1b``,
+    ``K2b`` of the second)."""
+
+    parent: np.ndarray
+    child: np.ndarray
+    columns: np.ndarray
+    balls: np.ndarray
+    o: np.ndarray
+    trans_axes: np.ndarray
+    K1: np.ndarray
+    K2: np.ndarray
+    K1b: np.ndarray
+    K2b: np.ndarray
+    n_trans: int
+    n_rot: int
+    ball: bool
+    forward: bool
+
+
+@dataclass(frozen=True)
 class _ClosureGroup:
     """Loop-closing joints with the same equations: bodies ``a``, ``b``
     (k,), points (k, 3), frames (k, 3, 3); ``full``: all three translations
@@ -229,9 +254,38 @@ class TreeKinematics:
         self._rot = np.array([c.kind is Kind.ROTATION for c in coords], dtype=bool)
         self._body2 = np.array([joints[c.tree_joint].body2 for c in coords], dtype=int)
         self._pivot = np.array([joints[c.tree_joint].o for c in coords]).reshape(-1, 3)
-        self._rodrigues = [[(skew(tj.frame[i]), skew(tj.frame[i]) @ skew(tj.frame[i])) for i in tj.rot_axes]
-                           for tj in joints]
+        self._levels = self._level_groups(joints, nb)
         self.is_translation = np.array([c.kind is Kind.TRANSLATION for c in coords], dtype=bool)
+
+    @staticmethod
+    def _level_groups(joints: list[TreeJoint], nb: int) -> list[_Level]:
+        """Tree joints grouped by depth, kind and direction, in an order
+        that places every parent before its children."""
+        depth = {GROUND: 0}
+        for tj in joints:
+            depth[tj.child] = depth[tj.parent] + 1
+        by: dict[tuple, list[TreeJoint]] = {}
+        for tj in joints:
+            key = (depth[tj.child], len(tj.trans), len(tj.rot_axes), tj.ball >= 0, tj.parent == tj.body1)
+            by.setdefault(key, []).append(tj)
+        out = []
+        for (_, n_trans, n_rot, ball, forward), group in sorted(by.items(), key=lambda kv: kv[0][0]):
+            def K(i):
+                ks = [skew(tj.frame[tj.rot_axes[i]]) for tj in group] if n_rot > i and not ball else [np.zeros((3, 3))] * len(group)
+                return np.array(ks), np.array([k @ k for k in ks])
+            K1, K2 = K(0)
+            K1b, K2b = K(1)
+            out.append(_Level(
+                parent=np.array([tj.parent if tj.parent != GROUND else nb for tj in group], dtype=int),
+                child=np.array([tj.child for tj in group], dtype=int),
+                columns=np.array([np.arange(tj.first, tj.first + tj.n_scalar) for tj in group], dtype=int).reshape(len(group), -1),
+                balls=np.array([tj.ball for tj in group], dtype=int),
+                o=np.array([tj.o for tj in group]),
+                trans_axes=np.array([tj.frame[list(tj.trans)] for tj in group]).reshape(len(group), n_trans, 3),
+                K1=K1, K2=K2, K1b=K1b, K2b=K2b,
+                n_trans=n_trans, n_rot=n_rot, ball=ball, forward=forward,
+            ))
+        return out
 
     @staticmethod
     def _free(je: JointEq) -> tuple[int, ...]:
@@ -268,39 +322,38 @@ class TreeKinematics:
         return R[:, :-1], t[:, :-1]
 
     def _placements(self, state: State) -> tuple[np.ndarray, np.ndarray]:
-        """Placements with the ground appended (index −1)."""
+        """Placements with the ground appended (index −1), tree level by
+        tree level, the joints of a level and kind together."""
         P = state.theta.shape[0]
         nb = self.mech.nb
         R = np.empty((P, nb + 1, 3, 3))
         t = np.empty((P, nb + 1, 3))
         R[:, nb] = np.eye(3)
         t[:, nb] = 0.0
-        for k, tj in enumerate(self.joints):
-            th = state.theta[:, tj.first : tj.first + tj.n_scalar]
-            ntr = len(tj.trans)
-            if tj.ball >= 0:
-                Rr = state.balls[:, tj.ball]
-            elif len(tj.rot_axes) == 0:
-                Rr = np.broadcast_to(np.eye(3), (P, 3, 3))
+        eye = np.eye(3)
+        for g in self._levels:
+            th = state.theta[:, g.columns]  # (P, k, m)
+            if g.ball:
+                Rr = state.balls[:, g.balls]
+            elif g.n_rot == 0:
+                Rr = np.broadcast_to(eye, (P, len(g.parent), 3, 3))
             else:
-                # Rodrigues with the axis' cross-product matrices precomputed
-                K1, K2 = self._rodrigues[k][0]
-                Rr = np.eye(3) + np.sin(th[:, ntr])[:, None, None] * K1 + (1.0 - np.cos(th[:, ntr]))[:, None, None] * K2
-                if len(tj.rot_axes) == 2:
-                    K1, K2 = self._rodrigues[k][1]
-                    th2 = th[:, ntr + 1]
-                    Rr = Rr @ (np.eye(3) + np.sin(th2)[:, None, None] * K1 + (1.0 - np.cos(th2))[:, None, None] * K2)
-            c = tj.o - Rr @ tj.o  # M: x ↦ Rr x + c
-            if ntr:
-                c = c + th[:, :ntr] @ tj.frame[list(tj.trans)]
-            p = tj.parent
-            if tj.parent == tj.body1:
-                R[:, tj.child] = R[:, p] @ Rr
-                t[:, tj.child] = (R[:, p] @ c[:, :, None])[:, :, 0] + t[:, p]
+                a = th[:, :, g.n_trans]
+                Rr = eye + np.sin(a)[..., None, None] * g.K1 + (1.0 - np.cos(a))[..., None, None] * g.K2
+                if g.n_rot == 2:
+                    a = th[:, :, g.n_trans + 1]
+                    Rr = Rr @ (eye + np.sin(a)[..., None, None] * g.K1b + (1.0 - np.cos(a))[..., None, None] * g.K2b)
+            c = g.o - (Rr @ g.o[..., None])[..., 0]  # M: x ↦ Rr x + c
+            if g.n_trans:
+                c = c + np.einsum("pkm,kmi->pki", th[:, :, : g.n_trans], g.trans_axes)
+            Rp = R[:, g.parent]
+            if g.forward:
+                Rc = Rp @ Rr
+                t[:, g.child] = (Rp @ c[..., None])[..., 0] + t[:, g.parent]
             else:
-                Rm = np.swapaxes(Rr, 1, 2)
-                R[:, tj.child] = R[:, p] @ Rm
-                t[:, tj.child] = t[:, p] - (R[:, tj.child] @ c[:, :, None])[:, :, 0]
+                Rc = Rp @ np.swapaxes(Rr, 2, 3)
+                t[:, g.child] = t[:, g.parent] - (Rc @ c[..., None])[..., 0]
+            R[:, g.child] = Rc
         return R, t
 
     def twists(self, R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -680,6 +733,24 @@ class BatchPoseSolver:
         return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies)
 
     # -- public ---------------------------------------------------------------------
+    def solved(self, bp: BatchPose, i: int):
+        """Pose ``i`` of a batch as a :class:`~pkmcli.model.posing.SolvedPose`
+        (the exact solver's result type)."""
+        from pkmcli.model.mechanism import Pose
+        from pkmcli.model.posing import SolvedPose
+
+        mech = self.mech
+        one = bp.take([i])
+        R, t = self.tk._placements(one.state)
+        om, v0 = self.tk.twists(R, t)
+        names = [je.name for je in mech.joints if je.type in (JointType.REVOLUTE, JointType.PRISMATIC)]
+        near = np.array([[je.reference for je in mech.joints if je.name in names]])
+        values, _ = self.tk.joint_values(one.state, R, t, om, v0, names, near)
+        pose = Pose(one.R[0].copy(), one.t[0].copy())
+        return SolvedPose(pose, one.q[0].copy(), None if one.task is None else one.task[0].copy(),
+                          dict(zip(names, map(float, values[0]))), mech.placements(pose),
+                          mech.structure.task_coordinates)
+
     def forward(self, q: np.ndarray, start: BatchPose | None = None) -> BatchPose:
         """Poses at actuated values ``q`` (P, na), by continuation from
         ``start`` (one start per pose) or from the file's configuration."""

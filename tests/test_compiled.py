@@ -1,0 +1,100 @@
+"""The compiled (batched) path against the plain per-pose Lagrange solve.
+
+Issue 6 requires batched results equal to the plain Lagrange solve of
+:mod:`pkmcli.fem.solve` to 1e-10 for every robot in ``robots/``, hyper-static
+ones and joint springs included. The plain path is the reference: exact
+relations as multipliers, a rank-revealing QR for redundant rows, SuperLU.
+"""
+
+import numpy as np
+import pytest
+
+import pkmcli
+from helpers import ROBOTS
+from pkmcli.analysis.maps import PoseKind
+
+#: Issue 6: batched equals the plain Lagrange solve to 1e-10.
+RTOL = 1e-10
+WRENCH = np.array([100.0, 50.0, 200.0, 3.0, 5.0, 9.0])
+FILES = sorted(p.name for p in ROBOTS.glob("*.yaml"))
+
+
+def _relative(a, b) -> float:
+    return float(np.abs(np.asarray(a) - np.asarray(b)).max() / np.abs(np.asarray(b)).max())
+
+
+def _poses(robot, count: int, rng) -> tuple[PoseKind, np.ndarray]:
+    """Poses around the file's configuration: task coordinates within
+    ±5 % of the robot's size (±3° in rotation), or actuated values ±6°."""
+    solver = robot.pose_solver
+    if robot.structure.tcp is not None:
+        ref = robot.task_values(solver.task_ref)
+        rot = np.array(robot.structure.task_coordinates) >= 3
+        span = np.where(rot, np.radians(3.0), 0.05 * solver.mech.length)
+        return PoseKind.TASK, ref + rng.uniform(-1, 1, (count, ref.size)) * span
+    return PoseKind.JOINTS, solver.q_ref + rng.uniform(-1, 1, (count, solver.q_ref.size)) * np.radians(6.0)
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_batch_equals_plain_solve(name):
+    robot = pkmcli.load(ROBOTS / name)
+    compiled = robot.compiled()
+    if not robot.actuated:
+        res = compiled.evaluate(None, None, WRENCH)
+        plain = robot.solve(wrench=WRENCH)
+        assert res.status == ["ok"]
+        assert _relative(res.stiffness[0], plain.stiffness) < RTOL
+        assert _relative(res.displacement[0], plain.displacement) < RTOL
+        return
+    kind, values = _poses(robot, 12, np.random.default_rng(6))
+    res = compiled.evaluate(kind, values, WRENCH)
+    compared = 0
+    for i in range(len(values)):
+        kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
+        try:
+            plain = robot.solve(wrench=WRENCH, **kwargs)
+        except pkmcli.errors.AnalysisError as exc:
+            assert res.status[i] != "ok" or not res.batched[i], f"pose {i}: plain failed ({exc}), batch did not"
+            continue
+        assert res.status[i] == "ok"
+        assert _relative(res.stiffness[i], plain.stiffness) < RTOL, f"pose {i}"
+        assert _relative(res.displacement[i], plain.displacement) < RTOL, f"pose {i}"
+        np.testing.assert_allclose(res.q[i], plain.pose.q, atol=1e-12)
+        compared += 1
+    assert compared >= 8
+    if compiled.kinematics.certifies:
+        # the batch path answered (not the fallback), so this compared it
+        assert res.batched.sum() >= len(values) - 1
+    else:
+        # idle motions leave the pose undetermined along them: the exact
+        # path places such mechanisms (delta-clavel's spinning sides)
+        assert not res.batched.any()
+
+
+def test_single_pose_api_follows_a_path():
+    """The real-time API, continued from pose to pose, equals the plain
+    solve at each pose; the spec's reference pose gives the spec's numbers
+    (delta-spec.md: q = (15°, 45°, 75°), wrench [100, 50, 200, 3, 5, 9])."""
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    compiled = robot.compiled()
+    res = compiled.solve(q=np.radians([15.0, 45.0, 75.0]), wrench=WRENCH)
+    np.testing.assert_allclose(res.displacement[0][:3] * 1e6, [242.021, 319.979, 788.550], atol=6e-4)
+    for x in np.linspace(-0.1, 0.1, 5):
+        tcp = np.array([x, 0.05, -1.05])
+        res = compiled.solve(tcp=tcp, wrench=WRENCH)
+        plain = robot.solve(tcp=tcp, wrench=WRENCH)
+        assert res.batched[0]
+        assert _relative(res.stiffness[0], plain.stiffness) < RTOL
+        assert _relative(res.displacement[0], plain.displacement) < RTOL
+
+
+def test_unreachable_pose_gets_the_exact_reason():
+    """A pose beyond the workspace is not answered by the batch path: the
+    exact path gives the reason, the other poses are unaffected."""
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    values = np.array([[0.0, 0.0, -1.05], [0.0, 0.0, -3.0], [0.05, 0.0, -1.05]])
+    res = robot.compiled().evaluate(PoseKind.TASK, values, WRENCH)
+    assert res.status[0] == res.status[2] == "ok"
+    assert res.status[1] == "unreachable"
+    assert "unreachable" in res.message[1]
+    assert np.isnan(res.stiffness[1]).all()
