@@ -165,7 +165,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
     cols = columns(robot, wrench is not None, matrix)
     given = poses.values[start:stop]
     if poses.kind is PoseKind.TASK:
-        ref = dict(zip(task_names, robot.task_values(robot.pose_solver.task_ref)))
+        ref = dict(zip(task_names, robot.task_values(robot.batch_pose_solver.task_ref)))
         at = {n: given[:, poses.names.index(n)] if n in poses.names else np.full(len(given), ref[n]) for n in task_names}
         values = np.stack([at[n] for n in task_names], axis=1)
     else:

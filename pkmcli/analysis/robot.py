@@ -47,25 +47,27 @@ class Robot:
         self.topology = topology(structure)
         self._solver: PoseSolver | None = None
         self._batch: BatchPoseSolver | None = None
+        self._mechanism: Mechanism | None = None
         self._compiled: dict = {}
 
     @property
     def mechanism(self) -> Mechanism:
-        return self.pose_solver.mech
+        if self._mechanism is None:
+            self._mechanism = self._solver.mech if self._solver is not None else Mechanism(self.structure)
+        return self._mechanism
 
     @property
     def pose_solver(self) -> PoseSolver:
         """The exact per-pose solver (continuation, reasons for failures)."""
         if self._solver is None:
-            self._solver = PoseSolver(Mechanism(self.structure))
+            self._solver = PoseSolver(self.mechanism)
         return self._solver
 
     @property
     def batch_pose_solver(self) -> BatchPoseSolver:
         """The joint-coordinate solver for many poses at once."""
         if self._batch is None:
-            s = self.pose_solver
-            self._batch = BatchPoseSolver(s.mech, s.q_ref, s.task_ref)
+            self._batch = BatchPoseSolver.of(self.mechanism)
         return self._batch
 
     def _quick_pose(self, q=None, tcp=None) -> SolvedPose | None:
@@ -169,7 +171,8 @@ class Robot:
                 names = ", ".join(list(TaskCoordinate)[i].value for i in coords)
                 raise InputError(Problem("--tcp", f"expected {len(coords)} task coordinates ({names}), got {tcp.size}"))
             return (start is None and self._quick_pose(tcp=tcp)) or self.pose_solver.inverse(tcp, coords, start)
-        return self.pose_solver.forward(self.pose_solver.q_ref)
+        q_ref = self.batch_pose_solver.q_ref
+        return self._quick_pose(q=q_ref) or self.pose_solver.forward(q_ref)
 
     @property
     def name(self) -> str:

@@ -541,6 +541,16 @@ class BatchPoseSolver:
         # such mechanisms are left to it
         self.certifies = bool(np.all(self._null_ref == 0))
 
+    @classmethod
+    def of(cls, mech: Mechanism) -> "BatchPoseSolver":
+        """The solver of ``mech`` from its file's configuration: actuated
+        values and TCP task coordinates there."""
+        q_ref = np.array([je.reference for je in mech.actuated])
+        task_ref = None
+        if mech.tcp is not None:
+            task_ref = mech.tcp_pose(mech.reference())[0]
+        return cls(mech, q_ref, task_ref)
+
     # -- systems ------------------------------------------------------------------
     def _frame(self, state: State):
         """Placements with the ground appended, and the twists."""
