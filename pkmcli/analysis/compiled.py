@@ -18,6 +18,7 @@ which also gives the reason when it fails. Both paths agree to 1e-10.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,10 +31,19 @@ from pkmcli.model.kinematics import BatchPose
 #: Smallest eigenvalue of the unit-diagonal stiffness at the point for the
 #: batched answer; below it the exact path decides (free directions).
 DEFINITE = 1e-8
+#: Poses per batch of :meth:`CompiledRobot.evaluate` (larger inputs are cut).
+BATCH = 1024
 #: Strides of the coarse-to-fine kinematics of a batch: every 256th pose
 #: from the file's configuration, then every 16th and the rest from the
 #: nearest pose already solved.
 SEED_STRIDES = (256, 16, 1)
+
+
+class PoseKind(enum.Enum):
+    """How poses are given."""
+
+    TASK = "task"  # task coordinates: inverse kinematics
+    JOINTS = "joints"  # actuated values: forward kinematics
 
 
 @dataclass(frozen=True)
@@ -56,6 +66,16 @@ class BatchResult:
     status: list[str]
     message: list[str]
     batched: np.ndarray
+
+    @staticmethod
+    def concatenate(parts: list["BatchResult"]) -> "BatchResult":
+        def cat(name):
+            arrays = [getattr(p, name) for p in parts]
+            return None if arrays[0] is None else np.concatenate(arrays)
+
+        return BatchResult(cat("q"), cat("task"), cat("stiffness"), cat("compliance"), cat("displacement"),
+                           [s for p in parts for s in p.status], [m for p in parts for m in p.message],
+                           cat("batched"))
 
 
 def unit_diagonal(K: np.ndarray) -> np.ndarray:
@@ -92,8 +112,6 @@ class CompiledRobot:
         pose from the file's configuration, then at each finer stride the
         poses not yet solved from their nearest solved one (deterministic
         for a given batch)."""
-        from pkmcli.analysis.maps import PoseKind
-
         kin = self.kinematics
         coords = self.robot.structure.task_coordinates
         solve = (lambda v, start: kin.inverse(v, coords, start)) if kind is PoseKind.TASK else kin.forward
@@ -119,7 +137,7 @@ class CompiledRobot:
     # -- public ------------------------------------------------------------------------
     def evaluate(self, kind, values: np.ndarray | None, wrench: np.ndarray | None = None) -> BatchResult:
         """Stiffness at the point for poses ``values`` (P, k) of ``kind``
-        (:class:`~pkmcli.analysis.maps.PoseKind`: task coordinates in the
+        (:class:`PoseKind`: task coordinates in the
         file's order, or actuated values; SI), and the deflection under
         ``wrench`` (6,) at the point. ``values`` is None for a structure
         without actuated joints (one result)."""
@@ -130,6 +148,9 @@ class CompiledRobot:
         P = values.shape[0]
         if self.model is None or not self.kinematics.certifies:
             return self._exact(kind, values, w, np.zeros(P, dtype=bool), None)
+        if P > BATCH:  # batches of a bounded size: memory, and the seeding's neighbour search
+            parts = [self.evaluate(kind, values[a : a + BATCH], w) for a in range(0, P, BATCH)]
+            return BatchResult.concatenate(parts)
         return self._stiffness(kind, values, w, self._poses(kind, values))
 
     def solve(self, q=None, tcp=None, wrench=None) -> BatchResult:
@@ -137,8 +158,6 @@ class CompiledRobot:
         coordinates ``tcp`` (SI), continued from the previous call's pose
         (the file's configuration the first time), so that a stream of
         nearby poses costs a few Newton steps each. A one-row result."""
-        from pkmcli.analysis.maps import PoseKind
-
         if (q is None) == (tcp is None):
             raise ValueError("give either q or tcp")
         kind = PoseKind.JOINTS if q is not None else PoseKind.TASK
@@ -171,8 +190,6 @@ class CompiledRobot:
 
     def _exact(self, kind, values, w, ok, poses: BatchPose | None, K=None) -> BatchResult:
         """Fill the rows not ``ok`` by the exact per-pose path."""
-        from pkmcli.analysis.maps import PoseKind
-
         robot = self.robot
         P = values.shape[0]
         K = np.full((P, 6, 6), np.nan) if K is None else K

@@ -10,16 +10,16 @@ Dask cluster write identical files.
 from __future__ import annotations
 
 import csv
-import enum
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from pkmcli.errors import AnalysisError, InputError, Problem, did_you_mean
+from pkmcli.analysis.compiled import BATCH, PoseKind, unit_diagonal
+from pkmcli.errors import InputError, Problem, did_you_mean
 
-#: Poses per chunk: the unit of work and of writing.
-CHUNK = 1024
+#: Poses per chunk: the unit of work and of writing, one batch.
+CHUNK = BATCH
 DOF = ("x", "y", "z", "rx", "ry", "rz")
 DISPLACEMENT_COLUMNS = ["disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z"]
 INDEX_COLUMNS = [
@@ -29,11 +29,6 @@ INDEX_COLUMNS = [
     "condition",
 ]
 MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
-
-class PoseKind(enum.Enum):
-    TASK = "task"  # task coordinates: inverse kinematics
-    JOINTS = "joints"  # actuated values: forward kinematics
-
 
 @dataclass(frozen=True)
 class Poses:
@@ -135,8 +130,6 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
     compliances (NaN where there is none), SI: each (P,), NaN where
     undefined. ``condition`` is the condition number of the stiffness
     scaled to unit diagonal (no units; large near a singularity)."""
-    from pkmcli.analysis.compiled import unit_diagonal
-
     P = stiffness.shape[0]
     out: dict[str, np.ndarray] = {}
     K = np.nan_to_num(stiffness)

@@ -38,6 +38,9 @@ GROUND = -1
 #: Batches up to this size are condensed as dense matrices (fewer, larger
 #: operations); larger ones block by block.
 DENSE_BATCH = 8
+#: ... when the reduced system has at most this many unknowns (a dense
+#: Cholesky costs n³/3: a finely meshed structure goes block by block).
+DENSE_SIZE = 400
 #: Relative singular value below which closing relation rows are dependent
 #: (as in :mod:`pkmcli.fem.solve`).
 RANK_TOL = 1e-10
@@ -452,7 +455,7 @@ class ReducedModel:
         """The point's 6×6 stiffness (P, 6, 6) [N/m, N, N·m/rad], world
         axes, and which geometries (P,) were condensed with certainty."""
         P = geo.positions.shape[0]
-        if P <= DENSE_BATCH and not self.ranks:
+        if P <= DENSE_BATCH and self.n <= DENSE_SIZE and not self.ranks:
             # a few matrices: one dense Cholesky each, the kept block last, so
             # that its trailing factor L_kk gives the Schur complement L_kk L_kkᵀ
             A, ok = self._dense(geo)

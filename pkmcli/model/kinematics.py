@@ -493,22 +493,30 @@ class BatchPose:
     q: np.ndarray
     task: np.ndarray | None
     ok: np.ndarray
+    #: the scaled Jacobian (P, e, n) and closure residuals (P, e_closure) of
+    #: the system the poses were solved with (``ik``), for a warm start
+    jacobian: np.ndarray | None = None
+    closure: np.ndarray | None = None
+    ik: bool = True
 
     def take(self, index) -> "BatchPose":
+        pick = lambda a: None if a is None else a[index]  # noqa: E731
         return BatchPose(self.state.take(index), self.R[index], self.t[index], self.q[index],
-                         None if self.task is None else self.task[index], self.ok[index])
+                         pick(self.task), self.ok[index], pick(self.jacobian), pick(self.closure), self.ik)
 
     def empty(self, count: int) -> "BatchPose":
         """A batch of ``count`` unsolved poses shaped like this one."""
-        z = lambda a: np.zeros((count,) + a.shape[1:])  # noqa: E731
+        z = lambda a: None if a is None else np.zeros((count,) + a.shape[1:])  # noqa: E731
         return BatchPose(State(z(self.state.theta), z(self.state.balls)), z(self.R), z(self.t), z(self.q),
-                         None if self.task is None else z(self.task), np.zeros(count, dtype=bool))
+                         z(self.task), np.zeros(count, dtype=bool), z(self.jacobian), z(self.closure), self.ik)
 
     def put(self, index, other: "BatchPose") -> None:
         self.state.put(index, other.state)
         self.R[index], self.t[index], self.q[index], self.ok[index] = other.R, other.t, other.q, other.ok
-        if self.task is not None:
-            self.task[index] = other.task
+        for name in ("task", "jacobian", "closure"):
+            mine = getattr(self, name)
+            if mine is not None:
+                mine[index] = getattr(other, name)
 
 
 class BatchPoseSolver:
@@ -534,6 +542,8 @@ class BatchPoseSolver:
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
         self._closure_lengths = self.tk.closure(*self._frame(self.tk.reference(1)))[2]
         self._tcp_lengths = np.array([True] * 3 + [False] * 3)
+        self._lengths = {self._fk: np.concatenate([self._closure_lengths, self.prismatic]),
+                         self._ik: np.concatenate([self._closure_lengths, self._tcp_lengths])}
         self._null_ref = self._null_counts(self.tk.reference(1))
         # idle motions (a rod spinning between ball joints) leave the pose
         # undetermined along them, and the stiffness can depend on them (a
@@ -573,10 +583,29 @@ class BatchPoseSolver:
         return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
                 np.concatenate([ln, [True] * 3 + [False] * 3]), R, t)
 
+    def _warm(self, start: BatchPose, target: np.ndarray, ik: bool):
+        """The first Newton evaluation at the start poses for a new target,
+        from what they were solved with: the closure rows and the Jacobian
+        are the start's, the target rows change."""
+        P = start.R.shape[0]
+        R = np.concatenate([start.R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)
+        t = np.concatenate([start.t, np.zeros((P, 1, 3))], axis=1)
+        if ik:
+            body, p = self.mech.tcp
+            x = R[:, body] @ p + t[:, body]
+            err = np.concatenate([x - target[:, :3], log_batch(R[:, body] @ np.swapaxes(exp_batch(target[:, 3:]), 1, 2))], axis=1)
+            rows = err * self._row_scale(self._tcp_lengths)
+        else:
+            rows = (start.q - target) * self._row_scale(self.prismatic)
+        return R, t, start.jacobian, np.concatenate([start.closure, rows], axis=1)
+
+    def _row_scale(self, lengths: np.ndarray) -> np.ndarray:
+        return np.where(lengths, 1.0 / self.L, 1.0)
+
     def _scaled(self, r, J, lengths):
         """Dimensionless residuals and Jacobian: length rows / L,
         translation coordinates · L."""
-        rows = np.where(lengths, 1.0 / self.L, 1.0)
+        rows = self._row_scale(lengths)
         cols = np.where(self.tk.is_translation, self.L, 1.0)
         return (None if r is None else r * rows), J * (rows[:, None] * cols[None, :])
 
@@ -629,15 +658,20 @@ class BatchPoseSolver:
         return ok & good & (1.0 / trace_inv > REGULAR_GAP * n)
 
     # -- Newton ---------------------------------------------------------------------
-    def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20):
+    def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20, first=None):
         """Newton with a damped least-squares step and backtracking; returns
         the state, whether each pose converged, and its last evaluation:
-        placements with the ground appended and the scaled Jacobian."""
+        placements with the ground appended, the scaled Jacobian and
+        residuals. ``first``: that evaluation at ``state``, if known."""
         P = state.theta.shape[0]
         L = self.L
         floor = self.tolerance
-        r, J, ln, R, t = system(state, target)
-        rs, Js = self._scaled(r, J, ln)
+        ln = self._lengths[system]
+        if first is None:
+            r, J, _, R, t = system(state, target)
+            rs, Js = self._scaled(r, J, ln)
+        else:
+            R, t, Js, rs = (a.copy() for a in first)
         norm = np.abs(rs).max(axis=1, initial=0.0)
         tol = floor * (1.0 + np.abs(t).max(axis=(1, 2), initial=0.0) / L)
         converged = norm < tol
@@ -672,14 +706,15 @@ class BatchPoseSolver:
                 alpha *= 0.5
             else:
                 stuck[act[pending]] = True  # no descent: leave it to the exact solver
-        return state, converged, (R, t, Js)
+        return state, converged, (R, t, Js, rs)
 
-    def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2):
+    def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2,
+                  warm: BatchPose | None = None):
         """Continuation from ``start`` (values ``v0``) to ``v1`` in equal
         steps of at most ``max_step``; poses that fail are tried again with
         four times as many steps, ``retries`` times. Returns the state,
         which poses got there, and the last evaluation (see :meth:`_newton`)."""
-        state, ok, last = self._march(start, v0, v1, system, max_step, R0)
+        state, ok, last = self._march(start, v0, v1, system, max_step, R0, warm)
         for _ in range(retries):
             bad = np.flatnonzero(~ok)
             if bad.size == 0:
@@ -692,7 +727,8 @@ class BatchPoseSolver:
                 full[bad] = part
         return state, ok, last
 
-    def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
+    def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
+               warm: BatchPose | None = None):
         P = v0.shape[0]
         span = np.abs(v1 - v0).max(axis=1, initial=0.0)
         steps = np.maximum(1, np.ceil(span / max_step - 1e-12)).astype(int)
@@ -706,7 +742,10 @@ class BatchPoseSolver:
                 break
             lam = (k / steps[idx])[:, None]
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
-            sub, conv, ev = self._newton(state.take(idx), system, target)
+            first = None
+            if k == 1 and warm is not None:
+                first = self._warm(warm.take(idx), target, system == self._ik)
+            sub, conv, ev = self._newton(state.take(idx), system, target, first=first)
             if last is None:
                 last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
             for full, part in zip(last, ev):
@@ -724,7 +763,7 @@ class BatchPoseSolver:
         """The solved poses, certified regular: the Jacobians of the FK and
         IK systems at the final state come from the last Newton evaluation
         (its own system) and the rows of the other system."""
-        R, t, Js = last
+        R, t, Js, rs = last
         om, v0 = self.tk.twists(R, t)
         e = len(self._closure_lengths)
         q, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
@@ -740,7 +779,8 @@ class BatchPoseSolver:
         regular = np.ones(len(q), dtype=bool)
         for J in systems:
             regular &= self._clearly_regular(J)
-        return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies)
+        return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies,
+                         Js, rs[:, :e], ik)
 
     # -- public ---------------------------------------------------------------------
     def solved(self, bp: BatchPose, i: int):
@@ -767,8 +807,9 @@ class BatchPoseSolver:
         P = q.shape[0]
         s0 = self.tk.reference(P) if start is None else start.state
         q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
-        R0 = self.tk.placements(s0)[0]
-        state, ok, last = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0)
+        R0 = self.tk.placements(s0)[0] if start is None else start.R
+        warm = start if start is not None and start.jacobian is not None and not start.ik else None
+        state, ok, last = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0, warm=warm)
         return self._finish(state, ok, q, last, ik=False)
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
@@ -779,7 +820,8 @@ class BatchPoseSolver:
         target[:, list(coordinates)] = task
         s0 = self.tk.reference(P) if start is None else start.state
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
-        R0 = self.tk.placements(s0)[0]
-        state, ok, last = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0)
+        R0 = self.tk.placements(s0)[0] if start is None else start.R
+        warm = start if start is not None and start.jacobian is not None and start.ik else None
+        state, ok, last = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm)
         q_near = np.tile(self.q_ref, (P, 1)) if start is None else start.q
         return self._finish(state, ok, q_near, last, ik=True)
