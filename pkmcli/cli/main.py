@@ -229,10 +229,11 @@ def schema() -> None:
 
 
 def _register() -> None:
+    from pkmcli.cli.bench import bench
     from pkmcli.cli.check import check
     from pkmcli.cli.plot import draw, plot
 
-    for command in (check, plot, draw):
+    for command in (check, plot, draw, bench):
         command.callback = _guard(command.callback)
         cli.add_command(command)
 

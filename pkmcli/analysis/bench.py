@@ -1,0 +1,396 @@
+"""Benchmark of the compiled robot (``pkm bench``): how fast a batch of
+poses, a single real-time pose and the same model in OpenSees are, all
+measured in one process so that the ratios compare like with like.
+
+* Poses: a deterministic product grid around the file's configuration
+  (:func:`bench_poses`), ordered like ``pkm map --grid`` (the first axis
+  varies slowest) and truncated to the requested count.
+* Batch path: :meth:`CompiledRobot.evaluate
+  <pkmcli.analysis.compiled.CompiledRobot.evaluate>` over every pose at
+  once, after a warm-up call on a few of them.
+* Single-pose path: :meth:`CompiledRobot.solve
+  <pkmcli.analysis.compiled.CompiledRobot.solve>` pose after pose along
+  consecutive grid poses (each continued from the previous one).
+* OpenSees (optional extra ``fea``): building the model of each node graph
+  and one linear solve per pose, one load case, one penalty; the graphs are
+  built by the plain per-pose path before the clock starts.
+* Scaling: the robot with every beam split into n elements, time per pose
+  of the batch path against the number of DOF.
+
+Every function here returns numbers; nothing is printed. The timings use
+one BLAS thread (the matrices are small) and run with the garbage
+collector off, as :mod:`timeit` does. No timing is ever asserted by the
+tests: a benchmark reports ratios, it does not pass or fail.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import gc
+import math
+import time
+from dataclasses import dataclass
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from pkmcli.analysis.compiled import PoseKind
+from pkmcli.analysis.maps import Poses
+from pkmcli.errors import AnalysisError
+
+#: Poses of the batch benchmark.
+DEFAULT_POSES = 20000
+#: Wrench at the point, N and N·m, world axes (a vertical 200 N load).
+DEFAULT_WRENCH = (0.0, 0.0, -200.0, 0.0, 0.0, 0.0)
+#: Half-widths of the pose box around the file's configuration: translations
+#: and prismatic joints as fractions of the characteristic length; rotations
+#: and revolute joints in rad.
+TRANSLATION_SPAN = 0.1
+PRISMATIC_SPAN = 0.05
+ROTATION_SPAN = math.radians(5.0)
+#: Consecutive poses of the single-pose benchmark, and warm-up poses before.
+SINGLE_POSES = 200
+WARMUP_POSES = 3
+#: Poses of the warm-up batch: as many as the timed batch up to this count,
+#: so that both take the same condensation path (small batches are
+#: condensed densely, see :data:`pkmcli.fem.reduced.DENSE_BATCH`).
+BATCH_WARMUP = 32
+#: Poses solved in OpenSees (at most the benchmark's count).
+OPENSEES_POSES = 50
+#: Elements per beam of the scaling variants, and the poses each is timed
+#: on (fewer for the finest, whose poses cost the most).
+SCALING_ELEMENTS = (1, 4, 16, 64)
+SCALING_POSES = {1: 256, 4: 256, 16: 256, 64: 64}
+
+
+@dataclass(frozen=True)
+class ScalingPoint:
+    """The batch path on the robot with ``elements`` elements per beam:
+    ``dof`` = 6 × non-ground nodes, ``ms_per_pose`` over ``poses`` poses,
+    of which ``batched`` were answered by the batched path."""
+
+    elements: int
+    dof: int
+    poses: int
+    batched: int
+    ms_per_pose: float
+
+
+@dataclass(frozen=True)
+class OpenSeesTiming:
+    """Mean ms per pose of building and solving the OpenSees model over
+    ``poses`` poses; ``ms_per_pose`` is None with the ``reason`` when
+    OpenSees is not available or could not solve the model. ``difference``:
+    the largest relative difference of its displacements from pkmcli's."""
+
+    ms_per_pose: float | None
+    poses: int
+    reason: str = ""
+    difference: float | None = None
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """One ``pkm bench`` run, SI, times in s and ms.
+
+    kind : the pose kind of the grid, None for a structure without actuated
+    joints (one pose). coordinates : the grid's column names. batched,
+    failed : rows of the batch run answered by the batched path, and rows
+    whose status is not ok. ratio_vs_opensees : OpenSees ms per pose over
+    the batch path's ms per pose (None without OpenSees). scaling and
+    scaling_exponent : None unless asked for; the exponent is the log-log
+    slope of ms per pose against DOF.
+    """
+
+    robot: str
+    kind: PoseKind | None
+    coordinates: tuple[str, ...]
+    poses: int
+    wrench: tuple[float, ...]
+    batch_seconds: float
+    poses_per_second: float
+    batched: int
+    failed: int
+    single_pose_ms: float
+    single_poses: int
+    single_batched: int
+    opensees: OpenSeesTiming
+    ratio_vs_opensees: float | None
+    scaling: tuple[ScalingPoint, ...] | None
+    scaling_exponent: float | None
+
+    @property
+    def opensees_ms_per_pose(self) -> float | None:
+        return self.opensees.ms_per_pose
+
+
+@contextlib.contextmanager
+def quiet_clock() -> Iterator[None]:
+    """One BLAS thread and no garbage collection while timing."""
+    from threadpoolctl import threadpool_limits
+
+    enabled = gc.isenabled()
+    with threadpool_limits(1, user_api="blas"):
+        gc.disable()
+        try:
+            yield
+        finally:
+            if enabled:
+                gc.enable()
+
+
+def _axis(centre: float, half: float, count: int) -> np.ndarray:
+    return np.array([centre]) if count == 1 else np.linspace(centre - half, centre + half, count)
+
+
+def _product(axes: list[np.ndarray], n: int) -> np.ndarray:
+    """The first ``n`` rows (n, k) of the product of ``axes``, the first
+    axis varying slowest (as :func:`pkmcli.analysis.maps.grid`)."""
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return np.stack([m.ravel() for m in mesh], axis=1)[:n]
+
+
+def per_axis(n: int, k: int) -> int:
+    """The smallest count c with c**k ≥ n."""
+    c = max(1, math.ceil(n ** (1.0 / k)))
+    while c > 1 and (c - 1) ** k >= n:
+        c -= 1
+    while c**k < n:
+        c += 1
+    return c
+
+
+def bench_poses(robot, n: int) -> Poses | None:
+    """``n`` poses in a box around the file's configuration: task
+    coordinates (±TRANSLATION_SPAN·L, ±ROTATION_SPAN) for a robot with a
+    TCP, actuated values (±ROTATION_SPAN, ±PRISMATIC_SPAN·L) otherwise;
+    None for a structure without actuated joints."""
+    if n < 1:
+        raise ValueError("n must be ≥ 1")
+    if not robot.actuated:
+        return None
+    solver = robot.pose_solver
+    L = solver.mech.length
+    if robot.structure.tcp is not None:
+        coords = robot.structure.task_coordinates
+        centre = robot.task_values(solver.task_ref)
+        halves = [ROTATION_SPAN if c >= 3 else TRANSLATION_SPAN * L for c in coords]
+        kind, names = PoseKind.TASK, robot.task_names
+    else:
+        centre = np.asarray(solver.q_ref, dtype=float)
+        halves = [ROTATION_SPAN if robot.is_revolute(j) else PRISMATIC_SPAN * L for j in robot.actuated]
+        kind, names = PoseKind.JOINTS, tuple(robot.actuated)
+    c = per_axis(n, len(names))
+    values = _product([_axis(v, h, c) for v, h in zip(centre, halves)], n)
+    return Poses(kind, tuple(names), values)
+
+
+def spread_index(n: int, m: int) -> np.ndarray:
+    """Indices of ``m`` rows evenly spread over ``n`` (all if fewer)."""
+    return np.unique(np.linspace(0, n - 1, min(m, n)).round().astype(int))
+
+
+def spread(poses: Poses | None, m: int) -> Poses | None:
+    """``m`` poses evenly spread over ``poses`` (all of them if fewer)."""
+    if poses is None:
+        return None
+    return Poses(poses.kind, poses.names, poses.values[spread_index(len(poses), m)])
+
+
+def refined(robot, elements: int):
+    """``robot`` with every beam split into ``elements`` elements."""
+    from pkmcli.analysis.robot import Robot
+
+    s = robot.structure
+    bodies = {
+        name: dataclasses.replace(body, beams=tuple(dataclasses.replace(b, elements=elements) for b in body.beams))
+        for name, body in s.bodies.items()
+    }
+    return Robot(dataclasses.replace(s, bodies=bodies))
+
+
+def dof_count(robot) -> int:
+    """6 × the non-ground nodes of the robot's node graph."""
+    return 6 * int(np.count_nonzero(~robot.graph().fixed))
+
+
+def _evaluate(compiled, poses: Poses | None, wrench: np.ndarray, rows=slice(None)):
+    if poses is None:
+        return compiled.evaluate(None, None, wrench)
+    return compiled.evaluate(poses.kind, poses.values[rows], wrench)
+
+
+def time_batch(compiled, poses: Poses | None, wrench: np.ndarray):
+    """Elapsed seconds of one batch over all ``poses`` (after a warm-up on
+    the first BATCH_WARMUP of them), and its
+    :class:`~pkmcli.analysis.compiled.BatchResult`."""
+    _evaluate(compiled, poses, wrench, slice(0, BATCH_WARMUP))
+    with quiet_clock():
+        t0 = time.perf_counter()
+        res = _evaluate(compiled, poses, wrench)
+        elapsed = time.perf_counter() - t0
+    return elapsed, res
+
+
+def time_single(compiled, poses: Poses | None, wrench: np.ndarray, count: int = SINGLE_POSES):
+    """ms of each single-pose solve along up to ``count`` consecutive grid
+    poses, after WARMUP_POSES solves before them (a structure without
+    actuated joints: ``count`` repeated solves, at most 20, of its only
+    pose); and how many of them the batched path answered."""
+    if poses is None:
+        reps = max(1, min(count, 20))
+        _evaluate(compiled, None, wrench)
+        ms, batched = [], 0
+        with quiet_clock():
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                res = _evaluate(compiled, None, wrench)
+                ms.append(1e3 * (time.perf_counter() - t0))
+                batched += int(res.batched[0])
+        return np.array(ms), batched
+    key = "tcp" if poses.kind is PoseKind.TASK else "q"
+    warm = min(WARMUP_POSES, len(poses) - 1)
+    for v in poses.values[:warm]:
+        compiled.solve(**{key: v}, wrench=wrench)
+    ms, batched = [], 0
+    with quiet_clock():
+        for v in poses.values[warm:warm + count]:
+            t0 = time.perf_counter()
+            res = compiled.solve(**{key: v}, wrench=wrench)
+            ms.append(1e3 * (time.perf_counter() - t0))
+            batched += int(res.batched[0])
+    return np.array(ms), batched
+
+
+def deviation(other: np.ndarray, ours: np.ndarray, length: float) -> np.ndarray:
+    """(P,) largest difference of displacements (P, 6) relative to the
+    largest of ``ours``, rotations counted as ``length`` × angle: one scale
+    for a pose, so that components that are exactly zero (a rotation on a
+    symmetry axis) do not read as large relative differences."""
+    scale = np.concatenate([np.ones(3), np.full(3, length)])
+    d, o = other * scale, ours * scale
+    ref = np.abs(o).max(axis=1)
+    return np.abs(d - o).max(axis=1) / np.where(ref > 0, ref, 1.0)
+
+
+def time_opensees(robot, poses: Poses | None, wrench: np.ndarray, point: str | None = None,
+                  count: int = OPENSEES_POSES, reference: np.ndarray | None = None) -> OpenSeesTiming:
+    """Mean ms per pose of building the OpenSees model of the node graph
+    (one penalty, the wrench at the point as the one load case) and solving
+    it, over up to ``count`` poses spread over ``poses``. The graphs are
+    built first, by the plain per-pose path; poses it cannot solve are left
+    out. One untimed solve warms OpenSees up.
+
+    ``reference`` (len(poses), 6): pkmcli's displacements at ``poses``; the
+    result's ``difference`` is then the largest :func:`deviation` of
+    OpenSees' from them (about 1/penalty, as no extrapolation is done),
+    which shows that the model timed is the same one. A structure with idle motions is not timed: its
+    OpenSees stiffness is singular (see :func:`pkmcli.analysis.fea.compare`).
+    """
+    try:
+        import openseespy.opensees  # noqa: F401
+    except Exception as exc:  # missing, or its shared libraries are
+        return OpenSeesTiming(None, 0, f"OpenSeesPy cannot be imported ({exc})")
+    from pkmcli.analysis.fea import load_case
+    from pkmcli.fea import opensees as fo
+
+    idle = robot.mobility()[0].idle.shape[1]
+    if idle:
+        return OpenSeesTiming(None, 0, f"the structure has {idle} idle motions: OpenSees has no way to "
+                                       "remove them and its stiffness would be singular")
+    key = robot.point(point)
+    cases, rows = [], []
+    chosen = [None] if poses is None else spread_index(len(poses), count)
+    for i in chosen:
+        try:
+            if i is None:
+                pose = robot.pose()
+            elif poses.kind is PoseKind.TASK:
+                pose = robot.pose(tcp=poses.values[i])
+            else:
+                pose = robot.pose(q=poses.values[i])
+        except AnalysisError:
+            continue
+        cases.append(load_case(robot, pose, key, wrench))
+        rows.append(0 if i is None else int(i))
+    if not cases:
+        return OpenSeesTiming(None, 0, "no pose could be solved")
+
+    def solve(graph, node, loads) -> np.ndarray:
+        penalty = fo.penalties(graph, fo.PENALTY_FACTORS[-1:])[0]
+        return fo.run(fo.commands(graph, penalty, loads), [node])[0]
+
+    try:
+        solve(*cases[0])
+        ms, disp = [], []
+        with quiet_clock():
+            for case in cases:
+                t0 = time.perf_counter()
+                disp.append(solve(*case))
+                ms.append(1e3 * (time.perf_counter() - t0))
+    except fo.OpenSeesError as exc:
+        return OpenSeesTiming(None, 0, str(exc))
+    difference = None
+    if reference is not None:
+        ours = np.asarray(reference)[rows]
+        good = np.isfinite(ours).all(axis=1)
+        if good.any():
+            difference = float(deviation(np.array(disp)[good], ours[good], robot.pose_solver.mech.length).max())
+    return OpenSeesTiming(float(np.mean(ms)), len(ms), difference=difference)
+
+
+def scaling(robot, poses: Poses | None, wrench: np.ndarray, point: str | None = None,
+            elements: Sequence[int] = SCALING_ELEMENTS) -> tuple[ScalingPoint, ...]:
+    """The batch path's ms per pose on the robot with every beam split into
+    each of ``elements`` (SCALING_POSES[n] poses spread over ``poses``, 256
+    for counts not listed there). Compiling a variant is not timed."""
+    out = []
+    for n in elements:
+        variant = refined(robot, n)
+        subset = spread(poses, SCALING_POSES.get(n, 256))
+        elapsed, res = time_batch(variant.compiled(point), subset, wrench)
+        P = 1 if subset is None else len(subset)
+        out.append(ScalingPoint(n, dof_count(variant), P, int(np.count_nonzero(res.batched)), 1e3 * elapsed / P))
+    return tuple(out)
+
+
+def scaling_exponent(points: Sequence[ScalingPoint]) -> float:
+    """Least-squares slope of log(ms per pose) against log(DOF)."""
+    dof = np.array([p.dof for p in points], dtype=float)
+    ms = np.array([p.ms_per_pose for p in points], dtype=float)
+    return float(np.polyfit(np.log(dof), np.log(ms), 1)[0])
+
+
+def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH, point: str | None = None,
+        with_scaling: bool = False, opensees_poses: int = OPENSEES_POSES,
+        single_poses: int = SINGLE_POSES) -> BenchResult:
+    """The whole benchmark of ``robot`` over ``n`` poses (see the module)."""
+    w = np.asarray(wrench, dtype=float).reshape(6)
+    poses = bench_poses(robot, n)
+    compiled = robot.compiled(point)
+    elapsed, res = time_batch(compiled, poses, w)
+    P = 1 if poses is None else len(poses)
+    single_ms, single_batched = time_single(compiled, poses, w, single_poses)
+    os_timing = time_opensees(robot, poses, w, point, min(P, opensees_poses), res.displacement)
+    pps = P / elapsed
+    ratio = None if os_timing.ms_per_pose is None else os_timing.ms_per_pose / (1e3 / pps)
+    points = scaling(robot, poses, w, point) if with_scaling else None
+    return BenchResult(
+        robot=robot.name,
+        kind=None if poses is None else poses.kind,
+        coordinates=() if poses is None else poses.names,
+        poses=P,
+        wrench=tuple(float(v) for v in w),
+        batch_seconds=elapsed,
+        poses_per_second=pps,
+        batched=int(np.count_nonzero(res.batched)),
+        failed=sum(s != "ok" for s in res.status),
+        single_pose_ms=float(np.median(single_ms)),
+        single_poses=len(single_ms),
+        single_batched=single_batched,
+        opensees=os_timing,
+        ratio_vs_opensees=ratio,
+        scaling=None if points is None else points,
+        scaling_exponent=None if points is None else scaling_exponent(points),
+    )

@@ -1,0 +1,109 @@
+"""``pkm bench FILE [--poses N] [--format table|json] [--scaling]``: how fast
+the compiled robot evaluates poses, in batches and one by one, against the
+same model in OpenSees, measured in one process
+(:func:`pkmcli.analysis.bench.run` does the work; this module parses and
+renders). Exit 0; invalid input raises :class:`~pkmcli.errors.InputError`
+(exit 2) for the caller's guard to map.
+"""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from pkmcli.cli.options import floats as _floats
+
+#: Defaults, repeated here so that ``pkm --help`` does not import numpy.
+_DEFAULT_POSES = 20000
+_DEFAULT_WRENCH = "0,0,-200,0,0,0"
+
+
+def _num(v: float | None, fmt: str) -> str:
+    return "n/a" if v is None else format(v, fmt)
+
+
+def bench_json(result, file: str) -> dict:
+    """The JSON object of a run (times in ms, rates per second)."""
+    os_ = result.opensees
+    out = {
+        "file": file,
+        "robot": result.robot,
+        "poses": result.poses,
+        "pose_kind": None if result.kind is None else result.kind.value,
+        "coordinates": list(result.coordinates),
+        "wrench": list(result.wrench),
+        "batch_seconds": result.batch_seconds,
+        "poses_per_second": result.poses_per_second,
+        "batch_ms_per_pose": 1e3 / result.poses_per_second,
+        "batched": result.batched,
+        "failed": result.failed,
+        "single_pose_ms": result.single_pose_ms,
+        "single_poses": result.single_poses,
+        "single_batched": result.single_batched,
+        "opensees_ms_per_pose": os_.ms_per_pose,
+        "opensees_poses": os_.poses,
+        "opensees_note": os_.reason or None,
+        "opensees_difference": os_.difference,
+        "ratio_vs_opensees": result.ratio_vs_opensees,
+    }
+    if result.scaling is not None:
+        out["scaling"] = [{"elements": p.elements, "dof": p.dof, "ms_per_pose": p.ms_per_pose,
+                           "poses": p.poses, "batched": p.batched} for p in result.scaling]
+        out["scaling_exponent"] = result.scaling_exponent
+    return out
+
+
+def bench_table(result, file: str) -> str:
+    """A few aligned lines with the numbers of :func:`bench_json`."""
+    what = (f"{result.poses} {'task coordinate' if result.kind.value == 'task' else 'actuated joint'} "
+            f"poses ({', '.join(result.coordinates)})" if result.kind is not None
+            else "1 pose (a structure without actuated joints)")
+    os_ = result.opensees
+    rows = [
+        ("robot", f"{file}: {result.robot}" if result.robot else file),
+        ("poses", what + (f", {result.failed} failed" if result.failed else "")),
+        ("batch path", f"{result.poses_per_second:,.0f} poses/s ({1e3 / result.poses_per_second:.3g} ms/pose; "
+                       f"{result.batched} of {result.poses} batched, {result.batch_seconds:.3g} s)"),
+        ("single pose", f"{result.single_pose_ms:.3g} ms (median of {result.single_poses}, "
+                        f"{result.single_batched} batched)"),
+        ("OpenSees", f"{os_.ms_per_pose:.3g} ms/pose (mean of {os_.poses}; displacements within "
+                     f"{_num(os_.difference, '.1e')} of pkmcli's)" if os_.ms_per_pose is not None
+                     else f"n/a: {os_.reason}"),
+        ("ratio vs OpenSees", "n/a" if result.ratio_vs_opensees is None
+                              else f"{result.ratio_vs_opensees:.3g}× (OpenSees ms/pose ÷ batch ms/pose)"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    lines = [f"{k:<{width}}  {v}" for k, v in rows]
+    if result.scaling is not None:
+        lines += ["", "scaling (batch path, every beam split into n elements):"]
+        head = ("elements", "dof", "poses", "ms/pose")
+        body = [(str(p.elements), str(p.dof), str(p.poses), _num(p.ms_per_pose, ".3g")) for p in result.scaling]
+        w = [max(len(r[i]) for r in [head, *body]) for i in range(4)]
+        lines += ["  ".join(f"{v:>{w[i]}}" for i, v in enumerate(r)) for r in [head, *body]]
+        lines.append(f"exponent (log-log slope of ms/pose against dof): {result.scaling_exponent:.3g}")
+    return "\n".join(lines)
+
+
+@click.command("bench")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--poses", "n", type=click.IntRange(1, None), default=_DEFAULT_POSES, show_default=True,
+              help="Poses of the batch run (a grid around the file's configuration).")
+@click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), default=_DEFAULT_WRENCH, show_default=True,
+              help="Wrench at the point, N and N·m, world axes.")
+@click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
+@click.option("--scaling", "with_scaling", is_flag=True,
+              help="Also time the batch path with every beam split into 1, 4, 16, 64 elements.")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+def bench(file, n, wrench, point, with_scaling, fmt) -> None:
+    """Poses per second of the batch path, ms of a single pose, and the
+    same model in OpenSees, measured in one process."""
+    from pkmcli.analysis import bench as b
+    from pkmcli.analysis.robot import load
+
+    robot = load(file)
+    result = b.run(robot, n=n, wrench=wrench, point=point, with_scaling=with_scaling)
+    if fmt == "json":
+        click.echo(json.dumps(bench_json(result, file)))
+    else:
+        click.echo(bench_table(result, file))
