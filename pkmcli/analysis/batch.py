@@ -10,7 +10,7 @@ from typing import Callable, Iterator
 
 from pkmcli.analysis.maps import CHUNK, Poses, columns, evaluate_chunk
 from pkmcli.errors import InputError, Problem
-from pkmcli.io.tables import TableWriter, completed_rows, keep_rows
+from pkmcli.io.tables import TableWriter, completed_rows, format_rows, keep_rows
 
 
 @dataclass(frozen=True)
@@ -38,30 +38,34 @@ def _chunks(n: int, first: int) -> list[tuple[int, int]]:
     return out
 
 
-def _run_chunk(args):
+def _run_chunk(args) -> tuple[list[str], str]:
+    """One chunk: its statuses and its rows formatted for the output (the
+    worker formats, the writer only appends)."""
     from threadpoolctl import threadpool_limits
 
-    robot, poses, start, stop, wrench, point, matrix = args
+    robot, poses, start, stop, wrench, point, matrix, fmt = args
     with threadpool_limits(1, user_api="blas"):  # small matrices; workers share the cores
-        return evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
+        table = evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
+    return table["status"], format_rows(fmt, columns(robot, wrench is not None, matrix), table)
 
 
 _WORK: tuple = ()
 
 
-def _init_worker(robot, poses, wrench, point, matrix) -> None:
+def _init_worker(robot, poses, wrench, point, matrix, fmt) -> None:
     """A local worker process receives the compiled robot and the poses
     once, then chunk boundaries only."""
     global _WORK
-    _WORK = (robot, poses, wrench, point, matrix)
+    _WORK = (robot, poses, wrench, point, matrix, fmt)
 
 
 def _run_local(bounds):
-    robot, poses, wrench, point, matrix = _WORK
-    return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix))
+    robot, poses, wrench, point, matrix, fmt = _WORK
+    return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix, fmt))
 
 
-def _results(robot, poses, chunks, wrench, point, matrix, workers: int, scheduler: str | None) -> Iterator[dict]:
+def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
+             scheduler: str | None) -> Iterator[tuple[list[str], str]]:
     robot.compiled(point)  # compiled once, here: workers receive it ready
     if scheduler:
         try:
@@ -74,7 +78,7 @@ def _results(robot, poses, chunks, wrench, point, matrix, workers: int, schedule
             raise InputError(Problem("--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}")) from None
         try:
             [robot_f, poses_f] = client.scatter([robot, poses], broadcast=True)
-            jobs = [(robot_f, poses_f, a, b, wrench, point, matrix) for a, b in chunks]
+            jobs = [(robot_f, poses_f, a, b, wrench, point, matrix, fmt) for a, b in chunks]
             futures = client.map(_run_chunk, jobs, pure=False)
             for fut in futures:  # in order: rows stay in the order of the poses
                 yield fut.result()
@@ -83,11 +87,11 @@ def _results(robot, poses, chunks, wrench, point, matrix, workers: int, schedule
         return
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
-                                 initargs=(robot, poses, wrench, point, matrix)) as pool:
+                                 initargs=(robot, poses, wrench, point, matrix, fmt)) as pool:
             yield from pool.map(_run_local, chunks)
         return
     for a, b in chunks:
-        yield _run_chunk((robot, poses, a, b, wrench, point, matrix))
+        yield _run_chunk((robot, poses, a, b, wrench, point, matrix, fmt))
 
 
 def run_map(
@@ -117,11 +121,12 @@ def run_map(
     written = 0
     complete = False
     try:
-        for table in _results(robot, poses, _chunks(len(poses), done), wrench, point, matrix, workers, scheduler):
-            writer.write(table)
-            count = len(table["status"])
+        chunks = _chunks(len(poses), done)
+        for status, text in _results(robot, poses, chunks, wrench, point, matrix, writer.fmt, workers, scheduler):
+            writer.write_text(text)
+            count = len(status)
             written += count
-            failed.update(st for st in table["status"] if st != "ok")
+            failed.update(st for st in status if st != "ok")
             if progress:
                 progress(count)
         complete = True

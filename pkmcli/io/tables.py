@@ -86,8 +86,21 @@ def completed_rows(path: str | Path, columns: list[str]) -> int:
     return len(lines)
 
 
+def format_rows(fmt: str, columns: list[str], table: dict[str, list]) -> str:
+    """Rows given as columns (name → values, None for empty) as the lines
+    of a ``fmt`` table (``csv``, or JSON lines for ``jsonl`` and the
+    ``parquet`` journal), so that workers can format what they computed."""
+    n = len(next(iter(table.values()), []))
+    cols = [table.get(c) or [None] * n for c in columns]
+    if fmt == "csv":
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerows(zip(*[[_cell(v) for v in c] for c in cols]))
+        return buf.getvalue()
+    return "".join(json.dumps(dict(zip(columns, map(_clean, row)))) + "\n" for row in zip(*cols))
+
+
 class TableWriter:
-    """Append rows (dicts over ``columns``) to ``path``."""
+    """Append rows over ``columns`` to ``path``."""
 
     def __init__(self, path: str | Path, columns: list[str], append: bool):
         self.path = Path(path)
@@ -122,15 +135,10 @@ class TableWriter:
 
     def write(self, table: dict[str, list]) -> None:
         """Append rows given as columns (name → values, None for empty)."""
-        cols = [table.get(c) for c in self.columns]
-        n = len(next(iter(table.values()), []))
-        cols = [c if c is not None else [None] * n for c in cols]
-        if self.fmt == "csv":
-            buf = io.StringIO()
-            csv.writer(buf, lineterminator="\n").writerows(zip(*[[_cell(v) for v in c] for c in cols]))
-            text = buf.getvalue()
-        else:
-            text = "".join(json.dumps(dict(zip(self.columns, map(_clean, row)))) + "\n" for row in zip(*cols))
+        self.write_text(format_rows(self.fmt, self.columns, table))
+
+    def write_text(self, text: str) -> None:
+        """Append rows already formatted by :func:`format_rows`."""
         self.file.write(text)
         self._sync()
 
