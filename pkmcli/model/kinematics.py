@@ -680,26 +680,33 @@ class BatchPoseSolver:
             act = np.flatnonzero(~converged & ~stuck)
             if act.size == 0:
                 break
-            G = np.swapaxes(Js[act], 1, 2) @ Js[act]
+            everyone = act.size == P
+            Ja, ra = (Js, rs) if everyone else (Js[act], rs[act])
+            JaT = np.swapaxes(Ja, 1, 2)
+            G = JaT @ Ja
             G += (_DAMPING * np.trace(G, axis1=1, axis2=2) + 1e-300)[:, None, None] * np.eye(self.tk.n)
-            g = np.einsum("pei,pe->pi", Js[act], rs[act])
-            step = -np.linalg.solve(G, g[:, :, None])[:, :, 0]
+            step = -np.linalg.solve(G, JaT @ ra[:, :, None])[:, :, 0]
             step[:, self.tk.is_translation] *= L
             pending = np.ones(act.size, dtype=bool)
             alpha = 1.0
             for _try in range(4):
                 idx = act[pending]
-                trial = self.tk.update(state.take(idx), alpha * step[pending])
-                r2, J2, _, R2, t2 = system(trial, target[idx])
+                whole = idx.size == P
+                trial = self.tk.update(state if whole else state.take(idx), alpha * step[pending])
+                r2, J2, _, R2, t2 = system(trial, target if whole else target[idx])
                 rs2, Js2 = self._scaled(r2, J2, ln)
                 n2 = np.abs(rs2).max(axis=1, initial=0.0)
                 accept = (n2 < norm[idx]) | (n2 < tol[idx])
-                a = idx[accept]
-                state.put(a, trial.take(accept))
-                rs[a], Js[a], norm[a] = rs2[accept], Js2[accept], n2[accept]
-                R[a], t[a] = R2[accept], t2[accept]
-                tol[a] = floor * (1.0 + np.abs(t2[accept]).max(axis=(1, 2), initial=0.0) / L)
-                converged[a] = norm[a] < tol[a]
+                tol2 = floor * (1.0 + np.abs(t2).max(axis=(1, 2), initial=0.0) / L)
+                if whole and accept.all():  # the usual full step: no copies
+                    state, rs, Js, norm, R, t, tol = trial, rs2, Js2, n2, R2, t2, tol2
+                    converged = norm < tol
+                else:
+                    a = idx[accept]
+                    state.put(a, trial.take(accept))
+                    rs[a], Js[a], norm[a] = rs2[accept], Js2[accept], n2[accept]
+                    R[a], t[a], tol[a] = R2[accept], t2[accept], tol2[accept]
+                    converged[a] = norm[a] < tol[a]
                 pending[np.flatnonzero(pending)] = ~accept
                 if not pending.any():
                     break
