@@ -163,3 +163,19 @@ def test_singular_pose_is_refused():
     assert out.exit_code == 1
     assert "singular" in out.stderr
     assert "Traceback" not in out.output
+
+
+def test_large_solution_is_not_ill_conditioned(robot):
+    """At this pose the Lagrange system's solution (scaled multipliers ~6e6)
+    is far larger than its load (~1.5e3): the residual relative to the load
+    alone was 1.2e-9 and refused the pose, while the solve is backward
+    stable (normwise backward error ~2e-17, Higham, Accuracy and Stability
+    of Numerical Algorithms, eq. 7.23). The pose must solve, and its
+    stiffness still maps the legs' axial stiffness (K = Jᵀ k J)."""
+    solver = robot.batch_pose_solver
+    span = np.where(np.arange(6) >= 3, np.radians(3.0), 0.05 * solver.mech.length)
+    tcp = robot.task_values(solver.task_ref) + np.random.default_rng(6).uniform(-1, 1, (12, 6))[0] * span
+    np.testing.assert_allclose(tcp, [0.00368639, -0.01513887, 0.88735287, -0.01314267, 0.05104512, 0.0139022], atol=1e-8)
+    res = robot.solve(tcp=tcp, wrench=[100, 50, 200, 3, 5, 9])
+    assert np.all(np.isfinite(res.displacement))
+    assert_stiffness_close(res.stiffness, stiffness_mapping(tcp))

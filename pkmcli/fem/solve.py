@@ -34,7 +34,7 @@ from pkmcli.fem.frames import echelon_basis
 
 #: Above this condition estimate of the equilibrated system, it is singular.
 SINGULAR_CONDITION = 1e12
-#: Relative residual that every solve must reach.
+#: Normwise backward error that every solve must reach.
 RESIDUAL_TOL = 1e-9
 _RANK_TOL = 1e-10
 
@@ -290,10 +290,17 @@ class KKTSolver:
             rhs[self._n : self._n + self.kept.size] = self.s[:, None] * g2[self.kept]
         z = self.lu.solve(rhs)
         size = np.abs(rhs).max(axis=0)
+        norm_a = float(abs(self.matrix).sum(axis=1).max()) if self.matrix.shape[0] else 0.0
 
         def residual(z):
+            # normwise backward error ||r|| / (||A|| ||z|| + ||b||) (Higham,
+            # Accuracy and Stability of Numerical Algorithms, eq. 7.23): the
+            # relative change of the data that makes z exact. The residual
+            # relative to ||b|| alone fails backward-stable solves whose
+            # solution is much larger than the load.
             r = rhs - self.matrix @ z
-            return r, float((np.abs(r).max(axis=0) / np.maximum(size, 1e-300))[size > 0].max(initial=0.0))
+            scale = norm_a * np.abs(z).max(axis=0) + size
+            return r, float((np.abs(r).max(axis=0) / np.maximum(scale, 1e-300))[size > 0].max(initial=0.0))
 
         # iterative refinement while it helps, then the residual check
         r, rel = residual(z)
@@ -307,7 +314,7 @@ class KKTSolver:
             z, r, rel = z_new, r_new, rel_new
         if rel > RESIDUAL_TOL:
             raise IllConditioned(
-                f"relative residual {rel:.2e} exceeds {RESIDUAL_TOL:.0e} "
+                f"backward error {rel:.2e} exceeds {RESIDUAL_TOL:.0e} "
                 f"(condition estimate {self.condition:.3g})"
             )
         x = self.d[:, None] * z[: self._n]
