@@ -399,7 +399,7 @@ class ReducedModel:
         for g in self.groups:
             F = (geo.beam_frames if g.kind == "beam" else geo.spring_frames)[:, g.index]  # (P, E, 3, 3)
             # B·blockdiag(F, ...): the factor in world axes, (P, E, rows, 12)
-            BF = np.concatenate([g.B[None, :, :, b, :] @ F for b in range(4)], axis=3)
+            BF = np.einsum("erbj,pejl->perbl", g.B, F, optimize=True).reshape(F.shape[0], F.shape[1], -1, 12)
             Zv = BF[..., :6] @ np.stack([node_map(v) for v in g.v], axis=1)
             Zw = BF[..., 6:] @ np.stack([node_map(w) for w in g.w], axis=1)
             if g.same:
