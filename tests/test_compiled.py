@@ -1,9 +1,11 @@
-"""The compiled (batched) path against the plain per-pose Lagrange solve.
+"""The compiled (batched) path against the plain per-pose path.
 
 Issue 6 requires batched results equal to the plain Lagrange solve of
 :mod:`pkmcli.fem.solve` to 1e-10 for every robot in ``robots/``, hyper-static
-ones and joint springs included. The plain path is the reference: exact
-relations as multipliers, a rank-revealing QR for redundant rows, SuperLU.
+ones and joint springs included. The plain path is the reference: the exact
+pose solver (maximal coordinates, continuation from the file's
+configuration: ``exact=True``), exact relations as multipliers, a
+rank-revealing QR for redundant rows, SuperLU.
 """
 
 import numpy as np
@@ -41,7 +43,7 @@ def test_batch_equals_plain_solve(name):
     compiled = robot.compiled()
     if not robot.actuated:
         res = compiled.evaluate(None, None, WRENCH)
-        plain = robot.solve(wrench=WRENCH)
+        plain = robot.solve(wrench=WRENCH, exact=True)
         assert res.status == ["ok"]
         assert _relative(res.stiffness[0], plain.stiffness) < RTOL
         assert _relative(res.displacement[0], plain.displacement) < RTOL
@@ -52,7 +54,7 @@ def test_batch_equals_plain_solve(name):
     for i in range(len(values)):
         kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
         try:
-            plain = robot.solve(wrench=WRENCH, **kwargs)
+            plain = robot.solve(wrench=WRENCH, exact=True, **kwargs)
         except pkmcli.errors.AnalysisError as exc:
             assert res.status[i] != "ok" or not res.batched[i], f"pose {i}: plain failed ({exc}), batch did not"
             continue
@@ -60,6 +62,8 @@ def test_batch_equals_plain_solve(name):
         assert _relative(res.stiffness[i], plain.stiffness) < RTOL, f"pose {i}"
         assert _relative(res.displacement[i], plain.displacement) < RTOL, f"pose {i}"
         np.testing.assert_allclose(res.q[i], plain.pose.q, atol=1e-12)
+        if res.task is not None:
+            np.testing.assert_allclose(res.task[i], plain.pose.task, atol=1e-12)
         compared += 1
     assert compared >= 8
     if compiled.kinematics.certifies:
@@ -82,10 +86,25 @@ def test_single_pose_api_follows_a_path():
     for x in np.linspace(-0.1, 0.1, 5):
         tcp = np.array([x, 0.05, -1.05])
         res = compiled.solve(tcp=tcp, wrench=WRENCH)
-        plain = robot.solve(tcp=tcp, wrench=WRENCH)
+        plain = robot.solve(tcp=tcp, wrench=WRENCH, exact=True)
         assert res.batched[0]
         assert _relative(res.stiffness[0], plain.stiffness) < RTOL
         assert _relative(res.displacement[0], plain.displacement) < RTOL
+
+
+@pytest.mark.parametrize("name", ["delta.yaml", "gough-stewart.yaml", "planar-3rrr.yaml"])
+def test_pose_of_the_api_equals_the_exact_solver(name):
+    """Robot.pose answers by the batched solver when it certifies the pose:
+    the placements equal the exact solver's to round-off."""
+    robot = pkmcli.load(ROBOTS / name)
+    kind, values = _poses(robot, 4, np.random.default_rng(7))
+    key = "tcp" if kind is PoseKind.TASK else "q"
+    for v in values:
+        quick, exact = robot.pose(**{key: v}), robot.pose(**{key: v}, exact=True)
+        np.testing.assert_allclose(quick.pose.R, exact.pose.R, atol=1e-12)
+        np.testing.assert_allclose(quick.pose.t, exact.pose.t, atol=1e-12)
+        assert quick.joints.keys() == exact.joints.keys()
+        np.testing.assert_allclose(list(quick.joints.values()), list(exact.joints.values()), atol=1e-12)
 
 
 def test_unreachable_pose_gets_the_exact_reason():

@@ -146,10 +146,17 @@ class Robot:
         q: Sequence[float] | None = None,
         tcp: Sequence[float] | None = None,
         start: SolvedPose | None = None,
+        exact: bool = False,
     ) -> SolvedPose | None:
         """Solve the pose from actuated values ``q`` (rad or m) or task
         coordinates ``tcp`` (m, rad); the file's configuration when neither
-        is given; None for a structure without actuated joints."""
+        is given; None for a structure without actuated joints.
+
+        The batched joint-coordinate solver answers when it can certify the
+        pose; otherwise, or with ``start`` (a solved pose to continue from)
+        or ``exact``, the exact per-pose solver does (the reference path,
+        which also says why a pose fails)."""
+        quick = start is None and not exact
         s = self.structure
         if q is not None and tcp is not None:
             raise InputError("give either q or tcp, not both")
@@ -161,7 +168,7 @@ class Robot:
             q = np.asarray(q, dtype=float).ravel()
             if q.size != len(s.actuated):
                 raise InputError(Problem("--q", f"expected {len(s.actuated)} actuated values ({', '.join(s.actuated)}), got {q.size}"))
-            return (start is None and self._quick_pose(q=q)) or self.pose_solver.forward(q, start)
+            return (quick and self._quick_pose(q=q)) or self.pose_solver.forward(q, start)
         if tcp is not None:
             if s.tcp is None:
                 raise InputError(Problem("--tcp", "this robot declares no tcp: give its pose with --q"))
@@ -170,9 +177,9 @@ class Robot:
             if tcp.size != len(coords):
                 names = ", ".join(list(TaskCoordinate)[i].value for i in coords)
                 raise InputError(Problem("--tcp", f"expected {len(coords)} task coordinates ({names}), got {tcp.size}"))
-            return (start is None and self._quick_pose(tcp=tcp)) or self.pose_solver.inverse(tcp, coords, start)
+            return (quick and self._quick_pose(tcp=tcp)) or self.pose_solver.inverse(tcp, coords, start)
         q_ref = self.batch_pose_solver.q_ref
-        return self._quick_pose(q=q_ref) or self.pose_solver.forward(q_ref)
+        return (quick and self._quick_pose(q=q_ref)) or self.pose_solver.forward(q_ref)
 
     @property
     def name(self) -> str:
@@ -206,13 +213,15 @@ class Robot:
         q: Sequence[float] | None = None,
         tcp: Sequence[float] | None = None,
         start: SolvedPose | None = None,
+        exact: bool = False,
     ) -> RobotResult:
         """Stiffness and compliance at ``point`` at the pose given by ``q``
-        or ``tcp`` (see :meth:`pose`); deflection under ``wrench`` (6,)
-        [N, N·m, world axes] at that point, or under the file's loads when no
-        wrench is given. ``start``: a solved pose to continue from."""
+        or ``tcp`` (see :meth:`pose`, also for ``start`` and ``exact``);
+        deflection under ``wrench`` (6,) [N, N·m, world axes] at that point,
+        or under the file's loads when no wrench is given. The static
+        analysis is always the exact Lagrange solve."""
         key = self.point(point)
-        pose = self.pose(q=q, tcp=tcp, start=start)
+        pose = self.pose(q=q, tcp=tcp, start=start, exact=exact)
         graph = self.graph(pose)
         w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)
         # the directions the point must resist: the task coordinates, or its

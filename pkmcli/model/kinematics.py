@@ -255,6 +255,23 @@ class TreeKinematics:
         self._body2 = np.array([joints[c.tree_joint].body2 for c in coords], dtype=int)
         self._pivot = np.array([joints[c.tree_joint].o for c in coords]).reshape(-1, 3)
         self._levels = self._level_groups(joints, nb)
+        # coordinates stored as scalars (column of theta), and ball joints
+        # with the column of their first rotation coordinate
+        self._scalar_coords, self._scalar_theta, self._ball_joints = [], [], []
+        col = 0
+        for tj in joints:
+            ntr = len(tj.trans)
+            if tj.ball >= 0:
+                self._scalar_coords += list(range(col, col + ntr))
+                self._scalar_theta += list(range(tj.first, tj.first + ntr))
+                self._ball_joints.append((tj, col + ntr))
+                col += ntr + 3
+            else:
+                self._scalar_coords += list(range(col, col + tj.n_scalar))
+                self._scalar_theta += list(range(tj.first, tj.first + tj.n_scalar))
+                col += tj.n_scalar
+        self._scalar_coords = np.array(self._scalar_coords, dtype=int)
+        self._scalar_theta = np.array(self._scalar_theta, dtype=int)
         self.is_translation = np.array([c.kind is Kind.TRANSLATION for c in coords], dtype=bool)
 
     @staticmethod
@@ -299,21 +316,16 @@ class TreeKinematics:
 
     def update(self, state: State, delta: np.ndarray) -> State:
         """The state after increments ``delta`` (P, n) of the coordinates."""
-        out = state.copy()
-        col = 0
-        for tj in self.joints:
-            ntr = len(tj.trans)
-            if tj.ball >= 0:
-                out.theta[:, tj.first : tj.first + ntr] += delta[:, col : col + ntr]
+        theta = state.theta.copy()
+        theta[:, self._scalar_theta] += delta[:, self._scalar_coords]
+        balls = state.balls
+        if self._ball_joints:
+            balls = balls.copy()
+            for tj, col in self._ball_joints:
                 # about the joint axes (rows of its frame), in body 1's reference coordinates
-                phi = delta[:, col + ntr : col + ntr + 3] @ tj.frame
-                out.balls[:, tj.ball] = exp_batch(phi) @ state.balls[:, tj.ball]
-                col += ntr + 3
-            else:
-                m = tj.n_scalar
-                out.theta[:, tj.first : tj.first + m] += delta[:, col : col + m]
-                col += m
-        return out
+                phi = delta[:, col : col + 3] @ tj.frame
+                balls[:, tj.ball] = exp_batch(phi) @ state.balls[:, tj.ball]
+        return State(theta, balls)
 
     def placements(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """Body placements ``R`` (P, nb, 3, 3), ``t`` (P, nb, 3) from the
