@@ -247,6 +247,7 @@ class ReducedModel:
             pairs |= {(min(a, b), max(a, b)) for a in bl for b in bl}
         self.plan = blocks.plan(self.sizes, pairs, self.kept)
         self.groups = self._group_elements()
+        self._dense_flat: np.ndarray | None = None
         # the dense order for small batches: the kept block last
         order = [b for b in range(len(self.sizes)) if b != self.kept] + [self.kept]
         offs = np.cumsum([0] + [self.sizes[b] for b in order])
@@ -382,21 +383,23 @@ class ReducedModel:
             ))
         return out
 
-    def contributions(self, geo: Geometry):
-        """Yield ((i, j), (P, s_i, s_j)) element contributions to the
-        reduced stiffness, i <= j, and finally ``None, ok``: which
-        geometries (P,) have their closing relations clearly of full rank.
+    def _grams(self, geo: Geometry) -> tuple[list[tuple[int, int, int, np.ndarray]], np.ndarray]:
+        """Element Gram matrices: (group, part a, part b, (P, E, s_a, s_b))
+        over the group's part pairs a <= b, and which geometries (P,) have
+        their closing relations clearly of full rank.
 
         Element e with local factor B (its matrix is ``Bᵀ B``), frame F and
         node maps M_v, M_w contributes the Gram matrix of
-        ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]``."""
+        ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]``, cut along the blocks of
+        its components (the parts)."""
         M, ok = self._maps(geo)
         fixed = self.graph.fixed
 
         def node_map(v):
             return M[GROUND] if fixed[v] else M[v]
 
-        for g in self.groups:
+        out = []
+        for gi, g in enumerate(self.groups):
             F = (geo.beam_frames if g.kind == "beam" else geo.spring_frames)[:, g.index]  # (P, E, 3, 3)
             # B·blockdiag(F, ...): the factor in world axes, (P, E, rows, 12)
             BF = np.einsum("erbj,pejl->perbl", g.B, F, optimize=True).reshape(F.shape[0], F.shape[1], -1, 12)
@@ -404,52 +407,69 @@ class ReducedModel:
             Zw = BF[..., 6:] @ np.stack([node_map(w) for w in g.w], axis=1)
             if g.same:
                 Z = Zv + Zw
-                parts = [(i, Z[..., s:e]) for i, (s, e) in enumerate(g.segs_v)]
-                ids = g.blocks_v
+                parts = [Z[..., s:e] for s, e in g.segs_v]
             else:
-                parts = [(i, Zv[..., s:e]) for i, (s, e) in enumerate(g.segs_v)]
-                parts += [(len(g.segs_v) + i, Zw[..., s:e]) for i, (s, e) in enumerate(g.segs_w)]
-                ids = tuple(bv + bw for bv, bw in zip(g.blocks_v, g.blocks_w))
-            for a, (ia, Za) in enumerate(parts):
-                for ib, Zb in parts[a:]:
-                    G = np.swapaxes(Za, 2, 3) @ Zb  # (P, E, s_a, s_b)
-                    for e in range(G.shape[1]):
-                        bi, bj = ids[e][ia], ids[e][ib]
-                        if bi <= bj:
-                            yield (bi, bj), G[:, e]
-                        else:
-                            yield (bj, bi), np.swapaxes(G[:, e], 1, 2)
-        yield None, ok
+                parts = [Zv[..., s:e] for s, e in g.segs_v] + [Zw[..., s:e] for s, e in g.segs_w]
+            for a, Za in enumerate(parts):
+                for b in range(a, len(parts)):
+                    out.append((gi, a, b, np.swapaxes(Za, 2, 3) @ parts[b]))
+        return out, ok
+
+    def _part_blocks(self, g: _Group) -> tuple[tuple[int, ...], ...]:
+        """Per element of a group, the block of each of its parts."""
+        if g.same:
+            return g.blocks_v
+        return tuple(bv + bw for bv, bw in zip(g.blocks_v, g.blocks_w))
 
     def assemble(self, geo: Geometry) -> tuple[dict[tuple[int, int], np.ndarray], np.ndarray]:
         """The blocks (P, s_i, s_j), i <= j, of the reduced stiffness, and
         which geometries (P,) have their closing relations clearly of full
         rank."""
         out: dict[tuple[int, int], np.ndarray] = {}
-        for key, blk in self.contributions(geo):
-            if key is None:
-                return out, blk
-            if key in out:
-                out[key] += blk
-            else:
-                out[key] = blk.copy()
-        raise AssertionError("unreachable")
+        grams, ok = self._grams(geo)
+        for gi, a, b, G in grams:
+            ids = self._part_blocks(self.groups[gi])
+            for e in range(G.shape[1]):
+                bi, bj = ids[e][a], ids[e][b]
+                blk = G[:, e] if bi <= bj else np.swapaxes(G[:, e], 1, 2)
+                key = (min(bi, bj), max(bi, bj))
+                if key in out:
+                    out[key] += blk
+                else:
+                    out[key] = blk.copy()
+        return out, ok
+
+    def _dense_index(self, grams) -> np.ndarray:
+        """Where each entry of the Gram matrices goes in the dense matrix
+        (row-major, kept block last), both triangles: built once."""
+        if self._dense_flat is None:
+            n, o = self.n, self.offsets
+            flat = []
+            for gi, a, b, G in grams:
+                ids = self._part_blocks(self.groups[gi])
+                sa, sb = G.shape[2], G.shape[3]
+                fwd, back = [], []
+                for e in range(G.shape[1]):
+                    r = o[ids[e][a]] + np.arange(sa)
+                    c = o[ids[e][b]] + np.arange(sb)
+                    fwd.append(r[:, None] * n + c[None, :])
+                    back.append(c[None, :] * n + r[:, None])
+                flat.append(np.array(fwd).ravel())
+                if a != b:
+                    flat.append(np.array(back).ravel())
+            self._dense_flat = np.concatenate(flat) if flat else np.zeros(0, dtype=int)
+        return self._dense_flat
 
     def _dense(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
         """The reduced stiffness as dense matrices (P, n, n), kept block
-        last, for small batches."""
+        last, for small batches: every contribution added by one bincount."""
         P = geo.positions.shape[0]
-        A = np.zeros((P, self.n, self.n))
-        o = self.offsets
-        for key, blk in self.contributions(geo):
-            if key is None:
-                return A, blk
-            i, j = key
-            si, sj = self.sizes[i], self.sizes[j]
-            A[:, o[i] : o[i] + si, o[j] : o[j] + sj] += blk
-            if i != j:
-                A[:, o[j] : o[j] + sj, o[i] : o[i] + si] += np.swapaxes(blk, 1, 2)
-        raise AssertionError("unreachable")
+        grams, ok = self._grams(geo)
+        flat = self._dense_index(grams)
+        values = np.concatenate([G.reshape(P, -1) for gi, a, b, G in grams for _ in range(1 if a == b else 2)], axis=1)
+        n2 = self.n * self.n
+        A = np.stack([np.bincount(flat, weights=values[p], minlength=n2) for p in range(P)])
+        return A.reshape(P, self.n, self.n), ok
 
     def stiffness(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
         """The point's 6×6 stiffness (P, 6, 6) [N/m, N, N·m/rad], world

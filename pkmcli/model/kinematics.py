@@ -169,6 +169,20 @@ def log_batch(R: np.ndarray) -> np.ndarray:
     return out
 
 
+def rotation_angle(R: np.ndarray) -> np.ndarray:
+    """Angles (...) in [0, π] of rotation matrices (..., 3, 3), from the
+    trace (resolution ~1e-8 rad near 0: for thresholds, not for values)."""
+    return np.arccos(np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0))
+
+
+def rotation_error(R: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Rotation vectors (P, 3) of ``R · exp(target)ᵀ``: how far rotations
+    (P, 3, 3) are from target rotation vectors (P, 3)."""
+    if not target.any():  # the usual target: the file's orientation
+        return log_batch(R)
+    return log_batch(R @ np.swapaxes(exp_batch(target), 1, 2))
+
+
 class TreeKinematics:
     """The joint-coordinate model of a mechanism, for batches of poses."""
 
@@ -591,7 +605,7 @@ class BatchPoseSolver:
         R, t, om, v0 = self._frame(state)
         r, J, ln = self.tk.closure(R, t, om, v0)
         x, Rb, Jt = self.tk.tcp(R, t, om, v0)
-        err = np.concatenate([x - target[:, :3], log_batch(Rb @ np.swapaxes(exp_batch(target[:, 3:]), 1, 2))], axis=1)
+        err = np.concatenate([x - target[:, :3], rotation_error(Rb, target[:, 3:])], axis=1)
         return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
                 np.concatenate([ln, [True] * 3 + [False] * 3]), R, t)
 
@@ -605,7 +619,7 @@ class BatchPoseSolver:
         if ik:
             body, p = self.mech.tcp
             x = R[:, body] @ p + t[:, body]
-            err = np.concatenate([x - target[:, :3], log_batch(R[:, body] @ np.swapaxes(exp_batch(target[:, 3:]), 1, 2))], axis=1)
+            err = np.concatenate([x - target[:, :3], rotation_error(R[:, body], target[:, 3:])], axis=1)
             rows = err * self._row_scale(self._tcp_lengths)
         else:
             rows = (start.q - target) * self._row_scale(self.prismatic)
@@ -653,7 +667,7 @@ class BatchPoseSolver:
         rank: with G = JᵀJ scaled to unit diagonal, the bound
         ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
         REGULAR_GAP times ``trace(G) ≥ λ_max``."""
-        from pkmcli.fem.blocks import cholesky, forward_solve  # noqa: F401
+        from pkmcli.fem.blocks import cholesky, forward_solve
 
         G = np.swapaxes(Js, 1, 2) @ Js
         d = np.diagonal(G, axis1=1, axis2=2)
@@ -665,7 +679,8 @@ class BatchPoseSolver:
             L, good = np.linalg.cholesky(G), np.ones(G.shape[0], dtype=bool)
         except np.linalg.LinAlgError:  # some matrix is not positive definite
             L, good = cholesky(G, np.ones((G.shape[0], n)))
-        Linv = forward_solve(L, np.broadcast_to(np.eye(n), G.shape).copy())
+        # L⁻¹: LAPACK per matrix for a few, substitution over the batch for many
+        Linv = np.linalg.inv(L) if G.shape[0] <= 64 else forward_solve(L, np.broadcast_to(np.eye(n), G.shape).copy())
         trace_inv = np.einsum("pij,pij->p", Linv, Linv)
         return ok & good & (1.0 / trace_inv > REGULAR_GAP * n)
 
@@ -770,7 +785,7 @@ class BatchPoseSolver:
             for full, part in zip(last, ev):
                 full[idx] = part
             R = ev[0][:, :-1]
-            turn = np.linalg.norm(log_batch(R @ np.swapaxes(R_prev[idx], 2, 3)), axis=2).max(axis=1, initial=0.0)
+            turn = rotation_angle(R @ np.swapaxes(R_prev[idx], 2, 3)).max(axis=1, initial=0.0)
             good = conv & (turn <= self.max_turn)
             ok[idx[~good]] = False
             state.put(idx, sub)
