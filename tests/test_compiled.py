@@ -117,3 +117,40 @@ def test_unreachable_pose_gets_the_exact_reason():
     assert res.status[1] == "unreachable"
     assert "unreachable" in res.message[1]
     assert np.isnan(res.stiffness[1]).all()
+
+
+CASES = ROBOTS.parent / "tests" / "cases"
+
+
+def test_loop_in_the_points_own_component():
+    """tests/cases/hinge-loop.yaml: the TCP's plate and a second plate are
+    hinged twice, a loop of relations around the TCP's own node. The
+    reduced unknowns must be changed so that the TCP's DOFs come first
+    (the batched stiffness was 142 % off before); it now equals the exact
+    path to 1e-10."""
+    robot = pkmcli.load(CASES / "hinge-loop.yaml")
+    # the sphere on the fixed post3 locks the hinge: q = 0 is the only pose
+    res = robot.compiled().evaluate(PoseKind.JOINTS, np.array([[0.0]]), WRENCH)
+    plain = robot.solve(q=[0.0], wrench=WRENCH, exact=True)
+    assert res.batched[0]
+    assert _relative(res.stiffness[0], plain.stiffness) < RTOL
+    assert _relative(res.displacement[0], plain.displacement) < RTOL
+
+
+def test_serial_arm_held_point_and_wrapped_angles():
+    """tests/cases/serial-rpr.yaml: a point of link1 is held in 5 of its 6
+    directions (an exact-path reason, not an internal error), and the
+    actuated angles of task poses are unwrapped next to the file's
+    configuration, as pkm solve reports them."""
+    robot = pkmcli.load(CASES / "serial-rpr.yaml")
+    held = robot.compiled("link1.O").evaluate(PoseKind.JOINTS, np.array([[0.3, 0.0, 0.2]]), WRENCH)
+    assert held.status == ["error"] and "held rigidly" in held.message[0]
+    fast = robot.compiled()
+    # a circle of TCP poses around the base, turning j1 past 180°
+    angles = np.radians(np.arange(0.0, 360.0, 15.0))
+    tcp = np.stack([0.75 * np.cos(angles), 0.75 * np.sin(angles), angles + 0.2], axis=1)
+    res = fast.evaluate(PoseKind.TASK, tcp, WRENCH)
+    for i in range(0, len(tcp), 5):
+        plain = robot.solve(tcp=tcp[i], wrench=WRENCH, exact=True)
+        np.testing.assert_allclose(res.q[i], plain.pose.q, atol=1e-9)
+        assert _relative(res.stiffness[i], plain.stiffness) < RTOL

@@ -116,7 +116,11 @@ class CompiledRobot:
         coords = self.robot.structure.task_coordinates
         solve = (lambda v, start: kin.inverse(v, coords, start)) if kind is PoseKind.TASK else kin.forward
         P = values.shape[0]
-        scale = np.where(np.array(coords) >= 3, kin.L, 1.0) if kind is PoseKind.TASK else 1.0
+        # distances without units: rotations times the robot's size, prismatic strokes over it
+        if kind is PoseKind.TASK:
+            scale = np.where(np.array(coords) >= 3, kin.L, 1.0)
+        else:
+            scale = np.where(kin.prismatic, 1.0 / kin.L, 1.0)
         out: BatchPose | None = None
         solved = np.zeros(P, dtype=bool)
         for stride in SEED_STRIDES:
@@ -213,7 +217,8 @@ class CompiledRobot:
             if kin is not None:
                 kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
             try:
-                res = robot.solve(point=self.point_name, wrench=w, **kwargs)
+                # no wrench: no load case either (the batched rows have none)
+                res = robot.solve(point=self.point_name, wrench=np.zeros(6) if w is None else w, **kwargs)
             except AnalysisError as exc:
                 status[i], message[i] = exc.failure.value, str(exc)
                 if q is not None:

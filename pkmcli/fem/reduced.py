@@ -15,10 +15,11 @@ root's six DOFs, none for a ground component, then the joint parameters).
 The elements (beams, joint springs) are assembled on these unknowns, which
 gives a positive (semi)definite block-sparse matrix whose condensation
 onto the point's root block (:mod:`pkmcli.fem.blocks`) is the Cartesian
-stiffness of eq. 31. This equals the Lagrange solution of
-:mod:`pkmcli.fem.solve` whenever the relation graph has no cycle; a graph
-with a cycle (a rigid loop closed by exact joints) is :class:`Unsupported`
-here.
+stiffness of eq. 31, the Lagrange solution of :mod:`pkmcli.fem.solve`.
+Relations that close a loop (a rigid loop closed by exact joints) restrict a
+component's unknowns to the null space of their rows; in a component with
+such loops, or in which the point is not the root, the unknowns are then
+changed so that the point's six DOFs come first.
 """
 
 from __future__ import annotations
@@ -163,8 +164,6 @@ class ReducedModel:
         for root in starts:
             if root in seen or (root == GROUND and not adj[GROUND]):
                 continue
-            if root != GROUND and root != point and any(w == GROUND for w, _ in adj[root]):
-                continue  # reached from the ground
             seen.add(root)
             size = 0 if root == GROUND else 6
             links = []
@@ -192,8 +191,10 @@ class ReducedModel:
             for v in members:
                 if v != GROUND:
                     comp_of[v] = c
+            # the point's DOFs must be the first unknowns: a change of basis
+            # when it is not the root, or when closures mix the unknowns
             comps.append(_Component(root, size, tuple(links), tuple(closures),
-                                    point in members and root != point, size, ()))
+                                    point in members and (root != point or bool(closures)), size, ()))
         # ground nodes without relations belong to the ground component
         ground = next((c for c, cp in enumerate(comps) if cp.root == GROUND), None)
         if ground is None:
@@ -326,6 +327,8 @@ class ReducedModel:
             N = N @ np.swapaxes(Vt[:, r:], 1, 2)
         if cp.through_point:
             A = M[self.point] @ N  # (P, 6, k): the point's DOFs
+            if A.shape[2] < 6:  # held in some direction: the exact path says so
+                return N, np.zeros(P, dtype=bool)
             U, sv, Vt = np.linalg.svd(A, full_matrices=True)
             good = sv[:, -1] > CLEAR_RANK * np.maximum(sv[:, 0], 1e-300) if sv.shape[1] == 6 else np.zeros(P, bool)
             ok &= good

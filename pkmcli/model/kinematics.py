@@ -857,5 +857,7 @@ class BatchPoseSolver:
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start if start is not None and start.jacobian is not None and start.ik else None
         state, ok, last = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm)
-        q_near = np.tile(self.q_ref, (P, 1)) if start is None else start.q
+        # actuated angles unwrapped next to the file's configuration, as the
+        # exact solver does from there, wherever the continuation started
+        q_near = np.tile(self.q_ref, (P, 1))
         return self._finish(state, ok, q_near, last, ik=True)
