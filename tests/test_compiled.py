@@ -154,3 +154,16 @@ def test_serial_arm_held_point_and_wrapped_angles():
         plain = robot.solve(tcp=tcp[i], wrench=WRENCH, exact=True)
         np.testing.assert_allclose(res.q[i], plain.pose.q, atol=1e-9)
         assert _relative(res.stiffness[i], plain.stiffness) < RTOL
+
+
+def test_revolute_at_right_angles_is_not_singular():
+    """A revolute joint's held rotations were u2·w0 and u0·w1: at 90° about
+    its axis both constrain the same axis, and the exact solver called a
+    serial arm with a joint at 90° a parallel singularity. With u1·w0 and
+    u2·w0 the equations stay independent at any angle; both paths agree."""
+    robot = pkmcli.load(CASES / "serial-rpr.yaml")
+    q = np.array([np.pi / 2, 0.05, np.pi / 2])
+    plain = robot.solve(q=q, wrench=WRENCH, exact=True)
+    res = robot.compiled().evaluate(PoseKind.JOINTS, q[None], WRENCH)
+    assert res.batched[0]
+    assert _relative(res.stiffness[0], plain.stiffness) < RTOL

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pkmcli.fem.frames import cross, skew
-from pkmcli.model.mechanism import _ROT_EQ, GROUND, JointEq, Mechanism
+from pkmcli.model.mechanism import GROUND, ROTATION_PAIRS, JointEq, Mechanism
 from pkmcli.model.structure import JointType
 
 
@@ -208,7 +208,7 @@ class TreeKinematics:
                 n_ball += 1
             elif len(rot_free) == 2:
                 held = ({3, 4, 5} - {d + 3 for d in rot_free}).pop()
-                rot_axes = _ROT_EQ[held]
+                rot_axes = ROTATION_PAIRS[held]
             else:
                 rot_axes = tuple(rot_free)
             tj = TreeJoint(name, b1, b2, parent, child, np.asarray(o, float), np.asarray(frame, float),
@@ -229,7 +229,7 @@ class TreeKinematics:
                 root = min(je.a, je.b)  # the spanning tree's next root: the lowest body left
                 add(f"<free {mech.bodies[root]}>", GROUND, root, mech.centres[root], np.eye(3),
                     (0, 1, 2, 3, 4, 5), JointType.SPHERICAL, 0.0)
-            add(je.name, je.a, je.b, je.pa, je.frame, self._free(je), je.type, je.reference)
+            add(je.name, je.a, je.b, je.pa, je.frame, je.free, je.type, je.reference)
         for b in range(nb):
             if b not in placed:  # a body without joints
                 add(f"<free {mech.bodies[b]}>", GROUND, b, mech.centres[b], np.eye(3),
@@ -317,12 +317,6 @@ class TreeKinematics:
                 n_trans=n_trans, n_rot=n_rot, ball=ball, forward=forward,
             ))
         return out
-
-    @staticmethod
-    def _free(je: JointEq) -> tuple[int, ...]:
-        held_t = set(je.trans) if len(je.trans) < 3 else {0, 1, 2}
-        held_r = {next(d for d, ij in _ROT_EQ.items() if ij == r) for r in je.rots}
-        return tuple(d for d in range(6) if d not in held_t and d not in held_r)
 
     # -- state -------------------------------------------------------------------
     def reference(self, count: int) -> State:

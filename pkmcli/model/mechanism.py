@@ -65,10 +65,26 @@ class JointEq:
     rots: tuple[tuple[int, int], ...]  # (i, j): u_i(a) · w_j(b) = 0
     type: JointType
     reference: float
+    free: tuple[int, ...]  # the joint-frame directions it lets move
 
 
-#: Dot-product equations holding each relative rotation (about x, y, z).
-_ROT_EQ = {3: (1, 2), 4: (2, 0), 5: (0, 1)}
+#: The axes (i, j), u_i carried by body 1 and w_j by body 2, whose dot
+#: product holds the relative rotation about x, y, z (direction 3, 4, 5):
+#: the cross of a universal joint.
+ROTATION_PAIRS = {3: (1, 2), 4: (2, 0), 5: (0, 1)}
+
+
+def rotation_equations(free: tuple[int, ...]) -> tuple[tuple[int, int], ...]:
+    """Dot-product equations ``u_i(a)·w_j(b) = 0`` holding the rotations a
+    joint does not let move. With one free axis f the pair is
+    ``u_g·w_f`` for the two other axes g, so that the equations stay
+    independent at any angle about f (the pairs of :data:`ROTATION_PAIRS`
+    constrain the same axis at 90°)."""
+    rfree = [d - 3 for d in free if d >= 3]
+    if len(rfree) == 1:
+        f = rfree[0]
+        return tuple((g, f) for g in range(3) if g != f)
+    return tuple(ROTATION_PAIRS[d] for d in (3, 4, 5) if d not in free)
 
 
 @dataclass
@@ -114,10 +130,9 @@ class Mechanism:
                 continue
             free = j.kinematic_free
             trans = tuple(d for d in range(3) if d not in free)
-            rots = tuple(_ROT_EQ[d] for d in (3, 4, 5) if d not in free)
             self.joints.append(JointEq(
                 j.name, a, b, structure.point(j.ends[0]), structure.point(j.ends[1]),
-                j.frame, trans, rots, j.type, j.reference,
+                j.frame, trans, rotation_equations(free), j.type, j.reference, free,
             ))
         self._by_name = {je.name: je for je in self.joints}
         self.tree, self.closures = self._spanning_tree()
