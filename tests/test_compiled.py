@@ -167,3 +167,18 @@ def test_revolute_at_right_angles_is_not_singular():
     res = robot.compiled().evaluate(PoseKind.JOINTS, q[None], WRENCH)
     assert res.batched[0]
     assert _relative(res.stiffness[0], plain.stiffness) < RTOL
+
+
+def test_round_off_stiffness_does_not_scale_the_lagrange_system():
+    """tests/cases/cylindrical-slider.yaml at this pose: the cylindrical
+    joint's springs, turned into world axes, leave round-off diagonals
+    (~1e-10 against 1e6) on DOFs with no stiffness. Equilibrating by them
+    made the exact Lagrange system look singular (a 'mechanism', condition
+    1e78) although the structure is regular (smallest eigenvalue of the
+    stiffness on the relations' null space: 531 N/m). Both paths agree."""
+    robot = pkmcli.load(CASES / "cylindrical-slider.yaml")
+    q = np.array([0.18076468, 0.01643241])
+    plain = robot.solve(q=q, wrench=WRENCH, exact=True)
+    res = robot.compiled().evaluate(PoseKind.JOINTS, q[None], WRENCH)
+    assert res.batched[0]
+    assert _relative(res.stiffness[0], plain.stiffness) < RTOL

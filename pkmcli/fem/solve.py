@@ -37,6 +37,9 @@ SINGULAR_CONDITION = 1e12
 #: Normwise backward error that every solve must reach.
 RESIDUAL_TOL = 1e-9
 _RANK_TOL = 1e-10
+#: A stiffness diagonal this small next to the largest of its kind
+#: (translations or rotations) is round-off.
+EMPTY_DIAGONAL = 1e-12
 
 
 class SingularSystem(Exception):
@@ -173,9 +176,14 @@ class KKTSolver:
         diag = K.diagonal()
         d = np.empty(n)
         for mask in (~rotational, rotational):
-            pos = diag[mask & (diag > 0)]
+            # a diagonal that is round-off next to the largest of its kind (a
+            # spring's zero direction turned into world axes) has no stiffness:
+            # scaled by it, its DOF would make the system look singular
+            top = float(diag[mask].max(initial=0.0))
+            stiff = diag > EMPTY_DIAGONAL * top
+            pos = diag[mask & stiff]
             ref = float(np.median(pos)) if pos.size else 1.0
-            d[mask] = 1.0 / np.sqrt(np.where(diag[mask] > 0, diag[mask], ref))
+            d[mask] = 1.0 / np.sqrt(np.where(stiff[mask], diag[mask], ref))
         self.d = d
         AD = Ak @ sp.diags(d)
         row_norm = np.sqrt(np.asarray(AD.multiply(AD).sum(axis=1)).ravel())
