@@ -183,7 +183,10 @@ def analyse(
         full = np.zeros(6 * graph.n_nodes)
         full[system.free_dofs] = resp.x
         node_disp = full.reshape(-1, 6)
-        displacement = node_disp[node].copy()
+        # the point's own motion from the condensed 6×6 solve (exact to its
+        # conditioning), not read back from the full system's solution
+        node_disp[node] = resp.u
+        displacement = resp.u.copy()
         reactions = _reactions(graph, system, node_disp, resp.lam)
     return StaticResult(
         point=point,
