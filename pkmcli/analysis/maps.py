@@ -2,9 +2,12 @@
 
 The poses are cut into fixed chunks, the unit of work and of writing; a
 chunk is one batch of the compiled robot (:mod:`pkmcli.analysis.compiled`),
-whose rows equal ``pkm solve`` at the same pose to 1e-10 and depend only on
-the chunk, not on where it runs: a serial run, local worker processes and a
-Dask cluster write identical files.
+whose rows equal ``pkm solve`` at the same pose (stiffness to ~1e-12 of its
+largest entry) and depend only on the chunk, not on where it runs: a serial
+run, local worker processes and a Dask cluster write identical files. Poses
+continue from neighbours in their chunk, so near the workspace boundary a
+map can reach a pose that ``pkm solve`` (a straight path from the file's
+configuration) calls unreachable.
 """
 
 from __future__ import annotations
