@@ -139,3 +139,13 @@ def test_refined_variant_splits_every_beam():
 def test_scaling_exponent_of_a_power_law():
     pts = [bench.ScalingPoint(n, d, 1, 1, 0.01 * d**1.5) for n, d in [(1, 60), (4, 240), (16, 960)]]
     assert bench.scaling_exponent(pts) == pytest.approx(1.5)
+
+
+def test_all_poses_failing_exits_1():
+    """A point of the ground is held rigidly at every pose: no pose is
+    solved, so the benchmark measures nothing and exits 1 (DESIGN.md: the
+    analysis could not be done)."""
+    r = run("bench", ROBOTS.parent / "tests" / "cases" / "serial-rpr.yaml", "--poses", "4", "--point", "ground.O",
+            "--format", "json")
+    assert r.exit_code == 1, r.output
+    assert "all 4 poses failed" in r.stderr

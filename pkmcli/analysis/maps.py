@@ -29,7 +29,7 @@ INDEX_COLUMNS = [
     "kt_min", "kt_max", "kr_min", "kr_max",
     "ct_min", "ct_max", "cr_min", "cr_max",
     "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz",
-    "condition",
+    "stiffness_condition",
 ]
 MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
 
@@ -131,8 +131,9 @@ def columns(robot, wrench: bool, matrix: bool) -> list[str]:
 def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarray]:
     """Stiffness indices of P stiffness matrices (P, 6, 6) and their
     compliances (NaN where there is none), SI: each (P,), NaN where
-    undefined. ``condition`` is the condition number of the stiffness
-    scaled to unit diagonal (no units; large near a singularity)."""
+    undefined. ``stiffness_condition`` is the condition number of the
+    stiffness scaled to unit diagonal (no units; large near a singularity;
+    not the Lagrange system's ``condition`` of ``pkm solve``)."""
     P = stiffness.shape[0]
     out: dict[str, np.ndarray] = {}
     K = np.nan_to_num(stiffness)
@@ -149,7 +150,7 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
         out[n] = np.where(has_c, 1.0 / np.where(has_c, diag[:, i], 1.0), np.nan)
     w = np.linalg.eigvalsh(unit_diagonal(K))
     good = has_k & (w[:, 0] > 0)
-    out["condition"] = np.where(good, w[:, -1] / np.where(good, w[:, 0], 1.0), np.nan) if P else np.zeros(0)
+    out["stiffness_condition"] = np.where(good, w[:, -1] / np.where(good, w[:, 0], 1.0), np.nan) if P else np.zeros(0)
     return out
 
 

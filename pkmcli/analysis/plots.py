@@ -76,7 +76,7 @@ def column_unit(name: str) -> tuple[str, float]:
         return "µm/N", 1e6
     if n.startswith("cr_") or n in ("c_rx", "c_ry", "c_rz"):
         return "µrad/(N·m)", 1e6
-    if n in ("condition", "cond", "dexterity", "kappa"):
+    if n in ("condition", "stiffness_condition", "cond", "dexterity", "kappa"):
         return "", 1.0
     return "SI", 1.0
 

@@ -107,3 +107,7 @@ def bench(file, n, wrench, point, with_scaling, fmt) -> None:
         click.echo(json.dumps(bench_json(result, file)))
     else:
         click.echo(bench_table(result, file))
+    if result.failed == result.poses:
+        # nothing was computed: the times measure failures (exit 1, as an analysis that could not be done)
+        click.echo(f"pkm bench: all {result.poses} poses failed: the times measure nothing", err=True)
+        raise SystemExit(1)

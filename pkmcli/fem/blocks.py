@@ -39,14 +39,12 @@ class Plan:
 
     sizes : unknowns per block. kept : the block condensed onto. steps :
     (pivot, neighbours) in order, the neighbours being the blocks not yet
-    eliminated that the pivot couples to, fill-in included. pairs : every
-    (i, j), i <= j, that holds a block during the elimination.
+    eliminated that the pivot couples to, fill-in included.
     """
 
     sizes: tuple[int, ...]
     kept: int
     steps: tuple[tuple[int, tuple[int, ...]], ...]
-    pairs: frozenset[tuple[int, int]]
 
 
 def plan(sizes: tuple[int, ...], pairs: set[tuple[int, int]], kept: int) -> Plan:
@@ -58,21 +56,17 @@ def plan(sizes: tuple[int, ...], pairs: set[tuple[int, int]], kept: int) -> Plan
             adj[j].add(i)
     left = set(range(len(sizes))) - {kept}
     steps = []
-    filled = {(min(i, j), max(i, j)) for i, j in pairs} | {(i, i) for i in range(len(sizes))}
     while left:
         # fewest unknowns coupled, then lowest index: deterministic
         p = min(left, key=lambda b: (sum(sizes[n] for n in adj[b]), b))
         nbrs = tuple(sorted(adj[p]))
-        for a in nbrs:
-            for b in nbrs:
-                if a <= b:
-                    filled.add((a, b))
+        for a in nbrs:  # fill-in: the pivot's neighbours become coupled
             adj[a] |= set(nbrs) - {a}
             adj[a].discard(p)
         steps.append((p, nbrs))
         left.remove(p)
         del adj[p]
-    return Plan(tuple(sizes), kept, tuple(steps), frozenset(filled))
+    return Plan(tuple(sizes), kept, tuple(steps))
 
 
 def cholesky(A: np.ndarray, original: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -135,9 +135,10 @@ def relation_rows(rel, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
 class ReducedModel:
     """Topology and constants of a node graph, condensed onto ``point``.
 
-    Raises :class:`Unsupported` when the relation graph has a cycle, when
-    the point is held (ground) or when the reference geometry cannot be
-    condensed by the block elimination.
+    Raises :class:`Unsupported` when the point is held (a ground node, or
+    held by relations in some direction), when closing relations are not
+    clearly independent, or when the reference geometry cannot be condensed
+    by the block elimination.
     """
 
     def __init__(self, graph: NodeGraph, point: int):
@@ -151,8 +152,6 @@ class ReducedModel:
             a, b = (int(vert[x]) for x in rel.nodes)
             if a == b == GROUND:
                 continue
-            if a == b:
-                raise Unsupported("a relation ties a node to itself")
             adj[a].append((b, k))
             adj[b].append((a, k))
 

@@ -260,7 +260,6 @@ class TreeKinematics:
                 frame=np.array([je.frame for je in group]), full=full, trans=trans, rots=rots,
                 ma=below[:, [je.a for je in group]].astype(float), mb=below[:, [je.b for je in group]].astype(float),
             ))
-        self.tree_index = {tj.name: k for k, tj in enumerate(joints)}
         # per coordinate, for the twists: carrier body, axis, sign, pivot
         self._carrier = np.array([c.carrier for c in coords], dtype=int)
         self._axis = np.array([c.axis for c in coords]).reshape(-1, 3)
