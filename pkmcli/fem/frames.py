@@ -80,6 +80,37 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+def exp_rotation(phi: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of rotation vectors (..., 3) (rad)."""
+    phi = np.asarray(phi, dtype=float)
+    a = np.linalg.norm(phi, axis=-1)
+    K = skew(phi)
+    small = a < 1e-8
+    safe = np.where(small, 1.0, a)
+    s = np.where(small, 1.0 - a**2 / 6.0, np.sin(safe) / safe)[..., None, None]
+    c = np.where(small, 0.5 - a**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)[..., None, None]
+    return np.eye(3) + s * K + c * (K @ K)
+
+
+def log_rotation(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors (..., 3) of rotation matrices (..., 3, 3), angle in
+    [0, π]; near π the axis comes from the symmetric part."""
+    R = np.asarray(R, dtype=float)
+    c = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    a = np.arccos(c)
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    small = a < 1e-8
+    near_pi = np.pi - a < 1e-6
+    f = np.where(small, 0.5, a / (2.0 * np.sin(np.where(small | near_pi, 1.0, a))))
+    out = f[..., None] * v
+    for idx in zip(*np.nonzero(np.atleast_1d(near_pi))):
+        idx = idx if R.ndim > 2 else ()
+        w, V = np.linalg.eigh(0.5 * (R[idx] + R[idx].T))
+        axis = V[:, np.argmax(w)]
+        out[idx] = a[idx] * (axis if axis @ v[idx] >= 0 else -axis)
+    return out
+
+
 def skew(r: np.ndarray) -> np.ndarray:
     """Cross-product matrices (..., 3, 3) of vectors (..., 3):
     ``skew(r) @ v == np.cross(r, v)``."""

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkmcli.fem.frames import cross, skew
+from pkmcli.fem.frames import cross, exp_rotation, log_rotation, skew
 from pkmcli.model.mechanism import GROUND, ROTATION_PAIRS, JointEq, Mechanism
 from pkmcli.model.structure import JointType
 
@@ -141,34 +141,6 @@ class State:
         self.balls[index] = other.balls
 
 
-def exp_batch(phi: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of rotation vectors (..., 3)."""
-    a = np.linalg.norm(phi, axis=-1)
-    K = skew(phi)
-    small = a < 1e-8
-    safe = np.where(small, 1.0, a)
-    s = np.where(small, 1.0 - a**2 / 6.0, np.sin(safe) / safe)[..., None, None]
-    c = np.where(small, 0.5 - a**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)[..., None, None]
-    return np.eye(3) + s * K + c * (K @ K)
-
-
-def log_batch(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors (..., 3) of rotation matrices (..., 3, 3), angle in
-    [0, π] (the same as :func:`~pkmcli.model.mechanism.log_so3`)."""
-    from pkmcli.model.mechanism import log_so3
-
-    c = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-    a = np.arccos(c)
-    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
-    small = a < 1e-8
-    near_pi = np.pi - a < 1e-6
-    f = np.where(small, 0.5, a / (2.0 * np.sin(np.where(small | near_pi, 1.0, a))))
-    out = f[..., None] * v
-    for idx in zip(*np.nonzero(near_pi)):
-        out[idx] = log_so3(R[idx])
-    return out
-
-
 def rotation_angle(R: np.ndarray) -> np.ndarray:
     """Angles (...) in [0, π] of rotation matrices (..., 3, 3), from the
     trace (resolution ~1e-8 rad near 0: for thresholds, not for values)."""
@@ -179,8 +151,8 @@ def rotation_error(R: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Rotation vectors (P, 3) of ``R · exp(target)ᵀ``: how far rotations
     (P, 3, 3) are from target rotation vectors (P, 3)."""
     if not target.any():  # the usual target: the file's orientation
-        return log_batch(R)
-    return log_batch(R @ np.swapaxes(exp_batch(target), 1, 2))
+        return log_rotation(R)
+    return log_rotation(R @ np.swapaxes(exp_rotation(target), 1, 2))
 
 
 class TreeKinematics:
@@ -331,7 +303,7 @@ class TreeKinematics:
             for tj, col in self._ball_joints:
                 # about the joint axes (rows of its frame), in body 1's reference coordinates
                 phi = delta[:, col : col + 3] @ tj.frame
-                balls[:, tj.ball] = exp_batch(phi) @ state.balls[:, tj.ball]
+                balls[:, tj.ball] = exp_rotation(phi) @ state.balls[:, tj.ball]
         return State(theta, balls)
 
     def placements(self, state: State) -> tuple[np.ndarray, np.ndarray]:
@@ -640,7 +612,7 @@ class BatchPoseSolver:
         task = None
         if self.mech.tcp is not None:
             x, Rb, Jt = self.tk.tcp(R, t, om, v0)
-            task = np.concatenate([x, log_batch(Rb)], axis=1)
+            task = np.concatenate([x, log_rotation(Rb)], axis=1)
             systems.append(self._scaled(None, np.concatenate([J, Jt], axis=1), np.concatenate([ln, [True] * 3 + [False] * 3]))[1])
         return systems, q, task, R[:, :-1], t[:, :-1]
 
@@ -798,7 +770,7 @@ class BatchPoseSolver:
         systems = [Js]
         if self.mech.tcp is not None:
             x, Rb, Jt = self.tk.tcp(R, t, om, v0)
-            task = np.concatenate([x, log_batch(Rb)], axis=1)
+            task = np.concatenate([x, log_rotation(Rb)], axis=1)
             if not ik:
                 systems.append(np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_lengths)[1]], axis=1))
         if ik:

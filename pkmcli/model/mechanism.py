@@ -18,37 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkmcli.fem.frames import cross, echelon_basis, extent, skew
+from pkmcli.fem.frames import cross, echelon_basis, exp_rotation, extent, log_rotation, skew
 from pkmcli.fem.motion import describe_twist
 from pkmcli.model.compile import Placement
 from pkmcli.model.structure import BodyKind, JointType, Structure
 
 GROUND = -1
-
-
-def exp_so3(phi: np.ndarray) -> np.ndarray:
-    """Rotation matrix of rotation vector ``phi`` (3,)."""
-    a = float(np.linalg.norm(phi))
-    K = skew(phi)
-    if a < 1e-12:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + np.sin(a) / a * K + (1 - np.cos(a)) / a**2 * (K @ K)
-
-
-def log_so3(R: np.ndarray) -> np.ndarray:
-    """Rotation vector (3,) of rotation matrix ``R`` (angle in [0, π])."""
-    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    a = float(np.arccos(c))
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if a < 1e-8:
-        return 0.5 * v
-    if np.pi - a < 1e-6:  # near π: axis from the symmetric part
-        w, V = np.linalg.eigh(0.5 * (R + R.T))
-        axis = V[:, np.argmax(w)]
-        if axis @ v < 0:
-            axis = -axis
-        return a * axis
-    return a / (2.0 * np.sin(a)) * v
 
 
 @dataclass(frozen=True)
@@ -179,7 +154,7 @@ class Mechanism:
         R = np.empty_like(pose.R)
         t = np.empty_like(pose.t)
         for i in range(self.nb):
-            E = exp_so3(d[i, 3:])
+            E = exp_rotation(d[i, 3:])
             o = pose.R[i] @ self.centres[i] + pose.t[i]
             R[i] = E @ pose.R[i]
             t[i] = E @ (pose.t[i] - o) + o + d[i, :3]
@@ -297,7 +272,7 @@ class Mechanism:
         J[0:3, 6 * body : 6 * body + 3] = np.eye(3)
         J[0:3, 6 * body + 3 : 6 * body + 6] = -skew(r)
         J[3:6, 6 * body + 3 : 6 * body + 6] = np.eye(3)
-        return np.concatenate([x, log_so3(pose.R[body])]), J, pose.R[body]
+        return np.concatenate([x, log_rotation(pose.R[body])]), J, pose.R[body]
 
     # -- rank ------------------------------------------------------------------
     def scale(self, J: np.ndarray, lengths: np.ndarray) -> np.ndarray:

@@ -17,7 +17,8 @@ import scipy.linalg as la
 
 from pkmcli.errors import AnalysisError, Failure
 from pkmcli.model.compile import Placement
-from pkmcli.model.mechanism import GROUND, Mechanism, Pose, exp_so3, log_so3, rank
+from pkmcli.fem.frames import exp_rotation, log_rotation
+from pkmcli.model.mechanism import GROUND, Mechanism, Pose, rank
 from pkmcli.model.structure import JointType
 
 #: Converged when every scaled residual is below this (≈ 1e-13 m per metre).
@@ -89,12 +90,12 @@ class PoseSolver:
         return system
 
     def _ik_system(self, target: np.ndarray):
-        R_target = exp_so3(target[3:])
+        R_target = exp_rotation(target[3:])
 
         def system(pose: Pose):
             r, J, lengths, names = self._closure(pose)
             x, Jt, R = self.mech.tcp_pose(pose)
-            err = np.concatenate([x[:3] - target[:3], log_so3(R @ R_target.T)])
+            err = np.concatenate([x[:3] - target[:3], log_rotation(R @ R_target.T)])
             r = np.concatenate([r, err])
             J = np.vstack([J, Jt])
             lengths = np.concatenate([lengths, [True, True, True, False, False, False]])
@@ -177,7 +178,7 @@ class PoseSolver:
         while s < 1.0:
             s_try = min(1.0, s + h)
             trial, norm, ok, rs, names = self._newton(pose, make(v0 + (v1 - v0) * s_try))
-            turn = max((float(np.linalg.norm(log_so3(trial.R[i] @ pose.R[i].T))) for i in range(self.mech.nb)), default=0.0)
+            turn = max((float(np.linalg.norm(log_rotation(trial.R[i] @ pose.R[i].T))) for i in range(self.mech.nb)), default=0.0)
             if ok and turn <= MAX_BODY_TURN:
                 pose, s = trial, s_try
                 h = min(2.0 * h, 1.0 if span <= max_step else max_step / span)
