@@ -25,6 +25,32 @@ from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.model.structure import BodyKind, JointType, PointKey, Structure, point_name
 
 
+def joint_frames(frames: np.ndarray, R1: np.ndarray, R2: np.ndarray, universal: np.ndarray) -> np.ndarray:
+    """Joint frames (..., k, 3, 3) at a pose: the file's frames (k, 3, 3)
+    turned with body 1 (``R1`` (..., k, 3, 3)); for a universal joint the
+    cross: axis 1 turns with body 1, axis 2 with body 2 (``R2``), and the
+    held rotation is about their common normal."""
+    out = frames @ np.swapaxes(R1, -1, -2)
+    if np.any(universal):
+        u = np.flatnonzero(universal)
+        y = (R2[..., u, :, :] @ frames[u, 1][..., None])[..., 0]
+        out[..., u, :, :] = frame_from_xy(out[..., u, 0, :], y)
+    return out
+
+
+def beam_frames(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Beam frames (..., k, 3, 3) along ``x`` (..., k, 3) with local z from
+    ``z`` (..., k, 3), NaN where the file gives none (see
+    :func:`~pkmcli.fem.frames.frame_from_x`)."""
+    out = np.empty(x.shape + (3,))
+    hz = ~np.isnan(z[..., 0])
+    if hz.any():
+        out[hz] = frame_from_x(x[hz], z[hz])
+    if (~hz).any():
+        out[~hz] = frame_from_x(x[~hz])
+    return out
+
+
 @dataclass(frozen=True)
 class Placement:
     """Rigid motion x ↦ R·x + t from the file's configuration to a pose."""
@@ -115,8 +141,8 @@ def compile_graph(
         m = len(chain) - 1
         for e in range(1, m):
             pos[chain[e]] = a + (b - a) * (e / m)
-        z = None if bdef.z_axis is None else place[body].R @ bdef.z_axis
-        frame = frame_from_x(b - a, z)
+        z = np.full(3, np.nan) if bdef.z_axis is None else place[body].R @ bdef.z_axis
+        frame = beam_frames((b - a)[None], z[None])[0]
         length = float(np.linalg.norm(b - a)) / m
         s = bdef.section
         for e in range(m):
@@ -144,12 +170,8 @@ def compile_graph(
     springs: list[Spring] = []
     for joint in structure.joints.values():
         a, b = (topo.point_node[key] for key in joint.ends)
-        frame = joint.frame @ place[joint.ends[0][0]].R.T  # carried by body 1
-        if joint.type is JointType.UNIVERSAL:
-            # the cross: axis 1 turns with body 1, axis 2 with body 2, and the
-            # held rotation is about their common normal
-            y = place[joint.ends[1][0]].R @ joint.frame[1]
-            frame = frame_from_xy(frame[0], y)
+        frame = joint_frames(joint.frame[None], place[joint.ends[0][0]].R[None], place[joint.ends[1][0]].R[None],
+                             np.array([joint.type is JointType.UNIVERSAL]))[0]
         if joint.held:
             relations.append(Relation(
                 kind=RelationKind.JOINT, nodes=(a, b), rows=joint_rows(frame, joint.held),
@@ -216,14 +238,7 @@ class GeometryMap:
     @staticmethod
     def _joint_frames(table, Rg: np.ndarray) -> np.ndarray:
         frames, b1, b2, universal = table
-        # carried by body 1: rows frame · R1ᵀ
-        out = frames[None] @ np.swapaxes(Rg[:, b1], 2, 3)
-        if universal.any():
-            # the cross: axis 1 turns with body 1, axis 2 with body 2
-            u = np.flatnonzero(universal)
-            y = (Rg[:, b2[u]] @ frames[u, 1][..., None])[..., 0]
-            out[:, u] = frame_from_xy(out[:, u, 0], y)
-        return out
+        return joint_frames(frames, Rg[:, b1], Rg[:, b2], universal)
 
     def __call__(self, R: np.ndarray, t: np.ndarray):
         """:class:`~pkmcli.fem.reduced.Geometry` of placements ``R``
@@ -236,13 +251,9 @@ class GeometryMap:
         pos = (Rg[:, self.node_body] @ self.p0[None, :, :, None])[..., 0] + tg[:, self.node_body]
         Rb = Rg[:, self.beam_body]
         x = (Rb @ self.beam_d0[None, :, :, None])[..., 0]
-        beams = np.empty((P, len(self.beam_body), 3, 3))
-        hz = self.beam_has_z
-        if hz.any():
-            z = (Rb[:, hz] @ self.beam_z0[hz][None, :, :, None])[..., 0]
-            beams[:, hz] = frame_from_x(x[:, hz], z)
-        if (~hz).any():
-            beams[:, ~hz] = frame_from_x(x[:, ~hz])
+        z = (Rb @ np.nan_to_num(self.beam_z0)[None, :, :, None])[..., 0]
+        z[:, ~self.beam_has_z] = np.nan
+        beams = beam_frames(x, z)
         rel = np.concatenate([np.broadcast_to(np.eye(3), (P, self.n_rigid, 3, 3)),
                               self._joint_frames(self.joints, Rg)], axis=1)
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel,
