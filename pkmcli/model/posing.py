@@ -18,7 +18,7 @@ import scipy.linalg as la
 from pkmcli.errors import AnalysisError, Failure
 from pkmcli.model.compile import Placement
 from pkmcli.fem.frames import exp_rotation, log_rotation
-from pkmcli.model.mechanism import GROUND, Mechanism, Pose, rank
+from pkmcli.model.mechanism import Mechanism, Pose, rank
 from pkmcli.model.structure import JointType
 
 #: Converged when every scaled residual is below this (≈ 1e-13 m per metre).
