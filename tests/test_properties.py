@@ -147,3 +147,18 @@ def test_a_file_in_mm_gives_the_same_si_results(doc):
     assert scaled_close(b.stiffness, a.stiffness, 1e-9)
     np.testing.assert_allclose(b.displacement, a.displacement, rtol=1e-9, atol=1e-12 * np.abs(a.displacement).max())
     np.testing.assert_allclose(b.position, a.position, rtol=1e-12, atol=1e-15)
+
+
+@SETTINGS
+@given(frames())
+def test_reduced_model_equals_the_lagrange_solve(doc):
+    """The compiled path (relations eliminated by substitution, block
+    condensation) equals the plain Lagrange solve to 1e-10 (issue 6) on
+    every generated frame, springs and loops closed by beams included."""
+    robot = robot_from_dict(doc)
+    w = np.array([10.0, -20.0, 30.0, 1.0, -2.0, 3.0])
+    fast = robot.compiled().evaluate(None, None, w)
+    plain = robot.solve(wrench=w, exact=True)
+    assert fast.status == ["ok"]
+    assert scaled_close(fast.stiffness[0], plain.stiffness, 1e-10)
+    assert np.abs(fast.displacement[0] - plain.displacement).max() <= 1e-10 * np.abs(plain.displacement).max()
