@@ -12,6 +12,7 @@ import json
 
 import click
 
+from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
@@ -95,6 +96,7 @@ def bench_table(result, file: str) -> str:
 @click.option("--scaling", "with_scaling", is_flag=True,
               help="Also time the batch path with every beam split into 1, 4, 16, 64 elements.")
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@_guard
 def bench(file, n, wrench, point, with_scaling, fmt) -> None:
     """Poses per second of the batch path, ms of a single pose, and the
     same model in OpenSees, measured in one process."""

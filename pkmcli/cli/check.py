@@ -17,6 +17,8 @@ from pathlib import Path
 
 import click
 
+from pkmcli.cli.options import guard as _guard
+
 from pkmcli.analysis.regression import DEFAULT_RTOL
 from pkmcli.errors import InputError
 
@@ -147,4 +149,4 @@ def _check(file, baseline, rtol, update) -> None:
     sys.exit(code)
 
 
-check = click.command("check")(_check)
+check = click.command("check")(_guard(_check))

@@ -18,7 +18,30 @@ from pkmcli.cli.options import pose_options as _pose_options
 from pkmcli.errors import InputError, Problem
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _LazyGroup(click.Group):
+    """Commands whose modules are imported only when they run (or when the
+    help lists them), so that ``pkm solve`` does not pay for them."""
+
+    LAZY = {
+        "bench": "pkmcli.cli.bench:bench",
+        "check": "pkmcli.cli.check:check",
+        "draw": "pkmcli.cli.plot:draw",
+        "plot": "pkmcli.cli.plot:plot",
+    }
+
+    def list_commands(self, ctx):
+        return sorted(set(super().list_commands(ctx)) | set(self.LAZY))
+
+    def get_command(self, ctx, name):
+        if name in self.LAZY and name not in self.commands:
+            import importlib
+
+            module, attr = self.LAZY[name].split(":")
+            self.add_command(getattr(importlib.import_module(module), attr))
+        return super().get_command(ctx, name)
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="pkmcli")
 def cli() -> None:
     """Elastostatic stiffness of parallel kinematic machines and
@@ -226,19 +249,6 @@ def schema() -> None:
 
     click.echo(json.dumps(robot_schema(), indent=2))
 
-
-
-def _register() -> None:
-    from pkmcli.cli.bench import bench
-    from pkmcli.cli.check import check
-    from pkmcli.cli.plot import draw, plot
-
-    for command in (check, plot, draw, bench):
-        command.callback = _guard(command.callback)
-        cli.add_command(command)
-
-
-_register()
 
 
 def single_threaded_blas() -> None:

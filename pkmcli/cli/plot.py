@@ -17,6 +17,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import pose_options
 from pkmcli.errors import AnalysisError, InputError, Problem
@@ -111,6 +112,7 @@ def _coord_text(names, values) -> str:
               help="Grid maps: hold a coordinate at its nearest grid value (m, rad; or 1100mm, 5deg). "
                    "Default: the middle value of the coordinates not plotted.")
 @click.option("--title", default=None, help="Title of the picture.")
+@_guard
 def plot(results, out, column, at, title) -> None:
     """Plot map result files (.csv, .jsonl, .parquet): the displacement
     along x, y, z against the position along a path (one line per file), or
@@ -225,6 +227,7 @@ def _plot_grid(maps, labels, column, fixed, title, out) -> None:
 @click.option("--point", default=None, help="Point of the wrench, highlighted: tcp, an outputs name, or BODY.POINT.")
 @click.option("-o", "--output", "out", required=True, help="Picture to write (.png; 1600×1000 px).")
 @click.option("--title", default=None, help="Title of the picture.")
+@_guard
 def draw(file, q, tcp, wrench, scale, point, out, title) -> None:
     """Draw a structure's node graph in 3D at a pose: beams (width by
     section area), joints, rigid bodies, ground nodes and the point; with a
