@@ -97,11 +97,12 @@ class CompiledRobot:
         self.node = robot.topology.point_node[key]
         s = robot.structure
         self.kinematics = None
+        reference = robot.graph()
         if s.actuated:
             self.kinematics = robot.batch_pose_solver
-            self.geometry = GeometryMap(s, robot.topology, self.kinematics.mech.bodies)
+            self.geometry = GeometryMap(s, robot.topology, self.kinematics.mech.bodies, reference)
         try:
-            self.model: ReducedModel | None = ReducedModel(robot.graph(), self.node)
+            self.model: ReducedModel | None = ReducedModel(reference, self.node)
         except Unsupported:
             self.model = None  # every pose by the exact path
         self._last: BatchPose | None = None

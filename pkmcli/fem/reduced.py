@@ -24,6 +24,8 @@ changed so that the point's six DOFs come first.
 
 from __future__ import annotations
 
+import dataclasses
+import enum
 from collections import deque
 from dataclasses import dataclass
 
@@ -31,7 +33,7 @@ import numpy as np
 
 from pkmcli.fem import blocks
 from pkmcli.fem.beam import beam_factor
-from pkmcli.fem.frames import skew
+from pkmcli.fem.frames import extent, skew
 from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.fem.graph import NodeGraph, RelationKind
 
@@ -48,6 +50,13 @@ RANK_TOL = 1e-10
 #: Relative singular value above which they are clearly independent; in
 #: between, the geometry is left to the general solver.
 CLEAR_RANK = 1e-6
+
+
+class ElementKind(enum.Enum):
+    """Where an element's frame comes from."""
+
+    BEAM = "beam"  # Geometry.beam_frames
+    SPRING = "spring"  # Geometry.spring_frames
 
 
 class Unsupported(Exception):
@@ -91,7 +100,7 @@ class _Group:
     ``B`` (E, rows, 4, 3) their factors, ``blocks_v``/``blocks_w`` the
     blocks of each element's two components."""
 
-    kind: str
+    kind: ElementKind
     same: bool
     segs_v: tuple[tuple[int, int], ...]
     segs_w: tuple[tuple[int, int], ...]
@@ -203,7 +212,7 @@ class ReducedModel:
         self.graph = graph
         self.point = point
         self.comp_of = comp_of
-        self.length = float(np.ptp(graph.positions, axis=0).max()) or 1.0
+        self.length = extent(graph.positions)
         self.components = comps
         # the independent unknowns of components with closing relations, in
         # the graph's own geometry
@@ -218,7 +227,7 @@ class ReducedModel:
             else:
                 parts = [(n_blocks, 0, size)] if size else []
             n_blocks += len(parts)
-            final.append(_Component(cp.root, cp.tree_size, cp.links, cp.closures, cp.through_point, size, tuple(parts)))
+            final.append(dataclasses.replace(cp, size=size, blocks=tuple(parts)))
         self.components = final
         sizes = [0] * n_blocks
         for cp in final:
@@ -229,10 +238,10 @@ class ReducedModel:
 
         # elements: beams and springs, each ``Bᵀ B`` in its local frame, so
         # that its reduced matrix is the Gram matrix of ``B P T``
-        self.elements: list[tuple[tuple[int, int], str, int, np.ndarray]] = []
+        self.elements: list[tuple[tuple[int, int], ElementKind, int, np.ndarray]] = []
         for k, beam in enumerate(graph.beams):
             B = beam_factor(beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length)
-            self.elements.append((beam.nodes, "beam", k, B))
+            self.elements.append((beam.nodes, ElementKind.BEAM, k, B))
         for k, spring in enumerate(graph.springs):
             # [[D, −D], [−D, D]] = Bᵀ B with B = √D [−I, I], one row per stiff direction
             stiff = np.asarray(spring.stiffness, dtype=float)
@@ -240,7 +249,7 @@ class ReducedModel:
             B = np.zeros((rows.size, 12))
             B[np.arange(rows.size), rows] = -np.sqrt(stiff[rows])
             B[np.arange(rows.size), 6 + rows] = np.sqrt(stiff[rows])
-            self.elements.append((spring.nodes, "spring", k, B))
+            self.elements.append((spring.nodes, ElementKind.SPRING, k, B))
         pairs = set()
         for (v, w), *_ in self.elements:
             bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in self.components[c].blocks]
@@ -329,7 +338,7 @@ class ReducedModel:
             if A.shape[2] < 6:  # held in some direction: the exact path says so
                 return N, np.zeros(P, dtype=bool)
             U, sv, Vt = np.linalg.svd(A, full_matrices=True)
-            good = sv[:, -1] > CLEAR_RANK * np.maximum(sv[:, 0], 1e-300) if sv.shape[1] == 6 else np.zeros(P, bool)
+            good = sv[:, -1] > CLEAR_RANK * np.maximum(sv[:, 0], 1e-300)
             ok &= good
             V = np.swapaxes(Vt, 1, 2)
             Z1 = (V[:, :, :6] / np.where(good[:, None], sv, 1.0)[:, None, :]) @ np.swapaxes(U, 1, 2)
@@ -402,7 +411,7 @@ class ReducedModel:
 
         out = []
         for gi, g in enumerate(self.groups):
-            F = (geo.beam_frames if g.kind == "beam" else geo.spring_frames)[:, g.index]  # (P, E, 3, 3)
+            F = (geo.beam_frames if g.kind is ElementKind.BEAM else geo.spring_frames)[:, g.index]  # (P, E, 3, 3)
             # B·blockdiag(F, ...): the factor in world axes, (P, E, rows, 12)
             BF = np.einsum("erbj,pejl->perbl", g.B, F, optimize=True).reshape(F.shape[0], F.shape[1], -1, 12)
             Zv = BF[..., :6] @ np.stack([node_map(v) for v in g.v], axis=1)

@@ -201,12 +201,13 @@ class GeometryMap:
     once: node positions, beam and joint frames, in the same order as the
     graph's nodes, beams, relations and springs.
 
-    ``bodies``: the moving bodies, in the order of the placement arrays.
+    ``bodies``: the moving bodies, in the order of the placement arrays;
+    ``reference``: the graph in the file's configuration.
     """
 
-    def __init__(self, structure: Structure, topo: Topology, bodies: list[str]):
+    def __init__(self, structure: Structure, topo: Topology, bodies: list[str], reference: NodeGraph):
         index = {n: i for i, n in enumerate(bodies)}
-        ref = compile_graph(structure, None, topo)
+        ref = reference
         self.p0 = ref.positions
         self.node_body = np.array([index.get(nd[0], -1) for nd in topo.nodes], dtype=int)
         body, d0, z0 = [], [], []  # per beam element: its body, the whole beam, its z axis
@@ -218,8 +219,7 @@ class GeometryMap:
                 z0.append(np.full(3, np.nan) if bdef.z_axis is None else bdef.z_axis)
         self.beam_body = np.array(body, dtype=int)
         self.beam_d0 = np.array(d0).reshape(-1, 3)
-        self.beam_z0 = np.array(z0).reshape(-1, 3)
-        self.beam_has_z = ~np.isnan(self.beam_z0[:, 0])
+        self.beam_z0 = np.array(z0).reshape(-1, 3)  # NaN where the file gives none
         self.n_rigid = sum(r.kind is RelationKind.RIGID for r in ref.relations)
         held = [j for j in structure.joints.values() if j.held]
         elastic = [j for j in structure.joints.values() if j.elastic]
@@ -251,8 +251,7 @@ class GeometryMap:
         pos = (Rg[:, self.node_body] @ self.p0[None, :, :, None])[..., 0] + tg[:, self.node_body]
         Rb = Rg[:, self.beam_body]
         x = (Rb @ self.beam_d0[None, :, :, None])[..., 0]
-        z = (Rb @ np.nan_to_num(self.beam_z0)[None, :, :, None])[..., 0]
-        z[:, ~self.beam_has_z] = np.nan
+        z = (Rb @ self.beam_z0[None, :, :, None])[..., 0]  # NaN stays NaN
         beams = beam_frames(x, z)
         rel = np.concatenate([np.broadcast_to(np.eye(3), (P, self.n_rigid, 3, 3)),
                               self._joint_frames(self.joints, Rg)], axis=1)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkmcli.fem.blocks import cholesky, forward_solve
 from pkmcli.fem.frames import cross, exp_rotation, log_rotation, skew
 from pkmcli.model.mechanism import GROUND, ROTATION_PAIRS, JointEq, Mechanism
 from pkmcli.model.structure import JointType
@@ -70,8 +71,6 @@ class TreeJoint:
     ball: int
     trans: tuple[int, ...]
     first: int
-    reference: float
-    type: JointType
 
     @property
     def n_scalar(self) -> int:
@@ -162,12 +161,13 @@ class TreeKinematics:
         self.mech = mech
         nb = mech.nb
         by_name = {je.name: je for je in mech.joints}
+        self._by_name = by_name
         placed = {GROUND}
         joints: list[TreeJoint] = []
         coords: list[Coordinate] = []
         n_ball = 0
 
-        def add(name, b1, b2, o, frame, free, jtype, reference):
+        def add(name, b1, b2, o, frame, free):
             nonlocal n_ball
             parent, child = (b1, b2) if b1 in placed else (b2, b1)
             sign = 1.0 if parent == b1 else -1.0
@@ -184,7 +184,7 @@ class TreeKinematics:
             else:
                 rot_axes = tuple(rot_free)
             tj = TreeJoint(name, b1, b2, parent, child, np.asarray(o, float), np.asarray(frame, float),
-                           rot_axes, ball, trans, sum(j.n_scalar for j in joints), reference, jtype)
+                           rot_axes, ball, trans, sum(j.n_scalar for j in joints))
             k = len(joints)
             for d in trans:
                 coords.append(Coordinate(k, Kind.TRANSLATION, frame[d], b1, sign))
@@ -199,13 +199,11 @@ class TreeKinematics:
             je = by_name[name]
             if je.a not in placed and je.b not in placed:
                 root = min(je.a, je.b)  # the spanning tree's next root: the lowest body left
-                add(f"<free {mech.bodies[root]}>", GROUND, root, mech.centres[root], np.eye(3),
-                    (0, 1, 2, 3, 4, 5), JointType.SPHERICAL, 0.0)
-            add(je.name, je.a, je.b, je.pa, je.frame, je.free, je.type, je.reference)
+                add(f"<free {mech.bodies[root]}>", GROUND, root, mech.centres[root], np.eye(3), tuple(range(6)))
+            add(je.name, je.a, je.b, je.pa, je.frame, je.free)
         for b in range(nb):
             if b not in placed:  # a body without joints
-                add(f"<free {mech.bodies[b]}>", GROUND, b, mech.centres[b], np.eye(3),
-                    (0, 1, 2, 3, 4, 5), JointType.SPHERICAL, 0.0)
+                add(f"<free {mech.bodies[b]}>", GROUND, b, mech.centres[b], np.eye(3), tuple(range(6)))
         self.joints = joints
         self.coords = coords
         self.n = len(coords)
@@ -236,7 +234,6 @@ class TreeKinematics:
         self._carrier = np.array([c.carrier for c in coords], dtype=int)
         self._axis = np.array([c.axis for c in coords]).reshape(-1, 3)
         self._sign = np.array([c.sign for c in coords])
-        self._rot = np.array([c.kind is Kind.ROTATION for c in coords], dtype=bool)
         self._body2 = np.array([joints[c.tree_joint].body2 for c in coords], dtype=int)
         self._pivot = np.array([joints[c.tree_joint].o for c in coords]).reshape(-1, 3)
         self._levels = self._level_groups(joints, nb)
@@ -353,8 +350,9 @@ class TreeKinematics:
         a = np.einsum("pnij,nj->pni", R[:, self._carrier], self._axis)
         pivot = np.einsum("pnij,nj->pni", R[:, self._body2], self._pivot) + t[:, self._body2]
         a *= self._sign[None, :, None]
-        omega = a * self._rot[None, :, None]
-        v0 = np.where(self._rot[None, :, None], cross(pivot, a), a)
+        rot = ~self.is_translation[None, :, None]
+        omega = a * rot
+        v0 = np.where(rot, cross(pivot, a), a)
         return omega, v0
 
     def point_velocity(self, omega, v0, x, body: int) -> np.ndarray:
@@ -364,15 +362,16 @@ class TreeKinematics:
         return (v0 + cross(omega, x[:, None, :])) * m[None, :, None]
 
     # -- equations -------------------------------------------------------------
-    def _place(self, R, t, body: int, p: np.ndarray) -> np.ndarray:
-        if body == GROUND:
-            return np.broadcast_to(p, (R.shape[0], 3))
+    # the placements passed to the equations carry the ground as index −1
+    # (GROUND): identity rotation, no translation
+
+    @staticmethod
+    def _place(R, t, body: int, p: np.ndarray) -> np.ndarray:
         return R[:, body] @ p + t[:, body]
 
-    def _axes(self, R, body: int, frame: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _axes(R, body: int, frame: np.ndarray) -> np.ndarray:
         """(P, 3, 3): rows the joint axes carried by ``body``, world."""
-        if body == GROUND:
-            return np.broadcast_to(frame, (R.shape[0], 3, 3))
         return frame @ np.swapaxes(R[:, body], 1, 2)
 
     def closure(self, R, t, omega, v0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -413,16 +412,15 @@ class TreeKinematics:
             return np.zeros((P, 0)), np.zeros((P, 0, self.n)), np.zeros(0, dtype=bool)
         return np.concatenate(res, axis=1), np.concatenate(jac, axis=1), np.array(lengths, dtype=bool)
 
-    def joint_values(self, state: State, R, t, omega, v0, names, previous: np.ndarray | None):
+    def joint_values(self, R, t, omega, v0, names, previous: np.ndarray | None):
         """Values (P, k) of revolute or prismatic joints ``names`` (rad or
         m, reference included) and their Jacobians (P, k, n); angles are
         unwrapped next to ``previous`` (P, k) or to their reference."""
         P = R.shape[0]
         vals = np.empty((P, len(names)))
         jac = np.zeros((P, len(names), self.n))
-        by_name = {je.name: je for je in self.mech.joints}
         for k, name in enumerate(names):
-            je = by_name[name]
+            je = self._by_name[name]
             U = self._axes(R, je.a, je.frame)
             ma = self.moves[:, je.a][None, :]
             mb = self.moves[:, je.b][None, :]
@@ -450,7 +448,7 @@ class TreeKinematics:
         body, p = self.mech.tcp
         P = R.shape[0]
         x = self._place(R, t, body, p)
-        Rb = np.broadcast_to(np.eye(3), (P, 3, 3)) if body == GROUND else R[:, body]
+        Rb = R[:, body]
         J = np.zeros((P, 6, self.n))
         J[:, :3] = np.swapaxes(self.point_velocity(omega, v0, x, body), 1, 2)
         J[:, 3:] = np.swapaxes(omega * self.moves[:, body][None, :, None], 1, 2)
@@ -562,7 +560,7 @@ class BatchPoseSolver:
     def _fk(self, state: State, q: np.ndarray):
         R, t, om, v0 = self._frame(state)
         r, J, ln = self.tk.closure(R, t, om, v0)
-        v, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q)
+        v, Jq = self.tk.joint_values(R, t, om, v0, self.actuated, q)
         return (np.concatenate([r, v - q], axis=1), np.concatenate([J, Jq], axis=1),
                 np.concatenate([ln, self.prismatic]), R, t)
 
@@ -572,7 +570,7 @@ class BatchPoseSolver:
         x, Rb, Jt = self.tk.tcp(R, t, om, v0)
         err = np.concatenate([x - target[:, :3], rotation_error(Rb, target[:, 3:])], axis=1)
         return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
-                np.concatenate([ln, [True] * 3 + [False] * 3]), R, t)
+                np.concatenate([ln, self._tcp_lengths]), R, t)
 
     def _warm(self, start: BatchPose, target: np.ndarray, ik: bool):
         """The first Newton evaluation at the start poses for a new target,
@@ -600,29 +598,16 @@ class BatchPoseSolver:
         cols = np.where(self.tk.is_translation, self.L, 1.0)
         return (None if r is None else r * rows), J * (rows[:, None] * cols[None, :])
 
-    def _jacobians(self, state: State, q_near: np.ndarray):
-        """At ``state``: the scaled Jacobians of the FK system (closure and
-        actuated rows) and, with a TCP, of the IK system (closure and TCP
-        rows), the actuated values (unwrapped next to ``q_near``), the TCP
-        task values, and the placements -- from one evaluation."""
-        R, t, om, v0 = self._frame(state)
-        r, J, ln = self.tk.closure(R, t, om, v0)
-        q, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
-        systems = [self._scaled(None, np.concatenate([J, Jq], axis=1), np.concatenate([ln, self.prismatic]))[1]]
-        task = None
-        if self.mech.tcp is not None:
-            x, Rb, Jt = self.tk.tcp(R, t, om, v0)
-            task = np.concatenate([x, log_rotation(Rb)], axis=1)
-            systems.append(self._scaled(None, np.concatenate([J, Jt], axis=1), np.concatenate([ln, [True] * 3 + [False] * 3]))[1])
-        return systems, q, task, R[:, :-1], t[:, :-1]
-
     def _null_counts(self, state: State) -> np.ndarray:
         """(systems,) numbers of null directions of the FK and IK systems of
         one pose (its idle motions, in the file's configuration)."""
-        systems, *_ = self._jacobians(state, self.q_ref[None])
+        systems = [self._fk(state, self.q_ref[None])]
+        if self.mech.tcp is not None:
+            systems.append(self._ik(state, self.task_ref[None]))
         out = []
-        for Js in systems:
-            w = np.linalg.eigvalsh(Js[0].T @ Js[0])
+        for r, J, ln, _, _ in systems:
+            Js = self._scaled(None, J, ln)[1][0]
+            w = np.linalg.eigvalsh(Js.T @ Js)
             out.append(int(np.sum(w < NULL_GAP * max(w[-1], 1e-300))))
         return np.array(out)
 
@@ -632,8 +617,6 @@ class BatchPoseSolver:
         rank: with G = JᵀJ scaled to unit diagonal, the bound
         ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
         REGULAR_GAP times ``trace(G) ≥ λ_max``."""
-        from pkmcli.fem.blocks import cholesky, forward_solve
-
         G = np.swapaxes(Js, 1, 2) @ Js
         d = np.diagonal(G, axis1=1, axis2=2)
         ok = np.all(d > 0, axis=1)
@@ -765,7 +748,7 @@ class BatchPoseSolver:
         R, t, Js, rs = last
         om, v0 = self.tk.twists(R, t)
         e = len(self._closure_lengths)
-        q, Jq = self.tk.joint_values(state, R, t, om, v0, self.actuated, q_near)
+        q, Jq = self.tk.joint_values(R, t, om, v0, self.actuated, q_near)
         task = None
         systems = [Js]
         if self.mech.tcp is not None:
@@ -794,7 +777,7 @@ class BatchPoseSolver:
         om, v0 = self.tk.twists(R, t)
         names = [je.name for je in mech.joints if je.type in (JointType.REVOLUTE, JointType.PRISMATIC)]
         near = np.array([[je.reference for je in mech.joints if je.name in names]])
-        values, _ = self.tk.joint_values(one.state, R, t, om, v0, names, near)
+        values, _ = self.tk.joint_values(R, t, om, v0, names, near)
         pose = Pose(one.R[0].copy(), one.t[0].copy())
         return SolvedPose(pose, one.q[0].copy(), None if one.task is None else one.task[0].copy(),
                           dict(zip(names, map(float, values[0]))), mech.placements(pose),
