@@ -230,6 +230,11 @@ class TreeKinematics:
                 frame=np.array([je.frame for je in group]), full=full, trans=trans, rots=rots,
                 ma=below[:, [je.a for je in group]].astype(float), mb=below[:, [je.b for je in group]].astype(float),
             ))
+        rows: list[bool] = []
+        for g in self._closure_groups:  # the order of closure()'s rows
+            rows += [True] * (3 * g.a.size if g.full else 0) + [True] * (g.a.size * len(g.trans))
+            rows += [False] * (g.a.size * len(g.rots))
+        self._closure_row_lengths = np.array(rows, dtype=bool)
         # per coordinate, for the twists: carrier body, axis, sign, pivot
         self._carrier = np.array([c.carrier for c in coords], dtype=int)
         self._axis = np.array([c.axis for c in coords]).reshape(-1, 3)
@@ -378,39 +383,44 @@ class TreeKinematics:
         """Residuals (P, e), Jacobian (P, e, n) of the loop-closing joints,
         and which rows are lengths (e,); ``R``, ``t`` with the ground
         appended. Joints with the same equations are evaluated together."""
-        res, jac, lengths = [], [], []
-        omT = np.swapaxes(omega, 1, 2)[:, None]  # (P, 1, 3, n)
-        v0T = np.swapaxes(v0, 1, 2)[:, None]
+        P, n = R.shape[0], self.n
+        lengths = self._closure_row_lengths
+        res = np.empty((P, lengths.size))
+        jac = np.empty((P, lengths.size, n))
+        omT = np.swapaxes(omega, 1, 2)  # (P, 3, n)
+        v0T = np.swapaxes(v0, 1, 2)[:, None]  # (P, 1, 3, n)
+
+        def cross_omega(x):  # (P, k, 3, n): x × ω_c = −ω_c × x, for every coordinate c
+            k = x.shape[1]
+            return (skew(x).reshape(P, 3 * k, 3) @ omT).reshape(P, k, 3, n)
+
+        row = 0
         for g in self._closure_groups:
+            k = g.a.size
             Ra, Rb = R[:, g.a], R[:, g.b]  # (P, k, 3, 3)
             xa = (Ra @ g.pa[..., None])[..., 0] + t[:, g.a]
-            xb = (Rb @ g.pb[..., None])[..., 0] + t[:, g.b]
-            U = g.frame @ np.swapaxes(Ra, 2, 3)  # rows: axes carried by body a
-            W = g.frame @ np.swapaxes(Rb, 2, 3)
-            d = xb - xa
-            # point velocities v0 + ω × x = v0 − [x]× ω, (P, k, 3, n), per body
-            VA = (v0T - skew(xa) @ omT) * g.ma.T[None, :, None, :]
-            DD = (v0T - skew(xb) @ omT) * g.mb.T[None, :, None, :] - VA
-            P, k = d.shape[:2]
+            d = (Rb @ g.pb[..., None])[..., 0] + t[:, g.b] - xa
+            if g.full or g.trans:
+                # point velocities v0 + ω × x, (P, k, 3, n), where the body moves
+                VA = (v0T - cross_omega(xa)) * g.ma.T[None, :, None, :]
+                DD = (v0T - cross_omega(xa + d)) * g.mb.T[None, :, None, :] - VA
             if g.full:
-                res.append(d.reshape(P, -1))
-                jac.append(DD.reshape(P, 3 * k, self.n))
-                lengths += [True] * (3 * k)
+                res[:, row : row + 3 * k] = d.reshape(P, -1)
+                jac[:, row : row + 3 * k] = DD.reshape(P, 3 * k, n)
+                row += 3 * k
             for m in g.trans:
-                u = U[:, :, m]  # (P, k, 3)
-                dU = -(skew(u) @ omT) * g.ma.T[None, :, None, :]  # ω × u where body a moves
-                res.append(np.einsum("pki,pki->pk", u, d))
-                jac.append((u[:, :, None, :] @ DD)[:, :, 0] + (d[:, :, None, :] @ dU)[:, :, 0])
-                lengths += [True] * k
+                u = (Ra @ g.frame[:, m, :, None])[..., 0]  # (P, k, 3): axis m carried by body a
+                dU = -cross_omega(u) * g.ma.T[None, :, None, :]  # ω × u where body a moves
+                res[:, row : row + k] = np.einsum("pki,pki->pk", u, d)
+                jac[:, row : row + k] = (u[:, :, None, :] @ DD)[:, :, 0] + (d[:, :, None, :] @ dU)[:, :, 0]
+                row += k
             for i, j in g.rots:
-                res.append(np.einsum("pki,pki->pk", U[:, :, i], W[:, :, j]))
-                c = cross(U[:, :, i], W[:, :, j])
-                jac.append((c[:, :, None, :] @ omT)[:, :, 0] * (g.ma - g.mb).T[None])
-                lengths += [False] * k
-        P = R.shape[0]
-        if not res:
-            return np.zeros((P, 0)), np.zeros((P, 0, self.n)), np.zeros(0, dtype=bool)
-        return np.concatenate(res, axis=1), np.concatenate(jac, axis=1), np.array(lengths, dtype=bool)
+                u = (Ra @ g.frame[:, i, :, None])[..., 0]
+                w = (Rb @ g.frame[:, j, :, None])[..., 0]
+                res[:, row : row + k] = np.einsum("pki,pki->pk", u, w)
+                jac[:, row : row + k] = (cross(u, w) @ omT) * (g.ma - g.mb).T[None]
+                row += k
+        return res, jac, lengths
 
     def joint_values(self, R, t, omega, v0, names, previous: np.ndarray | None):
         """Values (P, k) of revolute or prismatic joints ``names`` (rad or
