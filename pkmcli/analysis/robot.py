@@ -17,6 +17,7 @@ import numpy as np
 from pkmcli.analysis.static import StaticResult, analyse
 from pkmcli.errors import InputError, Problem, did_you_mean
 from pkmcli.fem.graph import NodeGraph
+from pkmcli.io.overrides import Override
 from pkmcli.io.robot_file import read_robot_spec
 from pkmcli.model.build import build_structure, split_ref
 from pkmcli.model.compile import compile_graph, topology
@@ -233,8 +234,9 @@ class Robot:
         return RobotResult(static, pose)
 
 
-def load(path: str | Path) -> Robot:
-    """Read, validate and resolve a robot file; raise :class:`InputError`
-    with every located problem if it is invalid."""
-    spec, source = read_robot_spec(path)
+def load(path: str | Path, overrides: Sequence[Override] = ()) -> Robot:
+    """Read, validate and resolve a robot file, with ``overrides`` of its
+    values (:mod:`pkmcli.io.overrides`, ``--set``); raise
+    :class:`InputError` with every located problem if it is invalid."""
+    spec, source = read_robot_spec(path, tuple(overrides))
     return Robot(build_structure(spec, source))

@@ -14,6 +14,7 @@ import click
 
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
+from pkmcli.cli.options import set_option
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
 _DEFAULT_POSES = 20000
@@ -96,14 +97,15 @@ def bench_table(result, file: str) -> str:
 @click.option("--scaling", "with_scaling", is_flag=True,
               help="Also time the batch path with every beam split into 1, 4, 16, 64 elements.")
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@set_option
 @_guard
-def bench(file, n, wrench, point, with_scaling, fmt) -> None:
+def bench(file, n, wrench, point, with_scaling, fmt, overrides) -> None:
     """Poses per second of the batch path, ms of a single pose, and the
     same model in OpenSees, measured in one process."""
     from pkmcli.analysis import bench as b
     from pkmcli.analysis.robot import load
 
-    robot = load(file)
+    robot = load(file, overrides)
     result = b.run(robot, n=n, wrench=wrench, point=point, with_scaling=with_scaling)
     if fmt == "json":
         click.echo(json.dumps(bench_json(result, file)))

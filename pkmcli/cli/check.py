@@ -18,6 +18,7 @@ from pathlib import Path
 import click
 
 from pkmcli.cli.options import guard as _guard
+from pkmcli.cli.options import set_option
 
 from pkmcli.analysis.regression import DEFAULT_RTOL
 from pkmcli.errors import InputError
@@ -76,7 +77,8 @@ def _read_baseline(path: Path):
     return rg.from_json(text, str(path))
 
 
-def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = False) -> tuple[str, int]:
+def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = False,
+              overrides=()) -> tuple[str, int]:
     """Check robot ``file`` against ``baseline`` (or write it, ``update``).
 
     Returns (text to print, exit code); raises InputError / AnalysisError.
@@ -89,7 +91,7 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
     if not (math.isfinite(rtol) and rtol >= 0):
         raise InputError(f"--rtol must be a finite number ≥ 0, got {rtol}")
     base_path = Path(str(baseline))
-    robot = load(file)
+    robot = load(file, overrides)
 
     if update:
         existing = _read_baseline(base_path) if base_path.exists() else None
@@ -139,12 +141,13 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
               help="Relative tolerance (entries judged against their row/column or group scale).")
 @click.option("--update", is_flag=True,
               help="Write the baseline (keeping the cases of an existing one) instead of checking.")
-def _check(file, baseline, rtol, update) -> None:
+@set_option
+def _check(file, baseline, rtol, update, overrides) -> None:
     """Compare a robot file's results with a stored baseline (CI
     regression check): exit 0 if every value is within rtol, 1 if any
     moved or a case can no longer be solved, 2 for a missing or invalid
     baseline. --update writes the baseline."""
-    text, code = run_check(file, baseline, rtol, update)
+    text, code = run_check(file, baseline, rtol, update, overrides)
     click.echo(text)
     sys.exit(code)
 

@@ -15,6 +15,7 @@ import click
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import pose_options as _pose_options
+from pkmcli.cli.options import set_option as _set_option
 from pkmcli.errors import InputError, Problem
 
 
@@ -50,8 +51,9 @@ def cli() -> None:
 
 @cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@_set_option
 @_guard
-def validate(files: tuple[str, ...]) -> None:
+def validate(files: tuple[str, ...], overrides) -> None:
     """Check robot files: exit 0 if all are valid, else print
     FILE:LINE:COL: path: message for each problem and exit 2."""
     from pkmcli.analysis.robot import load
@@ -59,7 +61,7 @@ def validate(files: tuple[str, ...]) -> None:
     bad = False
     for f in files:
         try:
-            load(f)
+            load(f, overrides)
         except InputError as exc:
             bad = True
             for p in exc.problems:
@@ -76,13 +78,14 @@ def validate(files: tuple[str, ...]) -> None:
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@_set_option
 @_guard
-def solve(file, q, tcp, wrench, point, fmt) -> None:
+def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
     """Stiffness, compliance and deflection at one point of a structure."""
     from pkmcli.analysis.robot import load
     from pkmcli.cli import render
 
-    robot = load(file)
+    robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
     tcp_si = None if tcp is None else robot.task_to_si(tcp)
     result = robot.solve(point=point, wrench=wrench, q=q_si, tcp=tcp_si)
@@ -94,14 +97,15 @@ def solve(file, q, tcp, wrench, point, fmt) -> None:
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
+@_set_option
 @_guard
-def info(file) -> None:
+def info(file, overrides) -> None:
     """Bodies, joints, loops, mobility, hyper-staticity, idle motions,
     actuated joints and task coordinates of a robot file."""
     from pkmcli.analysis.robot import load
     from pkmcli.cli import render
 
-    robot = load(file)
+    robot = load(file, overrides)
     click.echo(render.info_table(robot, file))
 
 
@@ -112,14 +116,15 @@ def info(file) -> None:
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--matrix", is_flag=True, help="Also compare the full 6×6 stiffness (six unit load cases).")
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@_set_option
 @_guard
-def fea(file, q, tcp, wrench, point, matrix, fmt) -> None:
+def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:
     """The same model in OpenSees, side by side (the paper's Table II)."""
     from pkmcli.analysis.fea import compare
     from pkmcli.analysis.robot import load
     from pkmcli.cli import render
 
-    robot = load(file)
+    robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
     tcp_si = None if tcp is None else robot.task_to_si(tcp)
     comparison = compare(robot, point=point, wrench=wrench, q=q_si, tcp=tcp_si, matrix=matrix)
@@ -136,15 +141,16 @@ def fea(file, q, tcp, wrench, point, matrix, fmt) -> None:
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Load case at the point (OpenSees).")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="File to write.")
+@_set_option
 @_guard
-def export(file, target, q, tcp, wrench, point, out) -> None:
+def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     """Write the robot in another format: a standalone OpenSeesPy script of
     the model at a pose."""
     from pkmcli.analysis.fea import export_opensees
     from pkmcli.analysis.robot import load
     from pkmcli.io.atomic import write_text
 
-    robot = load(file)
+    robot = load(file, overrides)
     text = export_opensees(
         robot, point=point, wrench=wrench,
         q=None if q is None else robot.values_to_si(q),
@@ -186,8 +192,9 @@ def _grid_axis(text: str):
 @click.option("--workers", type=click.IntRange(1, 512), default=1, show_default=True, help="Local worker processes.")
 @click.option("--scheduler", default=None, help="Address of a Dask distributed scheduler to run the chunks on.")
 @click.option("--resume", is_flag=True, help="Continue from the rows already in OUT.")
+@_set_option
 @_guard
-def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, workers, scheduler, resume) -> None:
+def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, workers, scheduler, resume, overrides) -> None:
     """Stiffness over many poses, one row per pose, written as computed.
 
     Exit 0 when every pose was solved, 1 when any failed (the others are
@@ -203,7 +210,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     if sum(given) != 1:
         raise InputError(Problem("map", "give exactly one of --grid, --line (with --count) or --poses"))
     table_format(out)
-    robot = load(file)
+    robot = load(file, overrides)
     if grids:
         axes = []
         for g in grids:

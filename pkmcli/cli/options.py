@@ -70,3 +70,21 @@ def guard(fn):
             sys.exit(1)
 
     return wrapper
+
+
+def set_option(fn):
+    """``--set PATH=VALUE`` (repeatable): override a value of the robot
+    file (:mod:`pkmcli.io.overrides`); passed on as ``overrides``."""
+
+    def convert(ctx, param, values):
+        from pkmcli.errors import InputError
+        from pkmcli.io.overrides import parse_override
+
+        try:
+            return tuple(parse_override(v) for v in values)
+        except InputError as exc:
+            raise click.BadParameter("; ".join(p.message for p in exc.problems)) from None
+
+    return click.option("--set", "overrides", multiple=True, metavar="PATH=VALUE", callback=convert,
+                        help="Override a value of the file: dotted path (or a parameter's name) = number or "
+                             "expression, in the file's units. Repeatable.")(fn)

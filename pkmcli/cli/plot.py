@@ -19,7 +19,7 @@ import numpy as np
 
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import pose_options
+from pkmcli.cli.options import pose_options, set_option
 from pkmcli.errors import AnalysisError, InputError, Problem
 
 
@@ -227,8 +227,9 @@ def _plot_grid(maps, labels, column, fixed, title, out) -> None:
 @click.option("--point", default=None, help="Point of the wrench, highlighted: tcp, an outputs name, or BODY.POINT.")
 @click.option("-o", "--output", "out", required=True, help="Picture to write (.png; 1600×1000 px).")
 @click.option("--title", default=None, help="Title of the picture.")
+@set_option
 @_guard
-def draw(file, q, tcp, wrench, scale, point, out, title) -> None:
+def draw(file, q, tcp, wrench, scale, point, out, title, overrides) -> None:
     """Draw a structure's node graph in 3D at a pose: beams (width by
     section area), joints, rigid bodies, ground nodes and the point; with a
     wrench (or the file's loads) its deformed shape, magnified."""
@@ -236,7 +237,7 @@ def draw(file, q, tcp, wrench, scale, point, out, title) -> None:
     from pkmcli.analysis.robot import load
 
     _check_output(out)
-    robot = load(file)
+    robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
     tcp_si = None if tcp is None else robot.task_to_si(tcp)
     key = robot.point(point)

@@ -10,6 +10,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
+from pkmcli.io.overrides import Override, apply_overrides
 from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml
 from pkmcli.schema import RobotSpec
 from pkmcli.schema.expressions import ExpressionError, evaluate
@@ -232,7 +233,9 @@ def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
     return merged, combined
 
 
-def read_robot_spec(path: str | Path) -> tuple[RobotSpec, SourceMap]:
-    """Read and validate a robot file; every problem is located."""
+def read_robot_spec(path: str | Path, overrides: tuple[Override, ...] = ()) -> tuple[RobotSpec, SourceMap]:
+    """Read and validate a robot file, with ``overrides`` (``--set``)
+    applied; every problem is located."""
     data, source = read_document(path)
+    data = apply_overrides(data, source, overrides)
     return validate_document(data, source), source

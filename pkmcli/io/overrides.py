@@ -1,0 +1,113 @@
+"""Command-line overrides of values in a robot file: ``--set PATH=VALUE``.
+
+``PATH`` is a dotted path into the file as read (after ``extends``), e.g.
+``materials.steel.E``, ``templates.chain.links.arm.section.d`` or
+``parameters.K_rr``; list items are addressed by their 0-based index
+(``beams.0`` or ``beams[0]``). A
+path whose first name is not a key of the file but one of its
+``parameters`` means that parameter, so ``--set K_rr=3e4`` changes every
+value written with ``K_rr``. ``VALUE`` is a number, or an expression in the
+file's parameters, exactly as it could be written in the file (in the
+file's units).
+
+Only values that are already in the file can be overridden, and only by a
+value (not a mapping or a list): a misspelled path is an error with a
+did-you-mean hint, never a new key silently ignored. YAML anchors are
+respected: overriding one place changes that place only.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from pkmcli.errors import InputError, Location, Problem, did_you_mean
+from pkmcli.io.yaml_source import SourceMap, dotted, parse_yaml
+
+
+@dataclass(frozen=True)
+class Override:
+    """One ``--set PATH=VALUE``: ``path`` into the file, the ``value``
+    (float or expression text) and the ``text`` as typed."""
+
+    path: tuple[str | int, ...]
+    value: float | str
+    text: str
+
+    @property
+    def location(self) -> Location:
+        """Where the value came from, for located messages."""
+        return Location(f"--set {self.text}", 1, self.text.index("=") + 2)
+
+
+def parse_override(text: str) -> Override:
+    """``PATH=VALUE`` → :class:`Override`; InputError if malformed."""
+    name, sep, value = text.partition("=")
+    where = Location(f"--set {text}", 1, 1)
+    if not sep or not name.strip() or not value.strip():
+        raise InputError(Problem("--set", f"expected PATH=VALUE, e.g. materials.steel.E=2.1e11, got {text!r}", where))
+    parts = re.sub(r"\[(\d+)\]", r".\1", name.strip()).split(".")  # beams[0] or beams.0
+    if any(not p for p in parts):
+        raise InputError(Problem("--set", f"empty name in the path {name.strip()!r}", where))
+    path = tuple(int(p) if p.isdigit() else p for p in parts)
+    parsed = parse_yaml(value.strip(), f"--set {text}")[0]
+    if isinstance(parsed, bool) or not isinstance(parsed, (int, float, str)):
+        raise InputError(Problem("--set", f"{value.strip()!r} is not a number or an expression", where))
+    return Override(path, float(parsed) if isinstance(parsed, (int, float)) else parsed, text)
+
+
+def _resolve(data: dict, path: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """The full path: a bare parameter name means ``parameters.NAME``."""
+    head = path[0]
+    params = data.get("parameters")
+    if head not in data and isinstance(params, dict) and head in params:
+        return ("parameters",) + path
+    return path
+
+
+def _replaced(node: Any, path: tuple[str | int, ...], value: Any, ov: Override, done: tuple = ()) -> Any:
+    """A copy of ``node`` with ``path`` set to ``value``; only the
+    containers along the path are copied (shared anchors stay shared
+    elsewhere)."""
+    if not path:
+        if isinstance(node, (dict, list)):
+            raise InputError(Problem(dotted(done), "is a group of values, not one value: name one of its "
+                                     + ("keys" if isinstance(node, dict) else "items"), ov.location))
+        return value
+    key, rest = path[0], path[1:]
+    here = done + (key,)
+    if isinstance(node, dict):
+        if key not in node and str(key) in node:  # a key written with digits
+            key, here = str(key), done + (str(key),)
+        if key not in node:
+            raise InputError(Problem(dotted(here), f"no such key {key!r}" + did_you_mean(str(key), [str(k) for k in node]),
+                                     ov.location))
+        out = dict(node)
+        out[key] = _replaced(node[key], rest, value, ov, here)
+        return out
+    if isinstance(node, list):
+        if not isinstance(key, int) or not 0 <= key < len(node):
+            raise InputError(Problem(dotted(here), f"expected an item number 0 to {len(node) - 1}", ov.location))
+        out = list(node)
+        out[key] = _replaced(node[key], rest, value, ov, here)
+        return out
+    raise InputError(Problem(dotted(done), "is a single value; the path goes no deeper", ov.location))
+
+
+def apply_overrides(data: Any, source: SourceMap, overrides: tuple[Override, ...]) -> Any:
+    """``data`` with every override applied (later ones win); the source
+    map points the overridden values at the command line."""
+    if not overrides:
+        return data
+    if not isinstance(data, dict):
+        return data  # not a robot file: the validation says so
+    for ov in overrides:
+        path = _resolve(data, ov.path)
+        if path[0] not in data:
+            names = [str(k) for k in data] + [str(k) for k in (data.get("parameters") or {})]
+            raise InputError(Problem(dotted(path[:1]), f"no such key or parameter {path[0]!r}"
+                                     + did_you_mean(str(path[0]), names), ov.location))
+        data = _replaced(data, path, ov.value, ov)
+        source.values[path] = ov.location
+    return data
