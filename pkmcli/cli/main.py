@@ -28,6 +28,7 @@ class _LazyGroup(click.Group):
         "check": "pkmcli.cli.check:check",
         "draw": "pkmcli.cli.plot:draw",
         "plot": "pkmcli.cli.plot:plot",
+        "sensitivity": "pkmcli.cli.sensitivity:sensitivity",
     }
 
     def list_commands(self, ctx):

@@ -38,7 +38,15 @@ class Override:
     @property
     def location(self) -> Location:
         """Where the value came from, for located messages."""
-        return Location(f"--set {self.text}", 1, self.text.index("=") + 2)
+        return Location(f"--set {self.text}", 1, self.text.find("=") + 2 if "=" in self.text else 1)
+
+
+def parse_path(text: str, where: Location) -> tuple[str | int, ...]:
+    """``a.b[0].c`` or ``a.b.0.c`` → ``("a", "b", 0, "c")``."""
+    parts = re.sub(r"\[(\d+)\]", r".\1", text.strip()).split(".")
+    if not text.strip() or any(not p for p in parts):
+        raise InputError(Problem("--set", f"empty name in the path {text.strip()!r}", where))
+    return tuple(int(p) if p.isdigit() else p for p in parts)
 
 
 def parse_override(text: str) -> Override:
@@ -47,67 +55,74 @@ def parse_override(text: str) -> Override:
     where = Location(f"--set {text}", 1, 1)
     if not sep or not name.strip() or not value.strip():
         raise InputError(Problem("--set", f"expected PATH=VALUE, e.g. materials.steel.E=2.1e11, got {text!r}", where))
-    parts = re.sub(r"\[(\d+)\]", r".\1", name.strip()).split(".")  # beams[0] or beams.0
-    if any(not p for p in parts):
-        raise InputError(Problem("--set", f"empty name in the path {name.strip()!r}", where))
-    path = tuple(int(p) if p.isdigit() else p for p in parts)
+    path = parse_path(name, where)
     parsed = parse_yaml(value.strip(), f"--set {text}")[0]
     if isinstance(parsed, bool) or not isinstance(parsed, (int, float, str)):
         raise InputError(Problem("--set", f"{value.strip()!r} is not a number or an expression", where))
     return Override(path, float(parsed) if isinstance(parsed, (int, float)) else parsed, text)
 
 
-def _resolve(data: dict, path: tuple[str | int, ...]) -> tuple[str | int, ...]:
-    """The full path: a bare parameter name means ``parameters.NAME``."""
-    head = path[0]
+def resolve_path(data: Any, path: tuple[str | int, ...], where: Location) -> tuple[str | int, ...]:
+    """The full path of an existing value of ``data``: a bare parameter
+    name means ``parameters.NAME``; keys written with digits are found.
+    InputError (located at ``where``) if the path leads nowhere."""
+    if not isinstance(data, dict):
+        raise InputError(Problem(dotted(path), "the file is not a mapping of keys", where))
     params = data.get("parameters")
-    if head not in data and isinstance(params, dict) and head in params:
-        return ("parameters",) + path
-    return path
+    if path[0] not in data and isinstance(params, dict) and path[0] in params:
+        path = ("parameters",) + path
+    if path[0] not in data:
+        names = [str(k) for k in data] + [str(k) for k in (params if isinstance(params, dict) else {})]
+        raise InputError(Problem(dotted(path[:1]), f"no such key or parameter {path[0]!r}"
+                                 + did_you_mean(str(path[0]), names), where))
+    node: Any = data
+    done: tuple = ()
+    for key in path:
+        if isinstance(node, dict):
+            if key not in node and str(key) in node:
+                key = str(key)
+            if key not in node:
+                raise InputError(Problem(dotted(done + (key,)), f"no such key {key!r}"
+                                         + did_you_mean(str(key), [str(k) for k in node]), where))
+        elif isinstance(node, list):
+            if not isinstance(key, int) or not 0 <= key < len(node):
+                raise InputError(Problem(dotted(done + (key,)), f"expected an item number 0 to {len(node) - 1}", where))
+        else:
+            raise InputError(Problem(dotted(done), "is a single value; the path goes no deeper", where))
+        node = node[key]
+        done += (key,)
+    return done
 
 
-def _replaced(node: Any, path: tuple[str | int, ...], value: Any, ov: Override, done: tuple = ()) -> Any:
-    """A copy of ``node`` with ``path`` set to ``value``; only the
-    containers along the path are copied (shared anchors stay shared
+def value_at(data: Any, path: tuple[str | int, ...]) -> Any:
+    """The value at an existing ``path`` (see :func:`resolve_path`)."""
+    for key in path:
+        data = data[key]
+    return data
+
+
+def _replaced(node: Any, path: tuple[str | int, ...], value: Any) -> Any:
+    """A copy of ``node`` with the existing ``path`` set to ``value``; only
+    the containers along the path are copied (shared anchors stay shared
     elsewhere)."""
     if not path:
-        if isinstance(node, (dict, list)):
-            raise InputError(Problem(dotted(done), "is a group of values, not one value: name one of its "
-                                     + ("keys" if isinstance(node, dict) else "items"), ov.location))
         return value
-    key, rest = path[0], path[1:]
-    here = done + (key,)
-    if isinstance(node, dict):
-        if key not in node and str(key) in node:  # a key written with digits
-            key, here = str(key), done + (str(key),)
-        if key not in node:
-            raise InputError(Problem(dotted(here), f"no such key {key!r}" + did_you_mean(str(key), [str(k) for k in node]),
-                                     ov.location))
-        out = dict(node)
-        out[key] = _replaced(node[key], rest, value, ov, here)
-        return out
-    if isinstance(node, list):
-        if not isinstance(key, int) or not 0 <= key < len(node):
-            raise InputError(Problem(dotted(here), f"expected an item number 0 to {len(node) - 1}", ov.location))
-        out = list(node)
-        out[key] = _replaced(node[key], rest, value, ov, here)
-        return out
-    raise InputError(Problem(dotted(done), "is a single value; the path goes no deeper", ov.location))
+    out = dict(node) if isinstance(node, dict) else list(node)
+    out[path[0]] = _replaced(node[path[0]], path[1:], value)
+    return out
 
 
 def apply_overrides(data: Any, source: SourceMap, overrides: tuple[Override, ...]) -> Any:
     """``data`` with every override applied (later ones win); the source
     map points the overridden values at the command line."""
-    if not overrides:
-        return data
-    if not isinstance(data, dict):
-        return data  # not a robot file: the validation says so
+    if not overrides or not isinstance(data, dict):
+        return data  # a file that is not a mapping: its validation says so
     for ov in overrides:
-        path = _resolve(data, ov.path)
-        if path[0] not in data:
-            names = [str(k) for k in data] + [str(k) for k in (data.get("parameters") or {})]
-            raise InputError(Problem(dotted(path[:1]), f"no such key or parameter {path[0]!r}"
-                                     + did_you_mean(str(path[0]), names), ov.location))
-        data = _replaced(data, path, ov.value, ov)
+        path = resolve_path(data, ov.path, ov.location)
+        old = value_at(data, path)
+        if isinstance(old, (dict, list)):
+            raise InputError(Problem(dotted(path), "is a group of values, not one value: name one of its "
+                                     + ("keys" if isinstance(old, dict) else "items"), ov.location))
+        data = _replaced(data, path, ov.value)
         source.values[path] = ov.location
     return data

@@ -1,0 +1,301 @@
+"""Sensitivity of the deflection and of the stiffness to the numbers of a
+robot file.
+
+For a parameter ``p`` (a dotted path into the file, see
+:mod:`pkmcli.io.overrides`), at a fixed pose (the same ``q`` or ``tcp``):
+
+* **Stiffness parameters** -- those that leave the geometry unchanged:
+  moduli, section dimensions, joint and actuator stiffnesses. The condensed
+  stiffness is ``K_c = Φᵀ K Φ``, where ``Φ`` (n, 6) are the displacement
+  fields of unit motions of the point with every relation satisfied (the
+  condensation's own solutions). ``K_c`` is stationary in ``Φ``, and the
+  relations do not depend on ``p``, so
+
+      ∂K_c/∂p = Φᵀ (∂K/∂p) Φ,     ∂u/∂p = −C (∂K_c/∂p) u,
+
+  with ``C = K_c⁻¹`` and ``u`` the point's deflection under the wrench (the
+  adjoint of the condensation: no solve per parameter). ``∂K/∂p`` is the
+  difference of the matrices of the elements that change at ``p(1 ± h)``,
+  ``h`` = :data:`STIFFNESS_STEP`: element matrices are linear in the
+  section and joint properties (EA, EI, GJ, k), which are closed forms of
+  ``p`` (polynomials of section dimensions), so the step error is
+  ``O(h²)`` ≈ 1e-10 and round-off.
+* **Geometric parameters** -- those that move a point of the node graph at
+  the pose -- change the pose itself and the relations; their derivative is
+  the central difference of the whole solve (:data:`GEOMETRY_STEP`), and
+  is labelled so.
+
+Derivatives are per unit of the parameter as written in the file (its
+units); relative sensitivities ``p/d · ∂d/∂p`` have none.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from pkmcli.errors import AnalysisError, InputError, Location, Problem
+from pkmcli.fem.assembly import assemble
+from pkmcli.fem.beam import beam_factor
+from pkmcli.fem.condense import Condensation
+from pkmcli.fem.frames import extent
+from pkmcli.io.overrides import Override, apply_overrides, parse_path, resolve_path, value_at
+from pkmcli.io.robot_file import read_document
+from pkmcli.io.yaml_source import SourceMap, dotted
+
+#: Relative step of the element-matrix difference (stiffness parameters).
+STIFFNESS_STEP = 1e-5
+#: Relative step of the central difference of the solve (geometric ones).
+GEOMETRY_STEP = 1e-4
+#: A point of the node graph that moves by more than this times the robot's
+#: size under the parameter step makes the parameter geometric.
+MOVED = 1e-13
+#: The same for the bodies' placements at the same q or tcp: well above the
+#: pose solver's convergence, well below what the parameter step moves.
+POSE_MOVED = 1e-10
+
+
+class Method(enum.Enum):
+    """How a derivative was obtained."""
+
+    ANALYTIC = "analytic"  # adjoint condensation with ∂K/∂p
+    CENTRAL_DIFFERENCE = "central_difference"  # geometric: the whole solve
+
+
+@dataclass(frozen=True)
+class ParameterSensitivity:
+    """Derivatives with respect to one parameter.
+
+    path : dotted path; value : its value (file units). d_displacement :
+    (6,) ∂u/∂p [m, rad per file unit of p], or None without a wrench.
+    d_stiffness : (6,) ∂diag(K_c)/∂p. relative_* : ``p/d · ∂d/∂p``, NaN
+    where ``d`` is zero. relative_deflection : ``p/|u| · ∂|u|/∂p`` of the
+    translation (NaN without a wrench), by which parameters are ranked.
+    """
+
+    path: str
+    value: float
+    method: Method
+    d_displacement: np.ndarray | None
+    d_stiffness: np.ndarray
+    relative_displacement: np.ndarray | None
+    relative_stiffness: np.ndarray
+    relative_deflection: float
+
+    @property
+    def rank_key(self) -> float:
+        r = self.relative_deflection
+        if math.isnan(r):
+            r = float(np.nanmax(np.abs(self.relative_stiffness), initial=0.0))
+        return -abs(r)
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    """The base solution (``result``: a RobotResult) and the sensitivities,
+    ranked (largest relative effect first)."""
+
+    result: Any
+    parameters: tuple[ParameterSensitivity, ...]
+
+
+#: Top-level sections whose numbers are parameters by default (besides
+#: ``parameters``): materials and sections; and any ``stiffness`` mapping.
+_DEFAULT_SECTIONS = ("materials", "sections")
+
+
+def _leaves(node: Any, path: tuple) -> list[tuple[tuple, Any]]:
+    if isinstance(node, dict):
+        return [x for k, v in node.items() for x in _leaves(v, path + (k,))]
+    if isinstance(node, list):
+        return [x for i, v in enumerate(node) for x in _leaves(v, path + (i,))]
+    return [(path, node)]
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def default_parameters(data: dict) -> list[tuple]:
+    """Every non-zero number of the file (after ``extends``) that is a
+    parameter of the model: named ``parameters``, materials, sections and
+    joint or actuator stiffnesses. Values written as expressions follow
+    the parameters they use."""
+    out = []
+    for path, v in _leaves(data, ()):
+        if not _is_number(v) or v == 0:
+            continue
+        if path[0] == "parameters" or path[0] in _DEFAULT_SECTIONS or "stiffness" in path[:-1]:
+            out.append(path)
+    return out
+
+
+def _solve(file, overrides, point, wrench, q, tcp):
+    from pkmcli.analysis.robot import load
+
+    robot = load(file, overrides)
+    return robot, robot.solve(point=point, wrench=wrench, q=q, tcp=tcp)
+
+
+def sensitivities(
+    file: str | Path,
+    overrides: Sequence[Override] = (),
+    params: Sequence[str] | None = None,
+    point: str | None = None,
+    wrench: Sequence[float] | None = None,
+    q: Sequence[float] | None = None,
+    tcp: Sequence[float] | None = None,
+) -> SensitivityResult:
+    """Sensitivities of the point's deflection under ``wrench`` and of its
+    stiffness diagonal to ``params`` (dotted paths or parameter names; all
+    by default, see :func:`default_parameters`), at the pose of ``q`` or
+    ``tcp`` (SI), the file modified by ``overrides``."""
+    from pkmcli.analysis.robot import load
+
+    overrides = tuple(overrides)
+    data, source = read_document(file)
+    data = apply_overrides(data, source, overrides)
+    if not isinstance(data, dict):
+        load(file, overrides)  # says why
+    if params:
+        where = [Location(f"--params {p}", 1, 1) for p in params]
+        paths = [resolve_path(data, parse_path(p, w), w) for p, w in zip(params, where)]
+    else:
+        paths = default_parameters(data)
+    values = []
+    for path in paths:
+        v = value_at(data, path)
+        if not _is_number(v):
+            raise InputError(Problem(dotted(path), f"is {v!r}, not a number: give the parameters it is written with",
+                                     source.value(path)))
+        if v == 0:
+            raise InputError(Problem(dotted(path), "is 0: a relative step is not defined (and a zero stiffness is a "
+                                                   "free direction)", source.value(path)))
+        values.append(float(v))
+
+    robot, base = _solve(file, overrides, point, wrench, q, tcp)
+    key = robot.point(point)
+    node = robot.topology.point_node[key]
+    graph = robot.graph(base.pose)
+    system = assemble(graph)
+    cond = Condensation(system, node, extent(graph.positions))
+    Phi = cond.motion(np.eye(6))  # (n, 6): unit motions of the point
+    C = base.compliance
+    u = base.displacement if wrench is not None else None
+    L = extent(graph.positions)
+
+    out = []
+    for path, v in zip(paths, values):
+        def at(scale, h):
+            return overrides + (Override(path, v * (1.0 + scale * h), f"{dotted(path)}={v * (1.0 + scale * h)!r}"),)
+
+        rp, rm = load(file, at(1, STIFFNESS_STEP)), load(file, at(-1, STIFFNESS_STEP))
+        gp, gm = rp.graph(base.pose), rm.graph(base.pose)
+        if _same_geometry(rp, gp, base.pose, graph, q, tcp, L) and _same_geometry(rm, gm, base.pose, graph, q, tcp, L):
+            dKc = condensed_derivative(graph, system.free_dofs, Phi, gp, gm, 2.0 * STIFFNESS_STEP * v)
+            du = None if u is None or C is None else -C @ (dKc @ u)
+            method = Method.ANALYTIC
+        else:
+            try:
+                _, sp = _solve(file, at(1, GEOMETRY_STEP), point, wrench, q, tcp)
+                _, sm = _solve(file, at(-1, GEOMETRY_STEP), point, wrench, q, tcp)
+            except AnalysisError as exc:
+                raise AnalysisError(f"{dotted(path)}: the solve fails {GEOMETRY_STEP:g} away: {exc}") from None
+            dKc = (sp.stiffness - sm.stiffness) / (2.0 * GEOMETRY_STEP * v)
+            du = None if u is None else (sp.displacement - sm.displacement) / (2.0 * GEOMETRY_STEP * v)
+            method = Method.CENTRAL_DIFFERENCE
+        dk = np.diagonal(dKc).copy()
+        out.append(ParameterSensitivity(
+            path=dotted(path), value=v, method=method,
+            d_displacement=du, d_stiffness=dk,
+            relative_displacement=None if du is None else _relative(v, du, u),
+            relative_stiffness=_relative(v, dk, np.diagonal(base.stiffness)),
+            relative_deflection=_relative_norm(v, du, u),
+        ))
+    out.sort(key=lambda s: s.rank_key)
+    return SensitivityResult(base, tuple(out))
+
+
+def _properties(beam) -> np.ndarray:
+    """The stiffnesses of a beam's deformations, in :func:`beam_factor`'s
+    row order: EA, GJ, EIz (twice), EIy (twice)."""
+    return np.array([beam.E * beam.A, beam.G * beam.J, beam.E * beam.Iz, beam.E * beam.Iz,
+                     beam.E * beam.Iy, beam.E * beam.Iy])
+
+
+def condensed_derivative(graph, free_dofs: np.ndarray, Phi: np.ndarray, plus, minus, step: float) -> np.ndarray:
+    """(6, 6) ∂K_c/∂p = Φᵀ (∂K/∂p) Φ, element by element, with ``plus``
+    and ``minus`` the graphs at ``p ± step`` (same geometry as ``graph``).
+
+    Each element's energy is a sum over its deformations δ_r (stretch,
+    twist, bending per plane; joint-frame directions for a spring) of
+    ``s_r δ_r²``, the ``s_r`` (EA, GJ, EI, k) being all that ``p`` changes;
+    so the derivative is ``Σ_r ∂s_r/∂p · δ_rᵀ δ_r`` with ``δ_r = D_r Φ``.
+    Forming the deformations of Φ first keeps the rigid motions of an
+    element out exactly: a stiff element whose deformation is tiny still
+    gets its derivative to full precision."""
+    full = np.zeros((6 * graph.n_nodes, 6))
+    full[free_dofs] = Phi
+    full = full.reshape(graph.n_nodes, 6, 6)  # node, DOF, unit motion
+    out = np.zeros((6, 6))
+    for k, beam in enumerate(graph.beams):
+        ds = (_properties(plus.beams[k]) - _properties(minus.beams[k])) / step
+        if not ds.any():
+            continue
+        a, b = beam.nodes
+        local = np.kron(np.eye(4), beam.frame) @ np.concatenate([full[a], full[b]])  # (12, 6)
+        D = beam_factor(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, beam.length)  # deformations, unit stiffness
+        Z = D @ local
+        out += Z.T @ (ds[:, None] * Z)
+    for k, spring in enumerate(graph.springs):
+        ds = (np.asarray(plus.springs[k].stiffness) - np.asarray(minus.springs[k].stiffness)) / step
+        if not ds.any():
+            continue
+        a, b = spring.nodes
+        Z = np.kron(np.eye(2), spring.frame) @ (full[b] - full[a])  # (6, 6): joint-frame directions
+        out += Z.T @ (ds[:, None] * Z)
+    return 0.5 * (out + out.T)
+
+
+def _same_geometry(robot, graph, pose, base_graph, q, tcp, L: float) -> bool:
+    """The perturbed ``robot`` has the base's pose (at the same ``q`` or
+    ``tcp``), node positions and relations: only its stiffness changed."""
+    if np.abs(graph.positions - base_graph.positions).max(initial=0.0) > MOVED * L:
+        return False
+    if len(graph.relations) != len(base_graph.relations) or not all(
+            np.array_equal(a.rows, b.rows) for a, b in zip(graph.relations, base_graph.relations)):
+        return False
+    if pose is None:
+        return True
+    try:
+        other = robot.pose(q=q, tcp=tcp)
+    except AnalysisError:
+        return False
+    moved = np.abs(other.pose.t - pose.pose.t).max(initial=0.0) + L * np.abs(other.pose.R - pose.pose.R).max(initial=0.0)
+    return moved <= POSE_MOVED * L
+
+
+def _relative(p: float, dd: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """``p/d · ∂d/∂p``; NaN where ``d`` is zero next to the largest of its
+    kind (translations, rotations)."""
+    d = np.asarray(d, dtype=float)
+    out = np.full(d.shape, np.nan)
+    for part in (slice(0, 3), slice(3, 6)):
+        big = np.abs(d[part]).max(initial=0.0)
+        ok = np.abs(d[part]) > 1e-9 * big
+        out[part][ok] = p * dd[part][ok] / d[part][ok]
+    return out
+
+
+def _relative_norm(p: float, du: np.ndarray | None, u: np.ndarray | None) -> float:
+    if du is None or u is None:
+        return math.nan
+    n = float(np.linalg.norm(u[:3]))
+    if n == 0.0:
+        return math.nan
+    return float(p * (u[:3] @ du[:3]) / n**2)

@@ -1,0 +1,106 @@
+"""``pkm sensitivity FILE (--q ... | --tcp ...) [--wrench ...] [--params P1,P2,...]``:
+how the point's deflection and stiffness diagonal change with the numbers
+of the robot file (:func:`pkmcli.analysis.sensitivity.sensitivities` does
+the work; this module parses and renders)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import click
+import numpy as np
+
+from pkmcli.cli.options import floats as _floats
+from pkmcli.cli.options import guard as _guard
+from pkmcli.cli.options import pose_options, set_option
+
+_DOF = ("x", "y", "z", "θx", "θy", "θz")
+
+
+def _list(a) -> list | None:
+    if a is None:
+        return None
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, dtype=float)]
+
+
+def sensitivity_json(res) -> dict:
+    """The JSON object: base values (SI) and the ranked parameters."""
+    from pkmcli.cli import render
+
+    base = res.result
+    return {
+        "point": base.static.point,
+        "pose": render.pose_json(base.pose),
+        "wrench": _list(base.static.wrench),
+        "displacement": _list(base.static.displacement),
+        "stiffness_diagonal": _list(np.diagonal(base.static.stiffness)),
+        "parameters": [{
+            "path": p.path,
+            "value": p.value,
+            "method": p.method.value,
+            "d_displacement": _list(p.d_displacement),
+            "relative_displacement": _list(p.relative_displacement),
+            "d_stiffness_diagonal": _list(p.d_stiffness),
+            "relative_stiffness_diagonal": _list(p.relative_stiffness),
+            "relative_deflection": None if math.isnan(p.relative_deflection) else p.relative_deflection,
+        } for p in res.parameters],
+        "units": "derivatives per unit of the parameter as written in the file; displacement m, rad; "
+                 "stiffness N/m, N·m/rad; relative = p/d·∂d/∂p",
+    }
+
+
+def _rel(v: float) -> str:
+    return f"{'—':>9}" if not math.isfinite(v) else f"{v:+9.3g}"
+
+
+def sensitivity_table(res, file: str) -> str:
+    """Ranked parameters with their relative sensitivities."""
+    base = res.result
+    lines = [f"{file}: point {base.static.point}"]
+    if base.static.displacement is not None:
+        d = base.static.displacement
+        lines.append("displacement (µm, µrad): " + "  ".join(f"{v * 1e6:.6g}" for v in d))
+    lines.append("relative sensitivities p/d·∂d/∂p, largest effect on |u| first "
+                 "(analytic: adjoint condensation; central_difference: geometry)")
+    width = max([len("parameter")] + [len(p.path) for p in res.parameters])
+    head = f"{'parameter':<{width}}  {'value':>11}  {'method':<18}  {'|u|':>9}"
+    head += "".join(f"  {'u' + c:>9}" for c in _DOF[:3]) + "".join(f"  {'K' + c:>9}" for c in _DOF[:3])
+    lines.append(head)
+    for p in res.parameters:
+        rd = p.relative_displacement if p.relative_displacement is not None else np.full(6, np.nan)
+        row = f"{p.path:<{width}}  {p.value:11.4g}  {p.method.value:<18}  {_rel(p.relative_deflection)}"
+        row += "".join(f"  {_rel(v)}" for v in rd[:3]) + "".join(f"  {_rel(v)}" for v in p.relative_stiffness[:3])
+        lines.append(row)
+    return "\n".join(lines)
+
+
+@click.command("sensitivity")
+@click.argument("file", type=click.Path(dir_okay=False))
+@pose_options
+@click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
+@click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
+@click.option("--params", default=None, metavar="P1,P2,...",
+              help="Dotted paths into the file or parameter names (default: every parameter, material, "
+                   "section and stiffness number).")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@set_option
+@_guard
+def sensitivity(file, q, tcp, wrench, point, params, fmt, overrides) -> None:
+    """Derivatives of the point's deflection under the wrench and of its
+    stiffness diagonal with respect to the file's numbers, absolute and
+    relative, ranked."""
+    from pkmcli.analysis.robot import load
+    from pkmcli.analysis.sensitivity import sensitivities
+
+    robot = load(file, overrides)
+    names = None if params is None else [p.strip() for p in params.split(",") if p.strip()]
+    res = sensitivities(
+        file, overrides, names, point=point, wrench=wrench,
+        q=None if q is None else robot.values_to_si(q),
+        tcp=None if tcp is None else robot.task_to_si(tcp),
+    )
+    if fmt == "json":
+        click.echo(json.dumps(sensitivity_json(res)))
+    else:
+        click.echo(sensitivity_table(res, file))
