@@ -82,6 +82,7 @@ class Failure(enum.Enum):
     SINGULAR = "singular"
     MECHANISM = "mechanism"
     ILL_CONDITIONED = "ill-conditioned"
+    NOT_CONVERGED = "not-converged"
     ERROR = "error"
 
 

@@ -112,6 +112,9 @@ def test_every_file_command_takes_set(tmp_path):
         ("check", CANT, "--baseline", tmp_path / "b.json", "--update"),
         ("bench", CANT, "--poses", "2"),
         ("draw", CANT, "-o", tmp_path / "d.png"),
+        ("sensitivity", CANT),
+        ("fit", CANT, "--measurements", tmp_path / "none.csv", "--params", "materials.steel.E"),
+        ("compensate", ROBOTS / "delta.yaml", "--tcp", "0,0,-1", "--wrench", "0,0,-200,0,0,0"),
     ]
     for cmd in commands:
         r = run(*cmd, *bad)

@@ -84,16 +84,17 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
     return Poses(PoseKind.TASK, ("x", "y", "z"), a + s * (b - a))
 
 
-def from_csv(robot, path: str | Path) -> Poses:
+def from_csv(robot, path: str | Path, option: str = "--poses") -> Poses:
     """Poses from a CSV whose columns are task coordinates or actuated
-    joints (SI: m, rad); other columns are ignored."""
+    joints (SI: m, rad); other columns are ignored. ``option`` names the
+    source in messages."""
     try:
         with open(path, newline="", encoding="utf-8") as f:
             rows = list(csv.DictReader(f))
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(Problem("--poses", f"cannot read {path}: {exc}")) from None
+        raise InputError(Problem(option, f"cannot read {path}: {exc}")) from None
     if not rows:
-        raise InputError(Problem("--poses", f"{path} has no rows"))
+        raise InputError(Problem(option, f"{path} has no rows"))
     header = list(rows[0])
     joints = [n for n in robot.actuated if n in header]
     task = [n for n in _task_names(robot) if n in header]
@@ -101,9 +102,9 @@ def from_csv(robot, path: str | Path) -> Poses:
         kind, names = PoseKind.JOINTS, tuple(robot.actuated)
     elif task:
         kind, names = PoseKind.TASK, tuple(task)
-        _check_task(robot, names, "--poses")
+        _check_task(robot, names, option)
     else:
-        raise InputError(Problem("--poses", f"{path}: no columns named after the task coordinates "
+        raise InputError(Problem(option, f"{path}: no columns named after the task coordinates "
                                  f"({', '.join(_task_names(robot))}) or all actuated joints ({', '.join(robot.actuated)})"))
     values = np.empty((len(rows), len(names)))
     for i, row in enumerate(rows):
@@ -111,9 +112,9 @@ def from_csv(robot, path: str | Path) -> Poses:
             try:
                 values[i, j] = float(row[n])
             except (TypeError, ValueError):
-                raise InputError(Problem("--poses", f"{path}:{i + 2}: column {n!r}: {row[n]!r} is not a number")) from None
+                raise InputError(Problem(option, f"{path}:{i + 2}: column {n!r}: {row[n]!r} is not a number")) from None
     if not np.isfinite(values).all():
-        raise InputError(Problem("--poses", f"{path}: values must be finite"))
+        raise InputError(Problem(option, f"{path}: values must be finite"))
     return Poses(kind, names, values)
 
 

@@ -221,8 +221,14 @@ class Robot:
         deflection under ``wrench`` (6,) [N, N·m, world axes] at that point,
         or under the file's loads when no wrench is given. The static
         analysis is always the exact Lagrange solve."""
+        return self.solve_at(self.pose(q=q, tcp=tcp, start=start, exact=exact), point, wrench)
+
+    def solve_at(self, pose: SolvedPose | None, point: str | None = None,
+                 wrench: Sequence[float] | None = None) -> RobotResult:
+        """:meth:`solve` at a pose already solved (of this robot, or of one
+        with the same kinematics), ``None`` for a structure without actuated
+        joints."""
         key = self.point(point)
-        pose = self.pose(q=q, tcp=tcp, start=start, exact=exact)
         graph = self.graph(pose)
         w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)
         # the directions the point must resist: the task coordinates, or its

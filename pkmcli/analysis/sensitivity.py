@@ -135,11 +135,123 @@ def default_parameters(data: dict) -> list[tuple]:
     return out
 
 
-def _solve(file, overrides, point, wrench, q, tcp):
+@dataclass(frozen=True)
+class Case:
+    """One analysis: the pose (``q`` or ``tcp``, SI, or neither), the
+    point (None: the TCP) and the wrench there (None: stiffness only)."""
+
+    q: np.ndarray | None = None
+    tcp: np.ndarray | None = None
+    point: str | None = None
+    wrench: np.ndarray | None = None
+
+    def solve(self, robot, pose=None):
+        """The RobotResult of ``robot``, at ``pose`` if given (a SolvedPose
+        of the case), else posed by ``q`` or ``tcp``."""
+        if pose is not None:
+            return robot.solve_at(pose, self.point, self.wrench)
+        return robot.solve(point=self.point, wrench=self.wrench, q=self.q, tcp=self.tcp)
+
+
+@dataclass(frozen=True)
+class CaseDerivatives:
+    """Of one case: the base result (a RobotResult), and per parameter the
+    method, ∂u/∂p (6,) (None without a wrench) and ∂K_c/∂p (6, 6)."""
+
+    result: Any
+    methods: tuple[Method, ...]
+    d_displacement: tuple[np.ndarray | None, ...]
+    d_stiffness: tuple[np.ndarray, ...]
+
+
+def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str] | None,
+                       option: str = "--params") -> tuple[list[tuple], list[float]]:
+    """The paths and values (file units) of ``params`` (dotted paths or
+    parameter names; every model number by default, see
+    :func:`default_parameters`) in ``file`` modified by ``overrides``;
+    InputError, located, for a path that is not a non-zero number."""
     from pkmcli.analysis.robot import load
 
-    robot = load(file, overrides)
-    return robot, robot.solve(point=point, wrench=wrench, q=q, tcp=tcp)
+    data, source = read_document(file)
+    data = apply_overrides(data, source, tuple(overrides))
+    if not isinstance(data, dict):
+        load(file, overrides)  # says why
+    if params:
+        where = [Location(f"{option} {p}", 1, 1) for p in params]
+        paths = [resolve_path(data, parse_path(p, w), w) for p, w in zip(params, where)]
+    else:
+        paths = default_parameters(data)
+    values = []
+    for path in paths:
+        v = value_at(data, path)
+        if not _is_number(v):
+            raise InputError(Problem(dotted(path), f"is {v!r}, not a number: give the parameters it is written with",
+                                     source.value(path)))
+        if v == 0:
+            raise InputError(Problem(dotted(path), "is 0: a relative step is not defined (and a zero stiffness is a "
+                                                   "free direction)", source.value(path)))
+        values.append(float(v))
+    return paths, values
+
+
+def with_values(overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float]) -> tuple[Override, ...]:
+    """``overrides`` followed by ``path = value`` for each parameter."""
+    return tuple(overrides) + tuple(Override(p, float(v), f"{dotted(p)}={float(v)!r}") for p, v in zip(paths, values))
+
+
+def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float],
+                     cases: Sequence[Case], poses: Sequence | None = None) -> list[CaseDerivatives]:
+    """Derivatives of every case with respect to every parameter (see the
+    module's docstring), ``values`` being the parameters' values; ``poses``:
+    the cases' poses, when known to be those of these values."""
+    from pkmcli.analysis.robot import load
+
+    base_ov = with_values(overrides, paths, values)
+    robot = load(file, base_ov)
+    bases = []
+    for k, case in enumerate(cases):
+        res = case.solve(robot, None if poses is None else poses[k])
+        graph = robot.graph(res.pose)
+        system = assemble(graph)
+        node = robot.topology.point_node[robot.point(case.point)]
+        Phi = Condensation(system, node, extent(graph.positions)).motion(np.eye(6))  # unit motions of the point
+        bases.append((res, graph, system.free_dofs, Phi))
+    per_case = [([], [], []) for _ in cases]
+    for j, (path, v) in enumerate(zip(paths, values)):
+        def at(h):
+            vals = list(values)
+            vals[j] = v * (1.0 + h)
+            return with_values(overrides, paths, vals)
+
+        rp, rm = load(file, at(STIFFNESS_STEP)), load(file, at(-STIFFNESS_STEP))
+        far = None
+        # the kinematics either depend on the parameter or not: the pose is
+        # compared at the first case, positions and relations at every one
+        posed = False
+        for k, (case, (res, graph, free, Phi)) in enumerate(zip(cases, bases)):
+            gp, gm = rp.graph(res.pose), rm.graph(res.pose)
+            L = extent(graph.positions)
+            check = case if not posed else None
+            posed = posed or res.pose is not None
+            if _same_geometry(rp, gp, res.pose, graph, check, L) and _same_geometry(rm, gm, res.pose, graph, check, L):
+                dKc = condensed_derivative(graph, free, Phi, gp, gm, 2.0 * STIFFNESS_STEP * v)
+                C, u = res.compliance, res.displacement
+                du = None if case.wrench is None or C is None else -C @ (dKc @ u)
+                method = Method.ANALYTIC
+            else:
+                if far is None:
+                    far = load(file, at(GEOMETRY_STEP)), load(file, at(-GEOMETRY_STEP))
+                try:
+                    sp, sm = case.solve(far[0]), case.solve(far[1])
+                except AnalysisError as exc:
+                    raise AnalysisError(f"{dotted(path)}: the solve fails {GEOMETRY_STEP:g} away: {exc}") from None
+                dKc = (sp.stiffness - sm.stiffness) / (2.0 * GEOMETRY_STEP * v)
+                du = None if case.wrench is None else (sp.displacement - sm.displacement) / (2.0 * GEOMETRY_STEP * v)
+                method = Method.CENTRAL_DIFFERENCE
+            per_case[k][0].append(method)
+            per_case[k][1].append(du)
+            per_case[k][2].append(dKc)
+    return [CaseDerivatives(b[0], tuple(m), tuple(du), tuple(dk)) for b, (m, du, dk) in zip(bases, per_case)]
 
 
 def sensitivities(
@@ -155,60 +267,14 @@ def sensitivities(
     stiffness diagonal to ``params`` (dotted paths or parameter names; all
     by default, see :func:`default_parameters`), at the pose of ``q`` or
     ``tcp`` (SI), the file modified by ``overrides``."""
-    from pkmcli.analysis.robot import load
-
-    overrides = tuple(overrides)
-    data, source = read_document(file)
-    data = apply_overrides(data, source, overrides)
-    if not isinstance(data, dict):
-        load(file, overrides)  # says why
-    if params:
-        where = [Location(f"--params {p}", 1, 1) for p in params]
-        paths = [resolve_path(data, parse_path(p, w), w) for p, w in zip(params, where)]
-    else:
-        paths = default_parameters(data)
-    values = []
-    for path in paths:
-        v = value_at(data, path)
-        if not _is_number(v):
-            raise InputError(Problem(dotted(path), f"is {v!r}, not a number: give the parameters it is written with",
-                                     source.value(path)))
-        if v == 0:
-            raise InputError(Problem(dotted(path), "is 0: a relative step is not defined (and a zero stiffness is a "
-                                                   "free direction)", source.value(path)))
-        values.append(float(v))
-
-    robot, base = _solve(file, overrides, point, wrench, q, tcp)
-    key = robot.point(point)
-    node = robot.topology.point_node[key]
-    graph = robot.graph(base.pose)
-    system = assemble(graph)
-    cond = Condensation(system, node, extent(graph.positions))
-    Phi = cond.motion(np.eye(6))  # (n, 6): unit motions of the point
-    C = base.compliance
+    paths, values = resolve_parameters(file, overrides, params)
+    case = Case(None if q is None else np.asarray(q, float), None if tcp is None else np.asarray(tcp, float), point,
+                None if wrench is None else np.asarray(wrench, float))
+    d = case_derivatives(file, overrides, paths, values, [case])[0]
+    base = d.result
     u = base.displacement if wrench is not None else None
-    L = extent(graph.positions)
-
     out = []
-    for path, v in zip(paths, values):
-        def at(scale, h):
-            return overrides + (Override(path, v * (1.0 + scale * h), f"{dotted(path)}={v * (1.0 + scale * h)!r}"),)
-
-        rp, rm = load(file, at(1, STIFFNESS_STEP)), load(file, at(-1, STIFFNESS_STEP))
-        gp, gm = rp.graph(base.pose), rm.graph(base.pose)
-        if _same_geometry(rp, gp, base.pose, graph, q, tcp, L) and _same_geometry(rm, gm, base.pose, graph, q, tcp, L):
-            dKc = condensed_derivative(graph, system.free_dofs, Phi, gp, gm, 2.0 * STIFFNESS_STEP * v)
-            du = None if u is None or C is None else -C @ (dKc @ u)
-            method = Method.ANALYTIC
-        else:
-            try:
-                _, sp = _solve(file, at(1, GEOMETRY_STEP), point, wrench, q, tcp)
-                _, sm = _solve(file, at(-1, GEOMETRY_STEP), point, wrench, q, tcp)
-            except AnalysisError as exc:
-                raise AnalysisError(f"{dotted(path)}: the solve fails {GEOMETRY_STEP:g} away: {exc}") from None
-            dKc = (sp.stiffness - sm.stiffness) / (2.0 * GEOMETRY_STEP * v)
-            du = None if u is None else (sp.displacement - sm.displacement) / (2.0 * GEOMETRY_STEP * v)
-            method = Method.CENTRAL_DIFFERENCE
+    for path, v, method, du, dKc in zip(paths, values, d.methods, d.d_displacement, d.d_stiffness):
         dk = np.diagonal(dKc).copy()
         out.append(ParameterSensitivity(
             path=dotted(path), value=v, method=method,
@@ -262,18 +328,19 @@ def condensed_derivative(graph, free_dofs: np.ndarray, Phi: np.ndarray, plus, mi
     return 0.5 * (out + out.T)
 
 
-def _same_geometry(robot, graph, pose, base_graph, q, tcp, L: float) -> bool:
-    """The perturbed ``robot`` has the base's pose (at the same ``q`` or
-    ``tcp``), node positions and relations: only its stiffness changed."""
+def _same_geometry(robot, graph, pose, base_graph, case: Case | None, L: float) -> bool:
+    """The perturbed ``robot`` has the base's node positions and relations
+    and, unless ``case`` is None, its pose at the case's ``q`` or ``tcp``:
+    only its stiffness changed."""
     if np.abs(graph.positions - base_graph.positions).max(initial=0.0) > MOVED * L:
         return False
     if len(graph.relations) != len(base_graph.relations) or not all(
             np.array_equal(a.rows, b.rows) for a, b in zip(graph.relations, base_graph.relations)):
         return False
-    if pose is None:
+    if pose is None or case is None:
         return True
     try:
-        other = robot.pose(q=q, tcp=tcp)
+        other = robot.pose(q=case.q, tcp=case.tcp)
     except AnalysisError:
         return False
     moved = np.abs(other.pose.t - pose.pose.t).max(initial=0.0) + L * np.abs(other.pose.R - pose.pose.R).max(initial=0.0)

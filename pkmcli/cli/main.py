@@ -26,7 +26,9 @@ class _LazyGroup(click.Group):
     LAZY = {
         "bench": "pkmcli.cli.bench:bench",
         "check": "pkmcli.cli.check:check",
+        "compensate": "pkmcli.cli.compensate:compensate",
         "draw": "pkmcli.cli.plot:draw",
+        "fit": "pkmcli.cli.fit:fit",
         "plot": "pkmcli.cli.plot:plot",
         "sensitivity": "pkmcli.cli.sensitivity:sensitivity",
     }

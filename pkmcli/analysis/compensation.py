@@ -1,0 +1,77 @@
+"""Deflection compensation (``pkm compensate``): the commanded pose whose
+loaded TCP lands on a target.
+
+Under a wrench the TCP deflects by ``u(c)`` from its commanded pose ``c``
+(task coordinates). The command is corrected by fixed-point iteration,
+``c ← c − (loaded(c) − target)``, where ``loaded(c)`` is the TCP's pose
+under the wrench: position ``x(c) + u_t``, rotation ``exp(u_r)·R(c)``.
+Since the deflection changes little with the pose (its derivative is of
+the order of the compliance times the wrench over the robot's size), each
+step divides the error by a large factor; iteration stops when the loaded
+TCP is within :data:`TOLERANCE` of the target (m, and rad times the
+robot's size for rotational task coordinates).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pkmcli.errors import AnalysisError, Failure
+from pkmcli.fem.frames import exp_rotation, log_rotation
+
+#: Largest distance of the loaded TCP from the target, m.
+TOLERANCE = 1e-9
+MAX_ITERATIONS = 30
+
+
+@dataclass(frozen=True)
+class Compensation:
+    """The compensated command of one target (task coordinates, SI).
+
+    command_q : (na,) actuated values; command_task : (k,) commanded task
+    coordinates; loaded : (k,) the loaded TCP's task coordinates at that
+    command; error : largest |loaded − target| (m; rotations times the
+    robot's size); displacement : (6,) the deflection at the command.
+    """
+
+    target: np.ndarray
+    command_q: np.ndarray
+    command_task: np.ndarray
+    loaded: np.ndarray
+    error: float
+    iterations: int
+    displacement: np.ndarray
+
+
+def loaded_task(task6: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """(6,) the TCP pose [x, rotation vector] after a small motion ``u``
+    (6,) from ``task6`` (6,)."""
+    R = exp_rotation(u[3:]) @ exp_rotation(task6[3:])
+    return np.concatenate([task6[:3] + u[:3], log_rotation(R)])
+
+
+def compensate(robot, target: np.ndarray, wrench: np.ndarray) -> Compensation:
+    """Compensate ``wrench`` (6,) at the TCP for the task-coordinate
+    ``target`` (k,) in the file's order (SI). AnalysisError if a command
+    cannot be posed or the iteration does not reach :data:`TOLERANCE`."""
+    coords = list(robot.structure.task_coordinates)
+    target = np.asarray(target, dtype=float).reshape(len(coords))
+    wrench = np.asarray(wrench, dtype=float).reshape(6)
+    L = robot.mechanism.length
+    scale = np.where(np.array(coords) >= 3, L, 1.0)
+    command = target.copy()
+    start = None
+    error = np.inf
+    for it in range(1, MAX_ITERATIONS + 1):
+        res = robot.solve(tcp=command, wrench=wrench, start=start)
+        loaded = loaded_task(res.pose.task, res.displacement)[coords]
+        err = loaded - target
+        error = float(np.abs(err * scale).max())
+        if error <= TOLERANCE:
+            return Compensation(target, res.pose.q.copy(), command.copy(), loaded, error, it, res.displacement.copy())
+        command = command - err
+        start = res.pose
+    raise AnalysisError(f"the compensation did not converge: the loaded TCP is still {error:.3g} m from the target "
+                        f"after {MAX_ITERATIONS} corrections", Failure.NOT_CONVERGED)

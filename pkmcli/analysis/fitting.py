@@ -1,0 +1,338 @@
+"""Identification of robot-file parameters from measured deflections
+(``pkm fit``): the workflow of Deblaise et al. (Section V) -- measure the
+TCP's displacement under a known load at several poses, fit the joint
+stiffnesses, validate on other poses.
+
+Measurements are rows of a CSV file:
+
+* the pose: columns named after all task coordinates or all actuated
+  joints (SI: m, rad), as for ``pkm map --poses``;
+* the load: ``fx, fy, fz, mx, my, mz`` (N, N·m, world axes, at the point;
+  missing columns are 0), or ``--wrench`` for every row;
+* the point (optional ``point`` column: ``tcp``, an ``outputs`` name or
+  ``BODY.POINT``; default the TCP) and an optional offset from it
+  ``offset_x, offset_y, offset_z`` (m, world axes; e.g. the centre of a
+  dial-gauge sphere), whose displacement is ``u + θ × offset``;
+* the measured displacement components, any subset of ``disp_x, disp_y,
+  disp_z`` (m) and ``rot_x, rot_y, rot_z`` (rad), an empty cell meaning
+  not measured; optional standard deviations ``std_disp_x``, … .
+
+The fit is a bounded nonlinear least-squares problem
+(:func:`scipy.optimize.least_squares`, trust region reflective) on the
+residuals divided by their standard deviations, with the Jacobian of
+:func:`pkmcli.analysis.sensitivity.case_derivatives` (analytic for
+stiffness parameters). Positive parameters are fitted in log scale, so that
+a stiffness 10× off is as near as one 10× too small. Standard errors come
+from the Jacobian at the solution, ``cov = s² (JᵀJ)⁻¹`` (``s² = 1`` when
+every reading has its standard deviation, else the residual variance), and
+a parameter is poorly identifiable when its relative standard error
+exceeds :data:`IDENTIFIABLE` or it lies along a direction of a vanishing
+singular value of the scaled Jacobian.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from pkmcli.analysis.compiled import PoseKind
+from pkmcli.analysis.sensitivity import Case, Method, case_derivatives, resolve_parameters, with_values
+from pkmcli.errors import AnalysisError, InputError, Problem
+from pkmcli.io.overrides import Override
+from pkmcli.io.yaml_source import dotted
+
+MEASURED = ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")
+WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
+OFFSET = ("offset_x", "offset_y", "offset_z")
+#: Relative standard error above which a fitted parameter is reported as
+#: poorly identifiable.
+IDENTIFIABLE = 0.1
+#: Singular values of the scaled Jacobian below this fraction of the
+#: largest are null directions: the data do not see them.
+NULL_SINGULAR = 1e-6
+#: Standard deviation assumed where none is given: 1 µm, 1 µrad (their
+#: common scale is then estimated from the residuals).
+DEFAULT_STD = 1e-6
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """``cases`` (one per row); ``offset`` (N, 3); ``measured`` (N, 6) with
+    NaN where not measured; ``std`` (N, 6); ``std_given``: every measured
+    reading had its standard deviation."""
+
+    cases: tuple[Case, ...]
+    offset: np.ndarray
+    measured: np.ndarray
+    std: np.ndarray
+    std_given: bool
+
+    @property
+    def mask(self) -> np.ndarray:
+        return np.isfinite(self.measured)
+
+
+def _number(path, i, name, text) -> float:
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {name!r}: {text!r} is not a number")) from None
+    if not math.isfinite(v):
+        raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {name!r}: must be finite"))
+    return v
+
+
+def read_measurements(robot, path: str | Path, wrench: Sequence[float] | None = None) -> Measurements:
+    """Read a measurements CSV (see the module's docstring)."""
+    from pkmcli.analysis.maps import from_csv
+
+    poses = from_csv(robot, path, "--measurements")
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    header = list(rows[0])
+    if poses.kind is PoseKind.TASK and len(poses.names) != len(robot.task_names):
+        raise InputError(Problem("--measurements", f"{path}: give every task coordinate "
+                                 f"({', '.join(robot.task_names)}), or every actuated joint"))
+    measured_cols = [c for c in MEASURED if c in header]
+    if not measured_cols:
+        raise InputError(Problem("--measurements", f"{path}: no measured column ({', '.join(MEASURED)})"))
+    wrench_cols = [c for c in WRENCH if c in header]
+    if not wrench_cols and wrench is None:
+        raise InputError(Problem("--measurements", f"{path}: no load: give columns {', '.join(WRENCH)} or --wrench"))
+    N = len(rows)
+    measured = np.full((N, 6), np.nan)
+    std = np.full((N, 6), np.nan)
+    offset = np.zeros((N, 3))
+    cases = []
+    for i, row in enumerate(rows):
+        w = np.zeros(6) if wrench_cols else np.asarray(wrench, dtype=float)
+        for c in wrench_cols:
+            w[WRENCH.index(c)] = _number(path, i, c, row[c]) if (row[c] or "").strip() else 0.0
+        for k, c in enumerate(OFFSET):
+            if c in header and (row[c] or "").strip():
+                offset[i, k] = _number(path, i, c, row[c])
+        for c in measured_cols:
+            if (row[c] or "").strip():
+                k = MEASURED.index(c)
+                measured[i, k] = _number(path, i, c, row[c])
+                s = f"std_{c}"
+                if s in header and (row[s] or "").strip():
+                    std[i, k] = _number(path, i, s, row[s])
+                    if std[i, k] <= 0:
+                        raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {s!r}: must be positive"))
+        point = (row.get("point") or "").strip() or None
+        robot.point(point)  # an unknown point is an error here, with a hint
+        values = poses.values[i]
+        cases.append(Case(q=values if poses.kind is PoseKind.JOINTS else None,
+                          tcp=values if poses.kind is PoseKind.TASK else None, point=point, wrench=w))
+    mask = np.isfinite(measured)
+    if not mask.any():
+        raise InputError(Problem("--measurements", f"{path}: no measured value"))
+    given = bool(np.isfinite(std[mask]).all())
+    std = np.where(np.isfinite(std), std, DEFAULT_STD)
+    return Measurements(tuple(cases), offset, measured, std, given)
+
+
+def _at_offset(u: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """The displacement (6,) of a point ``offset`` (3,) away: u + θ × r."""
+    return np.concatenate([u[:3] + np.cross(u[3:], offset), u[3:]])
+
+
+@dataclass(frozen=True)
+class FittedParameter:
+    path: str
+    start: float
+    estimate: float
+    std_error: float
+    relative_std_error: float
+    log_scale: bool
+    identifiable: bool
+    at_bound: bool
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The fit: ``parameters``; ``correlation`` (n, n); RMS of the raw
+    residuals (translations m, rotations rad) before and after;
+    ``singular_values`` of the scaled Jacobian (largest 1); the weighted
+    ``chi2`` and degrees of freedom; the fitted ``overrides`` (to write the
+    fitted robot)."""
+
+    parameters: tuple[FittedParameter, ...]
+    correlation: np.ndarray
+    rms_before: dict[str, float]
+    rms_after: dict[str, float]
+    singular_values: np.ndarray
+    chi2: float
+    dof: int
+    measurements: int
+    success: bool
+    message: str
+    evaluations: int
+    overrides: tuple[Override, ...]
+
+
+def _rms(res: np.ndarray, mask: np.ndarray) -> dict[str, float]:
+    out = {}
+    for name, cols in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+        r = res[:, cols][mask[:, cols]]
+        if r.size:
+            out[name] = float(np.sqrt(np.mean(r**2)))
+    return out
+
+
+def fit(
+    file: str | Path,
+    measurements: Measurements,
+    params: Sequence[str],
+    overrides: Sequence[Override] = (),
+    bounds: dict[str, tuple[float, float]] | None = None,
+) -> FitResult:
+    """Fit ``params`` (dotted paths or parameter names, starting from their
+    values in ``file`` with ``overrides``) to ``measurements``; ``bounds``
+    by parameter name as given, in file units."""
+    from scipy.optimize import least_squares
+
+    from pkmcli.analysis.robot import load
+
+    overrides = tuple(overrides)
+    paths, start = resolve_parameters(file, overrides, params, "--params")
+    if len(set(map(tuple, paths))) != len(paths):
+        raise InputError(Problem("--params", "a parameter is named twice"))
+    names = list(params)
+    lo = np.full(len(paths), -np.inf)
+    hi = np.full(len(paths), np.inf)
+    for name, (a, b) in (bounds or {}).items():
+        if name not in names:
+            raise InputError(Problem("--bounds", f"{name!r} is not one of --params ({', '.join(names)})"))
+        j = names.index(name)
+        if not (a < b):
+            raise InputError(Problem("--bounds", f"{name}: the lower bound must be below the upper one"))
+        if not (a <= start[j] <= b):
+            raise InputError(Problem("--bounds", f"{name}: its start {start[j]:g} is outside {a:g}:{b:g}"))
+        lo[j], hi[j] = a, b
+    start = np.asarray(start)
+    log = (start > 0) & ~(np.isfinite(lo) & (lo < 0))  # positive and not bounded below 0: log scale
+    to_x = lambda p: np.where(log, np.log(np.where(log, p, 1.0)), p)  # noqa: E731
+    to_p = lambda x: np.where(log, np.exp(np.where(log, x, 0.0)), x)  # noqa: E731
+    with np.errstate(divide="ignore"):
+        x_lo = np.where(log, np.log(np.maximum(lo, 0.0)), lo)
+        x_hi = np.where(log, np.log(hi), hi)
+    m = measurements
+    mask = m.mask
+    cases = m.cases
+
+    # the poses, kept while every fitted parameter is a stiffness one (the
+    # kinematics do not depend on them: see the Jacobian's methods)
+    poses: list | None = None
+
+    def predict(p) -> np.ndarray:
+        nonlocal poses
+        robot = load(file, with_values(overrides, paths, p))
+        out = np.empty((len(cases), 6))
+        solved = []
+        for i, case in enumerate(cases):
+            try:
+                res = case.solve(robot, None if poses is None else poses[i])
+            except AnalysisError as exc:
+                raise AnalysisError(f"measurement row {i + 2}: {exc}") from None
+            out[i] = _at_offset(res.displacement, m.offset[i])
+            solved.append(res.pose)
+        if fixed_kinematics and poses is None:
+            poses = solved
+        return out
+
+    def residuals(x) -> np.ndarray:
+        return ((predict(to_p(x)) - m.measured) / m.std)[mask]
+
+    def jacobian(x) -> np.ndarray:
+        p = to_p(x)
+        ders = case_derivatives(file, overrides, paths, p, cases, poses)
+        J = np.empty((len(cases), 6, len(paths)))
+        for i, d in enumerate(ders):
+            for j, du in enumerate(d.d_displacement):
+                J[i, :, j] = _at_offset(du, m.offset[i])
+        J *= np.where(log, p, 1.0)[None, None, :]  # d/d(log p) = p d/dp
+        J /= m.std[:, :, None]
+        return J[mask]
+
+    first = case_derivatives(file, overrides, paths, start, cases[:1])[0]
+    fixed_kinematics = all(mt is Method.ANALYTIC for mt in first.methods)
+    raw_before = predict(start) - m.measured
+    sol = least_squares(residuals, to_x(start), jac=jacobian, bounds=(x_lo, x_hi), method="trf",
+                        x_scale="jac", xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=100)
+    p_hat = to_p(sol.x)
+    raw_after = predict(p_hat) - m.measured
+    J = jacobian(sol.x)
+    r = sol.fun
+    n_obs, n_par = r.size, len(paths)
+    dof = n_obs - n_par
+    chi2 = float(r @ r)
+    s2 = 1.0 if m.std_given else (chi2 / dof if dof > 0 else math.nan)
+    # the Jacobian in relative units (columns: d/d(log p) or p·d/dp)
+    col = np.where(log, 1.0, np.abs(p_hat))
+    Js = J * col[None, :]
+    U, sv, Vt = np.linalg.svd(Js, full_matrices=False)
+    top = sv[0] if sv.size and sv[0] > 0 else 1.0
+    null = sv < NULL_SINGULAR * top
+    inv_sv2 = np.where(null, 0.0, 1.0 / np.where(null, 1.0, sv) ** 2)
+    cov_rel = s2 * (Vt.T * inv_sv2) @ Vt  # covariance of the relative coordinates
+    rel_se = np.sqrt(np.maximum(np.diagonal(cov_rel), 0.0))
+    rel_se = np.where((np.abs(Vt[null]) > 0.5).any(axis=0), np.inf, rel_se)
+    d = np.where(rel_se > 0, rel_se, 1.0)
+    corr = cov_rel / d[:, None] / d[None, :]
+    np.fill_diagonal(corr, 1.0)
+    fitted = []
+    for j, path in enumerate(paths):
+        # the scaled columns are d/d(log p) = p·d/dp: relative coordinates
+        rse = float(rel_se[j])
+        se = rse * abs(p_hat[j])
+        at_bound = bool(np.isclose(sol.x[j], x_lo[j]) or np.isclose(sol.x[j], x_hi[j]))
+        fitted.append(FittedParameter(dotted(path), float(start[j]), float(p_hat[j]), float(se), float(rse),
+                                      bool(log[j]), bool(rse <= IDENTIFIABLE), at_bound))
+    return FitResult(
+        parameters=tuple(fitted), correlation=corr, rms_before=_rms(raw_before, mask),
+        rms_after=_rms(raw_after, mask), singular_values=sv / top, chi2=chi2, dof=dof, measurements=n_obs,
+        success=bool(sol.success), message=str(sol.message), evaluations=int(sol.nfev),
+        overrides=with_values(overrides, paths, p_hat),
+    )
+
+
+def fitted_document(file: str | Path, out: str | Path, result: FitResult, measurements_file: str) -> str:
+    """YAML text of the fitted robot: a file that ``extends`` the original
+    and sets only the overridden and fitted values (the whole resolved
+    document instead when one of them is inside a list)."""
+    import yaml
+
+    from pkmcli.io.overrides import apply_overrides
+    from pkmcli.io.robot_file import read_document
+    from pkmcli.io.yaml_source import SourceMap
+
+    lines = [f"# fitted by pkm fit to {measurements_file}:"]
+    for p in result.parameters:
+        lines.append(f"#   {p.path} = {p.estimate:.8g} ± {p.std_error:.3g} (start {p.start:.6g})"
+                     + ("" if p.identifiable else "  POORLY IDENTIFIABLE"))
+    rms = lambda d: ", ".join(f"{k} {v:.4g}" for k, v in d.items())  # noqa: E731
+    lines.append(f"#   RMS residual (m, rad): before {rms(result.rms_before)}; after {rms(result.rms_after)}")
+    ovs = result.overrides
+    if any(isinstance(k, int) for ov in ovs for k in ov.path):
+        data, source = read_document(file)
+        doc = apply_overrides(data, source, ovs)
+    else:
+        base, source = read_document(file)
+        doc: dict = {"extends": os.path.relpath(Path(file).resolve(), Path(out).resolve().parent)}
+        for ov in ovs:
+            from pkmcli.io.overrides import resolve_path
+
+            path = resolve_path(base, ov.path, ov.location)
+            node = doc
+            for k in path[:-1]:
+                node = node.setdefault(k, {})
+            node[path[-1]] = ov.value
+    return "\n".join(lines) + "\n" + yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)

@@ -1,0 +1,130 @@
+"""``pkm compensate FILE (--tcp X,Y,Z,... | --poses P.csv -o OUT) --wrench ...``:
+the commanded pose whose loaded TCP lands on the target
+(:mod:`pkmcli.analysis.compensation` does the work). Exit 0 when every
+target was compensated, 1 when any could not be (the others are written)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+import numpy as np
+
+from pkmcli.cli.options import floats as _floats
+from pkmcli.cli.options import guard as _guard
+from pkmcli.cli.options import set_option
+
+
+def compensation_json(c, wrench) -> dict:
+    return {
+        "target": c.target.tolist(),
+        "command": {"q": c.command_q.tolist(), "tcp": c.command_task.tolist()},
+        "loaded": c.loaded.tolist(),
+        "error": c.error,
+        "iterations": c.iterations,
+        "displacement": c.displacement.tolist(),
+        "wrench": list(map(float, wrench)),
+        "units": "SI (m, rad); task coordinates in the file's order",
+    }
+
+
+def _people(robot, names, values) -> str:
+    out = []
+    for n, v in zip(names, values):
+        out.append(f"{n} = {np.degrees(v):.9g}°" if n in ("rx", "ry", "rz") else f"{n} = {v * 1e3:.9g} mm")
+    return ", ".join(out)
+
+
+def compensation_table(robot, c, file: str) -> str:
+    names = robot.task_names
+    q = ", ".join(f"{n} = {np.degrees(v) if robot.is_revolute(n) else v * 1e3:.9g}{'°' if robot.is_revolute(n) else ' mm'}"
+                  for n, v in zip(robot.actuated, c.command_q))
+    return "\n".join([
+        f"{file}: compensated in {c.iterations} iterations",
+        f"target:   {_people(robot, names, c.target)}",
+        f"command:  {_people(robot, names, c.command_task)}",
+        f"actuated: {q}",
+        f"loaded:   {_people(robot, names, c.loaded)}",
+        f"remaining error: {c.error * 1e9:.3g} nm",
+    ])
+
+
+@click.command("compensate")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--tcp", "tcp", callback=_floats(None, "task coordinates"),
+              help="Target of the loaded TCP: task coordinates in the file's order, m (rotations in deg).")
+@click.option("--poses", "poses_file", type=click.Path(dir_okay=False),
+              help="CSV of targets: columns named after the task coordinates (SI); needs -o.")
+@click.option("--wrench", required=True, callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"),
+              help="Wrench at the TCP, N and N·m, world axes.")
+@click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
+              help="With --poses: OUT.csv, OUT.jsonl or OUT.parquet, one row per target.")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@set_option
+@_guard
+def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
+    """Commanded pose whose TCP, under the wrench, lands on the target
+    (within 1e-9 m): corrected actuated values and task coordinates."""
+    from pkmcli.analysis.compensation import compensate as run
+    from pkmcli.analysis.robot import load
+    from pkmcli.errors import InputError, Problem
+
+    if (tcp is None) == (poses_file is None):
+        raise InputError(Problem("compensate", "give exactly one of --tcp or --poses"))
+    robot = load(file, overrides)
+    if robot.structure.tcp is None or not robot.actuated:
+        raise InputError(Problem("compensate", "this robot has no tcp and actuated joints to compensate with"))
+    w = np.asarray(wrench, dtype=float)
+    if tcp is not None:
+        if out is not None:
+            raise InputError(Problem("-o", "-o goes with --poses; one target prints its result"))
+        target = robot.task_to_si(tcp)
+        if target.size != len(robot.task_names):
+            raise InputError(Problem("--tcp", f"expected {len(robot.task_names)} task coordinates "
+                                     f"({', '.join(robot.task_names)}), got {target.size}"))
+        c = run(robot, target, w)
+        click.echo(json.dumps(compensation_json(c, w)) if fmt == "json" else compensation_table(robot, c, file))
+        return
+    if out is None:
+        raise InputError(Problem("-o", "--poses needs -o OUT.csv|.jsonl|.parquet"))
+    _many(robot, poses_file, w, out, run)
+
+
+def _many(robot, poses_file, w, out, run) -> None:
+    from pkmcli.analysis.compiled import PoseKind
+    from pkmcli.analysis.maps import from_csv
+    from pkmcli.errors import AnalysisError, InputError, Problem
+    from pkmcli.io.tables import TableWriter, table_format
+
+    table_format(out)
+    poses = from_csv(robot, poses_file)
+    names = robot.task_names
+    if poses.kind is not PoseKind.TASK or poses.names != tuple(names):
+        raise InputError(Problem("--poses", f"{poses_file}: give targets as columns {', '.join(names)}"))
+    cols = (list(names) + [f"cmd_{n}" for n in names] + list(robot.actuated)
+            + ["error", "iterations", "status", "message"])
+    writer = TableWriter(out, cols, append=False)
+    failed = 0
+    complete = False
+    try:
+        for target in poses.values:
+            row = {n: [float(v)] for n, v in zip(names, target)}
+            try:
+                c = run(robot, target, w)
+            except AnalysisError as exc:
+                failed += 1
+                row.update(status=[exc.failure.value], message=[str(exc)])
+            else:
+                row.update({f"cmd_{n}": [float(v)] for n, v in zip(names, c.command_task)})
+                row.update({n: [float(v)] for n, v in zip(robot.actuated, c.command_q)})
+                row.update(error=[c.error], iterations=[c.iterations], status=["ok"], message=[""])
+            writer.write(row)
+        complete = True
+    finally:
+        writer.close(complete)
+    click.echo(f"{out}: {len(poses)} rows", err=True)
+    if failed:
+        click.echo(f"{failed} of {len(poses)} targets could not be compensated (see the status and message columns)",
+                   err=True)
+        sys.exit(1)
