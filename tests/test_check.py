@@ -21,7 +21,13 @@ from pkmcli.errors import InputError
 from helpers import ROBOTS
 
 BASELINES = ROBOTS / "baselines"
-ROBOT_FILES = sorted(ROBOTS.glob("*.yaml"))
+ROBOT_FILES = sorted([*ROBOTS.glob("*.yaml"), *ROBOTS.glob("*.urdf")])
+
+
+def baseline_name(robot) -> str:
+    """robots/X.yaml → X, robots/X.urdf → X.urdf (as README's CI loop:
+    ``basename "$f" .yaml``)."""
+    return robot.stem if robot.suffix == ".yaml" else robot.name
 
 # the command as main.py will register it: errors mapped to exit codes
 GUARDED = click.Command(check.name, params=check.params, callback=_guard(check.callback))
@@ -62,12 +68,12 @@ def baseline_copy(tmp_path: Path, edit=None, name: str = "delta.json") -> Path:
 
 def test_every_robot_file_has_a_baseline():
     assert ROBOT_FILES
-    assert sorted(p.stem for p in BASELINES.glob("*.json")) == sorted(p.stem for p in ROBOT_FILES)
+    assert sorted(p.stem for p in BASELINES.glob("*.json")) == sorted(baseline_name(p) for p in ROBOT_FILES)
 
 
-@pytest.mark.parametrize("robot", ROBOT_FILES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("robot", ROBOT_FILES, ids=baseline_name)
 def test_shipped_baseline_passes(robot):
-    base = BASELINES / f"{robot.stem}.json"
+    base = BASELINES / f"{baseline_name(robot)}.json"
     r = invoke(robot, "--baseline", base, command=check)
     assert r.exit_code == 0, r.output
     m = re.fullmatch(r".*: (\d+) cases?, (\d+) values within rtol 1e-09 of .*\n", r.stdout)

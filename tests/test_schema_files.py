@@ -30,8 +30,9 @@ def test_schema_forbids_unknown_keys():
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
 def test_example_files_declare_the_schema_and_are_valid(path):
-    first = path.read_text().splitlines()[0]
-    assert first == "# yaml-language-server: $schema=../schemas/robot.schema.json"
+    text = path.read_text()
+    if "\nurdf:" not in text:  # a URDF sidecar holds a URDF's structural data, not a robot file
+        assert text.splitlines()[0] == "# yaml-language-server: $schema=../schemas/robot.schema.json"
     result = run("validate", path)
     assert result.exit_code == 0, result.output
 

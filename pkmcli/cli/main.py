@@ -139,7 +139,8 @@ def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--to", "target", type=click.Choice(["opensees"]), required=True, help="Format to write.")
+@click.option("--to", "target", type=click.Choice(["opensees", "urdf", "yaml"]), required=True,
+              help="Format to write: an OpenSeesPy script of the model at a pose, or the robot as URDF or YAML.")
 @_pose_options
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Load case at the point (OpenSees).")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
@@ -148,12 +149,23 @@ def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:
 @_guard
 def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     """Write the robot in another format: a standalone OpenSeesPy script of
-    the model at a pose."""
-    from pkmcli.analysis.fea import export_opensees
+    the model at a pose, or the robot file as URDF or as YAML (the same
+    model, every result preserved)."""
     from pkmcli.analysis.robot import load
     from pkmcli.io.atomic import write_text
 
     robot = load(file, overrides)
+    if target in ("urdf", "yaml"):
+        from pkmcli.analysis import export as ex
+
+        if q is not None or tcp is not None or wrench is not None or point is not None:
+            raise InputError(Problem("--to", f"--to {target} writes the robot file itself: --q, --tcp, --wrench "
+                                     "and --point do not apply"))
+        write_text(out, ex.to_urdf(robot.structure) if target == "urdf" else ex.to_yaml(robot.structure))
+        click.echo(f"wrote {out}")
+        return
+    from pkmcli.analysis.fea import export_opensees
+
     text = export_opensees(
         robot, point=point, wrench=wrench,
         q=None if q is None else robot.values_to_si(q),

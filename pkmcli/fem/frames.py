@@ -10,6 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 _PARALLEL_TOL = 1e-9
+#: Lengths within this of 1 are unit already; dot products below it (times
+#: the length) orthogonal already.
+_UNIT_TOL = 4 * np.finfo(float).eps
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -19,7 +22,9 @@ def unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     if not np.all(np.isfinite(n)) or np.any(n < 1e-300):
         raise ValueError("zero-length direction")
-    return v / n
+    # a vector already of unit length to round-off is kept as it is, so that
+    # unit(unit(v)) == unit(v) exactly (a written frame reads back the same)
+    return np.where(np.abs(n - 1.0) <= _UNIT_TOL, v, v / n)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -65,7 +70,9 @@ def frame_from_xy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """
     ex = unit(x)
     y = np.broadcast_to(np.asarray(y, dtype=float), ex.shape)
-    ey = y - ex * _dot(ex, y)
+    along = _dot(ex, y)
+    # orthogonal already (to round-off): kept as it is (see unit)
+    ey = np.where(np.abs(along) <= _UNIT_TOL * np.linalg.norm(y, axis=-1, keepdims=True), y, y - ex * along)
     if np.any(np.linalg.norm(ey, axis=-1, keepdims=True) <= _PARALLEL_TOL * np.linalg.norm(y, axis=-1, keepdims=True)):
         raise ValueError("second axis is parallel to the first")
     ey = unit(ey)

@@ -209,8 +209,16 @@ def merge(base: Any, override: Any) -> Any:
 
 
 def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
-    """Read a robot file and, through ``extends``, the files it modifies."""
+    """Read a robot file -- YAML, a URDF (``.urdf``) or a YAML sidecar of a
+    URDF (key ``urdf:``, see :mod:`pkmcli.io.urdf_source`) -- and, through
+    ``extends``, the files it modifies."""
+    if Path(path).suffix.lower() == ".urdf":
+        from pkmcli.io.urdf_source import read_urdf
+
+        return read_urdf(path)
     data, source = read_yaml(path)
+    if isinstance(data, dict) and "urdf" in data:
+        return _sidecar(path, data, source)
     if not isinstance(data, dict) or "extends" not in data:
         return data, source
     parent = data["extends"]
@@ -231,6 +239,23 @@ def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
     combined.values = {**base_source.values, **source.values}
     combined.keys = {**base_source.keys, **source.keys}
     return merged, combined
+
+
+def _sidecar(path, data: dict, source: SourceMap) -> tuple[Any, SourceMap]:
+    """A YAML sidecar: the structural data of the URDF it names."""
+    from pkmcli.io.urdf_source import read_urdf
+
+    where = source.value(("urdf",))
+    target = data["urdf"]
+    if not isinstance(target, str):
+        raise InputError(Problem("urdf", "must be the path of a URDF file", where))
+    if "extends" in data:
+        raise InputError(Problem("extends", "a URDF sidecar cannot also extend a file", source.key(("extends",))))
+    urdf_path = Path(path).parent / target
+    if not urdf_path.is_file():
+        raise InputError(Problem("urdf", f"no such file {str(urdf_path)!r}", where))
+    doc, urdf_source = read_urdf(urdf_path, sidecar=(data, source))
+    return doc, urdf_source
 
 
 def read_robot_spec(path: str | Path, overrides: tuple[Override, ...] = ()) -> tuple[RobotSpec, SourceMap]:

@@ -1,0 +1,363 @@
+"""A robot written in the other format: ``pkm export --to yaml|urdf``.
+
+Both writers start from the resolved :class:`~pkmcli.model.structure.Structure`
+(templates expanded, SI), so what they write describes the same model:
+every result is preserved (to round-off; the numbers are written with
+``repr``, exactly). Expressions, templates and units of the original are
+not kept: the YAML is flat and SI, the URDF's structural data too.
+
+URDF: the bodies become links, world-aligned (``rpy`` 0) with their frame
+at the point of their parent joint; a spanning tree of revolute, prismatic
+and fixed joints from the ground becomes the ``<joint>`` tree (revolute as
+``continuous``: the model has no joint limits), every other joint a
+``<loop_joint>``, and a body the tree does not reach hangs on a
+``floating`` joint (no constraint) and is held by its loop joints; the
+structural data go into ``<pkm:structure>``. Names
+that are not plain names (template instances ``c1.arm``, inline points)
+are written with ``_`` for the other characters.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from fractions import Fraction
+
+import numpy as np
+
+from pkmcli.errors import AnalysisError
+from pkmcli.model.structure import FREE_DIRECTIONS, BodyKind, DirectionState, JointType, Structure
+
+_DIRECTIONS = ("tx", "ty", "tz", "rx", "ry", "rz")
+_TASK = ("x", "y", "z", "rx", "ry", "rz")
+
+
+class _Names:
+    """Plain names (letters, digits, _ and -, not starting with a digit)
+    for the structure's names, unique."""
+
+    def __init__(self):
+        self.map: dict[str, str] = {}
+        self.used: set[str] = set()
+
+    def __call__(self, name: str) -> str:
+        if name not in self.map:
+            base = re.sub(r"[^A-Za-z0-9_-]", "_", name)
+            if not base or base[0].isdigit():
+                base = "_" + base
+            out, k = base, 1
+            while out in self.used:
+                k += 1
+                out = f"{base}_{k}"
+            self.used.add(out)
+            self.map[name] = out
+        return self.map[name]
+
+
+def _decimal(x: Fraction) -> str:
+    """The exact decimal of a fraction whose denominator is a power of 2
+    (a difference of doubles)."""
+    sign = "-" if x < 0 else ""
+    x = abs(x)
+    k = 0
+    while x.denominator != 1:
+        x *= 10
+        k += 1
+    digits = str(x.numerator).rjust(k + 1, "0")
+    return sign + (digits[:-k] + "." + digits[-k:] if k else digits)
+
+
+def _exact_offset(target, base) -> str:
+    """``target − base`` (doubles, (3,)) written exactly: a reader that adds
+    it to ``base`` exactly gets ``target`` bit for bit."""
+    return " ".join(_decimal(Fraction(float(t)) - Fraction(float(b))) for t, b in zip(target, base))
+
+
+def _offset(target: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """Doubles ``d`` (3,) such that ``base + d``, summed exactly and rounded
+    once, is ``target`` (the nearest double to ``target − base`` or a
+    neighbour of it; that one when none is)."""
+    out = []
+    for t, b in zip(np.asarray(target, dtype=float), np.asarray(base, dtype=float)):
+        d0 = float(Fraction(float(t)) - Fraction(float(b)))
+        found = d0
+        for c in (d0, np.nextafter(d0, np.inf), np.nextafter(d0, -np.inf)):
+            if float(Fraction(float(b)) + Fraction(float(c))) == t:
+                found = float(c)
+                break
+        out.append(found)
+    return np.array(out)
+
+
+def _exact_point(target, base) -> list:
+    """A point's offset from its link's origin for the structural data:
+    numbers where they add back exactly, else exact decimal strings."""
+    d = _offset(target, base)
+    return [float(x) if float(Fraction(float(b)) + Fraction(float(x))) == t
+            else _decimal(Fraction(float(t)) - Fraction(float(b)))
+            for x, t, b in zip(d, np.asarray(target, dtype=float), np.asarray(base, dtype=float))]
+
+
+def _vec(v) -> list[float]:
+    return [float(x) for x in np.asarray(v, dtype=float)]
+
+
+def _joint_stiffness(j) -> dict:
+    """The stiffness entries that differ from the joint type's defaults."""
+    free = FREE_DIRECTIONS[j.type]
+    out = {}
+    for d, state in enumerate(j.states):
+        if state is DirectionState.ELASTIC:
+            out[_DIRECTIONS[d]] = float(j.stiffness[d])
+        elif state is DirectionState.FREE and d not in free:
+            out[_DIRECTIONS[d]] = 0.0
+        elif state is DirectionState.HELD and d in free:
+            out[_DIRECTIONS[d]] = "rigid"
+    return out
+
+
+def _catalogues(s: Structure):
+    """Materials and sections, one per distinct set of numbers."""
+    materials: dict[tuple, str] = {}
+    sections: dict[tuple, str] = {}
+    for b in s.bodies.values():
+        for beam in b.beams:
+            materials.setdefault((beam.E, beam.G), f"m{len(materials) + 1}")
+            sec = beam.section
+            sections.setdefault((sec.A, sec.Iy, sec.Iz, sec.J), f"s{len(sections) + 1}")
+    return materials, sections
+
+
+def _beam(beam, points, materials, sections) -> dict:
+    sec = beam.section
+    out = {"between": [points(beam.ends[0]), points(beam.ends[1])],
+           "section": sections[(sec.A, sec.Iy, sec.Iz, sec.J)], "material": materials[(beam.E, beam.G)]}
+    if beam.z_axis is not None:
+        out["z_axis"] = _vec(beam.z_axis)
+    if beam.elements != 1:
+        out["elements"] = int(beam.elements)
+    return out
+
+
+def _frame_fields(j) -> dict:
+    """The joint's frame as a reader rebuilds it: ``axis`` and ``y_axis``
+    (``axis2``), leaving out what the defaults give exactly."""
+    from pkmcli.fem.frames import frame_from_x
+
+    if j.type is JointType.UNIVERSAL:
+        return {"axis": _vec(j.frame[0]), "axis2": _vec(j.frame[1])}
+    if j.type in (JointType.FIXED, JointType.SPHERICAL) and np.array_equal(j.frame, np.eye(3)):
+        return {}
+    out = {"axis": _vec(j.frame[0])}
+    if not np.array_equal(frame_from_x(j.frame[0]), j.frame):
+        out["y_axis"] = _vec(j.frame[1])
+    return out
+
+
+def _joint_fields(j) -> dict:
+    out: dict = _frame_fields(j)
+    if j.type in (JointType.REVOLUTE, JointType.PRISMATIC) and j.reference != 0.0:
+        out["reference"] = float(j.reference)
+    stiff = _joint_stiffness(j)
+    if stiff:
+        out["stiffness"] = stiff
+    return out
+
+
+def _header(s: Structure, materials, sections) -> dict:
+    return {
+        "name": s.name,
+        "units": {"length": "m", "force": "N", "angle": "rad"},
+        "materials": {n: {"E": float(E), "G": float(G)} for (E, G), n in materials.items()},
+        "sections": {n: {"A": float(A), "Iy": float(Iy), "Iz": float(Iz), "J": float(J)}
+                     for (A, Iy, Iz, J), n in sections.items()},
+    }
+
+
+def _footer(s: Structure, ref) -> dict:
+    out: dict = {}
+    if s.loads:
+        out["loads"] = [{"at": ref(ld.point), "force": _vec(ld.wrench[:3]), "moment": _vec(ld.wrench[3:])}
+                        for ld in s.loads]
+    if s.tcp is not None:
+        out["tcp"] = ref(s.tcp)
+    if s.outputs:
+        out["outputs"] = {n: ref(k) for n, k in s.outputs.items()}
+    return out
+
+
+def to_document(s: Structure) -> dict:
+    """The flat, SI YAML document of ``s``."""
+    names = _Names()
+    point_names: dict[str, _Names] = {}
+
+    def pname(body, point):
+        return point_names.setdefault(body, _Names())(point)
+
+    def ref(key):
+        return f"{names(key[0])}.{pname(*key)}"
+
+    materials, sections = _catalogues(s)
+    doc = _header(s, materials, sections)
+    doc["bodies"] = {}
+    for b in s.bodies.values():
+        body: dict = {"type": b.kind.value, "points": {pname(b.name, p): _vec(x) for p, x in b.points.items()}}
+        if b.beams:
+            body["beams"] = [_beam(bm, lambda p, b=b: pname(b.name, p), materials, sections) for bm in b.beams]
+        doc["bodies"][names(b.name)] = body
+    doc["joints"] = {names(j.name): {"type": j.type.value, "between": [ref(j.ends[0]), ref(j.ends[1])], **_joint_fields(j)}
+                     for j in s.joints.values()}
+    doc.update(_footer(s, ref))
+    if s.actuated:
+        doc["actuated"] = [names(n) for n in s.actuated]
+    if s.task:
+        doc["task"] = [_TASK[i] for i in s.task]
+    return doc
+
+
+def to_yaml(s: Structure) -> str:
+    import yaml
+
+    return ("# written by pkm export --to yaml: flat and SI (m, N, rad)\n"
+            + yaml.safe_dump(to_document(s), sort_keys=False, allow_unicode=True, width=120))
+
+
+def _tree(s: Structure):
+    """Parent joint of every body along a spanning tree of revolute,
+    prismatic and fixed joints, first body → second body, from the ground
+    and then from each body it does not reach (None: the ground or a body
+    hung on a ``floating`` joint, held by its loop joints)."""
+    grounds = [b.name for b in s.bodies.values() if b.kind is BodyKind.GROUND]
+    if len(grounds) != 1:
+        raise AnalysisError(f"a URDF has one root: this structure has {len(grounds)} ground bodies")
+    root = grounds[0]
+    parent: dict[str, object] = {}
+    tree_types = (JointType.REVOLUTE, JointType.PRISMATIC, JointType.FIXED)
+    for start in [root] + list(s.bodies):
+        if start in parent:
+            continue
+        parent[start] = None
+        queue = deque([start])
+        while queue:
+            b = queue.popleft()
+            for j in s.joints.values():
+                if j.type in tree_types and j.ends[0][0] == b and j.ends[1][0] not in parent:
+                    parent[j.ends[1][0]] = j
+                    queue.append(j.ends[1][0])
+    return root, parent
+
+
+def _loop_joint(s: Structure, j, names, origin, fmt) -> list[str]:
+    (b1, p1), (b2, p2) = j.ends
+    lines = [f'  <loop_joint name="{names(j.name)}" type="{j.type.value}">',
+             f'    <link1 link="{names(b1)}" xyz="{_exact_offset(s.point((b1, p1)), origin[b1])}" rpy="0 0 0"/>',
+             f'    <link2 link="{names(b2)}" xyz="{_exact_offset(s.point((b2, p2)), origin[b2])}" rpy="0 0 0"/>']
+    fields = _frame_fields(j)
+    if "axis" in fields:
+        lines.append(f'    <axis xyz="{fmt(fields["axis"])}"/>')
+    if "axis2" in fields:
+        lines.append(f'    <axis2 xyz="{fmt(fields["axis2"])}"/>')
+    return lines + ["  </loop_joint>"]
+
+
+def to_urdf(s: Structure) -> str:
+    """The URDF text of ``s`` (see the module's docstring)."""
+    import yaml
+    from xml.sax.saxutils import quoteattr
+
+    from pkmcli.io.urdf_source import NAMESPACE
+
+    for j in s.joints.values():
+        if j.type is JointType.CYLINDRICAL:
+            raise AnalysisError(f"joint {j.name!r}: a cylindrical joint has no URDF form")
+    root, parent = _tree(s)
+    names = _Names()
+    # the link frames: world-aligned, at the parent joint's point (at the
+    # world origin for the ground and for floating bodies)
+    origin = {b: (np.zeros(3) if j is None else s.point(j.ends[1])) for b, j in parent.items()}
+    tree_joints = {j.name for j in parent.values() if j is not None}
+    point_names: dict[str, _Names] = {}
+
+    def pname(body, point):
+        return point_names.setdefault(body, _Names())(point)
+
+    for j in s.joints.values():  # joint names first: the points named after them are the joints'
+        names(j.name)
+    for b in s.bodies:
+        names(b)
+
+    def ref(key):
+        return f"{names(key[0])}.{pname(*key)}"
+
+    fmt = lambda v: " ".join(repr(float(x)) for x in v)  # noqa: E731
+    lines = ['<?xml version="1.0"?>', f'<robot name={quoteattr(s.name or "robot")} xmlns:pkm="{NAMESPACE}">']
+    # links and joints in the structure's order (a reader keeps the document's)
+    for b in s.bodies:
+        lines.append(f'  <link name="{names(b)}"/>')
+    child_of = {j.name: b for b, j in parent.items() if j is not None}
+    for b, j in parent.items():
+        if j is None and b != root:  # held by loop joints only
+            lines += [f'  <joint name="{names(b + "-floating")}" type="floating">',
+                      f'    <parent link="{names(root)}"/>', f'    <child link="{names(b)}"/>', "  </joint>"]
+    for j in s.joints.values():
+        if j.name not in tree_joints:
+            lines += _loop_joint(s, j, names, origin, fmt)
+            continue
+        b = child_of[j.name]
+        pb = parent_body = j.ends[0][0]
+        kind = {JointType.REVOLUTE: "continuous", JointType.PRISMATIC: "prismatic", JointType.FIXED: "fixed"}[j.type]
+        lines.append(f'  <joint name="{names(j.name)}" type="{kind}">')
+        lines.append(f'    <parent link="{names(pb)}"/>')
+        lines.append(f'    <child link="{names(b)}"/>')
+        lines.append(f'    <origin xyz="{_exact_offset(origin[b], origin[parent_body])}" rpy="0 0 0"/>')
+        if j.type is not JointType.FIXED:
+            lines.append(f'    <axis xyz="{fmt(j.frame[0])}"/>')
+        if j.type is JointType.PRISMATIC:
+            lines.append('    <limit lower="-1e9" upper="1e9" effort="0" velocity="0"/>')
+        lines.append("  </joint>")
+
+    materials, sections = _catalogues(s)
+    data = _header(s, materials, sections)
+    data.pop("name")
+    links: dict = {}
+    for b in s.bodies.values():
+        entry: dict = {}
+        if b.kind is BodyKind.FLEXIBLE:
+            entry["type"] = "flexible"
+        own = {pname(b.name, p): _exact_point(x, origin[b.name]) for p, x in b.points.items()}
+        if own:
+            entry["points"] = own
+        if b.beams:
+            entry["beams"] = [_beam(bm, lambda p, b=b: pname(b.name, p), materials, sections) for bm in b.beams]
+        if entry:
+            links[names(b.name)] = entry
+    data["links"] = links
+    joints: dict = {}
+    for j in s.joints.values():
+        extra: dict = {}
+        fields = _frame_fields(j)
+        if "y_axis" in fields:
+            extra["y_axis"] = fields["y_axis"]
+        if j.name in tree_joints and j.type is JointType.FIXED and "axis" in fields:
+            extra["axis"] = fields["axis"]  # a URDF fixed joint has no axis
+        if j.type in (JointType.REVOLUTE, JointType.PRISMATIC) and j.reference != 0.0:
+            extra["reference"] = float(j.reference)
+        stiff = _joint_stiffness(j)
+        if stiff:
+            extra["stiffness"] = stiff
+        if extra:
+            joints[names(j.name)] = extra
+    data["joints"] = joints
+    # the structure's own points keep their names; the TCP and loads refer to them
+    data.update(_footer(s, ref))
+    if s.actuated:
+        data["actuated"] = [names(n) for n in s.actuated]
+    if s.task:
+        data["task"] = [_TASK[i] for i in s.task]
+    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=120)
+    text = text.replace("]]>", "]]]]><![CDATA[>")
+    lines.append("  <pkm:structure><![CDATA[")
+    lines.append(text.rstrip("\n"))
+    lines.append("]]></pkm:structure>")
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"

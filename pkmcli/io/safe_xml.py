@@ -1,0 +1,49 @@
+"""XML read safely: no entities, no DTDs, no network, bounded size.
+
+A URDF is parsed with lxml and ``resolve_entities=False, no_network=True,
+load_dtd=False, huge_tree=False``; any DOCTYPE is refused outright (it is
+the carrier of entity expansion bombs, external entities reading local
+files, and external DTDs), and so is a file larger than
+:data:`MAX_XML_BYTES`. What other code (yourdfpy) gets is the tree
+re-serialised from this parse, never the original bytes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pkmcli.errors import InputError, Location, Problem
+
+MAX_XML_BYTES = 8 * 1024 * 1024
+
+
+def read_xml(path: str | Path):
+    """The root element of the XML file ``path``; InputError, located,
+    for an unreadable, oversized, DOCTYPE-carrying or malformed file."""
+    from lxml import etree
+
+    name = str(path)
+    where = Location(name, 1, 1)
+    try:
+        p = Path(path)
+        if p.stat().st_size > MAX_XML_BYTES:
+            raise InputError(Problem("", f"file is larger than {MAX_XML_BYTES} bytes", where))
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InputError(Problem("", f"cannot read {name}: {exc.strerror or exc}")) from None
+    if b"<!DOCTYPE" in data or b"<!doctype" in data or b"<!ENTITY" in data:
+        line = data[: max(data.find(b"<!DOCTYPE"), data.find(b"<!ENTITY"), 0)].count(b"\n") + 1
+        raise InputError(Problem("", "a DOCTYPE or entity declaration is not allowed in a robot file "
+                                     "(entities and DTDs are refused for safety)", Location(name, line, 1)))
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False,
+                             remove_comments=False, dtd_validation=False)
+    try:
+        root = etree.fromstring(data, parser=parser)
+    except etree.XMLSyntaxError as exc:
+        line, col = (exc.position if exc.position else (1, 1))
+        msg = str(exc.msg if hasattr(exc, "msg") else exc).split(", line ")[0]
+        raise InputError(Problem("", f"malformed XML: {msg}", Location(name, line, col + 1))) from None
+    tree = root.getroottree()
+    if tree.docinfo.doctype:
+        raise InputError(Problem("", "a DOCTYPE is not allowed in a robot file", where))
+    return root

@@ -1,0 +1,234 @@
+"""URDF robot files (yourdfpy adapter, loop joints, structural data inline
+or in a YAML sidecar), their safety, and ``pkm export --to urdf|yaml``.
+
+References: the YAML robot files themselves (the same model through the
+other reader must give the same numbers), and for the serial arm the
+cantilever closed forms (w = P L³ / 3EI, u = P L / EA; Gere & Timoshenko,
+App. G, case 1)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from helpers import ROBOTS, run, solve_json
+
+RNG_SEED = 8
+
+
+def _poses(count=10):
+    rng = np.random.default_rng(RNG_SEED)
+    return [",".join(f"{v:.6f}" for v in rng.uniform(15, 60, 3)) for _ in range(count)]  # reachable
+
+
+def _same(a: dict, b: dict, tol: float = 1e-12):
+    """Stiffness and compliance entries relative to their row/column scale
+    (entries of different units are not compared with the largest),
+    displacements relative to the largest of their kind, pose exactly."""
+    for key in ("stiffness", "compliance"):
+        A, B = np.array(a[key]), np.array(b[key])
+        d = np.sqrt(np.abs(np.diag(A)))
+        assert np.abs((A - B) / np.outer(d, d)).max() <= tol, key
+    ua, ub = np.array(a["displacement"]), np.array(b["displacement"])
+    for part in (slice(0, 3), slice(3, 6)):
+        assert np.abs(ua[part] - ub[part]).max() <= tol * np.abs(ua[part]).max()
+    np.testing.assert_allclose(a["pose"]["q"], b["pose"]["q"], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(a["pose"]["tcp"], b["pose"]["tcp"], rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("yaml_file, urdf_file", [
+    ("delta.yaml", "delta.urdf"),                                           # structural data inline
+    ("delta-joint-stiffness.yaml", "delta-joint-stiffness-urdf.yaml"),     # a sidecar over the URDF
+])
+def test_the_urdf_delta_equals_the_yaml_delta(yaml_file, urdf_file):
+    for q in _poses():
+        args = ("--q", q, "--wrench", "100,50,200,3,5,9")
+        _same(solve_json(ROBOTS / yaml_file, *args), solve_json(ROBOTS / urdf_file, *args))
+
+
+def test_the_serial_arm_is_a_cantilever_when_locked():
+    out = solve_json(ROBOTS / "serial-arm.urdf", "--q", "0,0")
+    E, Do = 70e9, 0.05
+    Di = Do - 2 * 0.003
+    I, A, L = math.pi * (Do**4 - Di**4) / 64, math.pi * (Do**2 - Di**2) / 4, 0.9
+    C = np.array(out["compliance"])
+    assert out["position"] == pytest.approx([0.9, 0.0, 0.3], abs=1e-15)
+    assert C[1, 1] == pytest.approx(L**3 / (3 * E * I), rel=1e-12)  # across, in the plane
+    assert C[2, 2] == pytest.approx(L**3 / (3 * E * I), rel=1e-12)  # across, vertical
+    assert C[0, 0] == pytest.approx(L / (E * A), rel=1e-12)  # along
+    # the shoulder turned by 90°: the arm along y
+    turned = solve_json(ROBOTS / "serial-arm.urdf", "--q", "90,0")
+    assert turned["position"] == pytest.approx([0.0, 0.9, 0.3], abs=1e-12)
+    assert np.array(turned["compliance"])[0, 0] == pytest.approx(L**3 / (3 * E * I), rel=1e-10)
+
+
+def _round_trip(tmp_path, name):
+    src = ROBOTS / name
+    urdf, back = tmp_path / "robot.urdf", tmp_path / "back.yaml"
+    for args in (("export", src, "--to", "urdf", "-o", urdf), ("export", urdf, "--to", "yaml", "-o", back)):
+        r = run(*args)
+        assert r.exit_code == 0, r.stderr
+    return src, urdf, back
+
+
+@pytest.mark.parametrize("name, pose", [
+    ("delta.yaml", ("--q", "20,35,50")),
+    ("delta-joint-stiffness.yaml", ("--q", "20,35,50")),
+    ("gough-stewart.yaml", ("--tcp", "0.02,-0.03,0.82,2,-1,3")),  # universal and spherical: loop joints
+    ("planar-3rrr.yaml", ()),
+    ("four-bar.yaml", ()),
+    ("logan-5-8.yaml", ()),
+    ("tripod.yaml", ()),
+])
+def test_yaml_urdf_yaml_round_trip_preserves_every_result(tmp_path, name, pose):
+    src, urdf, back = _round_trip(tmp_path, name)
+    base = solve_json(src, *pose, "--wrench", "10,-20,30,1,-2,3")
+    for f in (urdf, back):
+        other = solve_json(f, *pose, "--wrench", "10,-20,30,1,-2,3")
+        if base["pose"] is None:
+            base_ = dict(base, pose={"q": [], "tcp": []})
+            other = dict(other, pose={"q": [], "tcp": []})
+            _same(base_, other)
+        else:
+            _same(base, other)
+
+
+def test_urdf_to_yaml_is_a_valid_robot_file(tmp_path):
+    out = tmp_path / "arm.yaml"
+    assert run("export", ROBOTS / "serial-arm.urdf", "--to", "yaml", "-o", out).exit_code == 0
+    assert run("validate", out).exit_code == 0
+    a = solve_json(ROBOTS / "serial-arm.urdf", "--q", "30,-40", "--wrench", "1,2,3,0,0,0")
+    b = solve_json(out, "--q", "30,-40", "--wrench", "1,2,3,0,0,0")
+    _same(a, b)
+
+
+# -- hostile XML ------------------------------------------------------------------
+
+XXE = """<?xml version="1.0"?>
+<!DOCTYPE robot [<!ENTITY secret SYSTEM "file:///etc/passwd">]>
+<robot name="r"><link name="a">&secret;</link></robot>
+"""
+LAUGHS = """<?xml version="1.0"?>
+<!DOCTYPE lolz [
+ <!ENTITY lol "lol">
+ <!ENTITY lol2 "&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;&lol;">
+ <!ENTITY lol3 "&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;&lol2;">
+ <!ENTITY lol4 "&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;&lol3;">
+]>
+<robot name="&lol4;"><link name="a"/></robot>
+"""
+EXTERNAL_DTD = """<?xml version="1.0"?>
+<!DOCTYPE robot SYSTEM "http://example.com/robot.dtd">
+<robot name="r"><link name="a"/></robot>
+"""
+MALFORMED = """<?xml version="1.0"?>
+<robot name="r"><link name="a"></robot>
+"""
+
+
+@pytest.mark.parametrize("text, message", [
+    (XXE, "DOCTYPE"), (LAUGHS, "DOCTYPE"), (EXTERNAL_DTD, "DOCTYPE"), (MALFORMED, "malformed XML"),
+], ids=["xxe", "billion-laughs", "external-dtd", "malformed"])
+def test_hostile_xml_is_refused(tmp_path, text, message):
+    p = tmp_path / "bad.urdf"
+    p.write_text(text)
+    for cmd in ("validate", "solve"):
+        r = run(cmd, p)
+        assert r.exit_code == 2, r.output
+        assert message in r.stderr and "Traceback" not in r.output
+        assert "root:" not in r.output  # nothing of /etc/passwd
+    assert f"{p}:" in run("validate", p).stderr  # located
+
+
+TREE = """<?xml version="1.0"?>
+<robot name="r" xmlns:pkm="urn:pkmcli:structure:1">
+  <link name="base"/><link name="a"/><link name="b"/>
+  <joint name="j1" type="fixed"><parent link="base"/><child link="a"/></joint>
+  <joint name="j2" type="fixed"><parent link="a"/><child link="b"/></joint>
+{extra}
+</robot>
+"""
+
+
+@pytest.mark.parametrize("extra, line, message", [
+    ('  <joint name="j3" type="fixed"><parent link="b"/><child link="a"/></joint>', 6, "two parents"),
+    ('  <loop_joint name="l" type="revolute"><link1 link="a" xyz="0 0 0"/><link2 link="bb" xyz="0 0 0"/>'
+     '<axis xyz="1 0 0"/></loop_joint>', 6, "unknown link 'bb' (did you mean 'b'?)"),
+    ('  <loop_joint name="l" type="hinge"><link1 link="a"/><link2 link="b"/></loop_joint>', 6, "unknown type 'hinge'"),
+    ('  <joint name="j3" type="fixed"><parent link="base"/><child link="c"/></joint>', 6, "unknown child link 'c'"),
+], ids=["two-parents", "unknown-loop-link", "unknown-loop-type", "unknown-link"])
+def test_tree_errors_are_located(tmp_path, extra, line, message):
+    p = tmp_path / "tree.urdf"
+    p.write_text(TREE.format(extra=extra))
+    r = run("validate", p)
+    assert r.exit_code == 2 and message in r.stderr, r.stderr
+    assert f"{p}:{line}:" in r.stderr
+
+
+def test_joints_forming_a_loop_are_located(tmp_path):
+    p = tmp_path / "cycle.urdf"
+    p.write_text("""<?xml version="1.0"?>
+<robot name="r">
+  <link name="base"/><link name="a"/><link name="b"/>
+  <joint name="j0" type="fixed"><parent link="base"/><child link="base"/></joint>
+</robot>
+""")
+    r = run("validate", p)
+    assert r.exit_code == 2 and "loop" in r.stderr and f"{p}:4:" in r.stderr, r.stderr
+    q = tmp_path / "cycle2.urdf"
+    q.write_text("""<?xml version="1.0"?>
+<robot name="r">
+  <link name="base"/><link name="a"/><link name="b"/>
+  <joint name="j1" type="fixed"><parent link="b"/><child link="a"/></joint>
+  <joint name="j2" type="fixed"><parent link="a"/><child link="b"/></joint>
+</robot>
+""")
+    r = run("validate", q)
+    assert r.exit_code == 2 and "form a loop" in r.stderr and "<loop_joint>" in r.stderr, r.stderr
+
+
+def test_structural_errors_point_into_the_urdf_and_the_sidecar(tmp_path):
+    text = (ROBOTS / "serial-arm.urdf").read_text().replace("section: tube, material: aluminium}\n      forearm",
+                                                            "section: tub, material: aluminium}\n      forearm")
+    p = tmp_path / "arm.urdf"
+    p.write_text(text)
+    r = run("validate", p)
+    line = text.splitlines().index(next(s for s in text.splitlines() if "section: tub," in s)) + 1
+    assert r.exit_code == 2 and f"{p}:{line}:" in r.stderr and "'tub'" in r.stderr, r.stderr
+    side = tmp_path / "side.yaml"
+    side.write_text(f"urdf: {p.name}\nlinks:\n  forarm: {{type: flexible}}\n")
+    p.write_text((ROBOTS / "serial-arm.urdf").read_text())
+    r = run("validate", side)
+    assert r.exit_code == 2 and f"{side}:3:" in r.stderr and "did you mean 'forearm'" in r.stderr, r.stderr
+    side.write_text(f"urdf: {p.name}\nbodies: {{}}\n")
+    r = run("validate", side)
+    assert r.exit_code == 2 and "links:" in r.stderr
+
+
+def test_mimic_joints_are_refused_with_a_reason(tmp_path):
+    text = (ROBOTS / "serial-arm.urdf").read_text().replace(
+        '<axis xyz="0 1 0"/>', '<axis xyz="0 1 0"/>\n    <mimic joint="shoulder" multiplier="1"/>')
+    p = tmp_path / "mimic.urdf"
+    p.write_text(text)
+    r = run("validate", p)
+    assert r.exit_code == 2 and "mimic" in r.stderr and "Traceback" not in r.output
+
+
+def test_export_refuses_pose_options_for_files(tmp_path):
+    r = run("export", ROBOTS / "delta.yaml", "--to", "urdf", "--q", "1,2,3", "-o", tmp_path / "x.urdf")
+    assert r.exit_code == 2 and "do not apply" in r.stderr
+
+
+def test_info_and_map_read_urdf(tmp_path):
+    r = run("info", ROBOTS / "delta.urdf")
+    assert r.exit_code == 0 and "mobility: 3" in r.stdout
+    out = tmp_path / "m.csv"
+    r = run("map", ROBOTS / "delta.urdf", "--line", "0,0,-1.0", "0.1,0,-1.1", "--count", "3",
+            "--wrench", "0,0,-200,0,0,0", "-o", out)
+    assert r.exit_code == 0, r.stderr
+    j = run("solve", ROBOTS / "delta.urdf", "--tcp", "0.1,0,-1.1", "--wrench", "0,0,-200,0,0,0", "--format", "json")
+    last = out.read_text().splitlines()[-1].split(",")
+    header = out.read_text().splitlines()[0].split(",")
+    disp = float(last[header.index("disp_z")])
+    assert disp == pytest.approx(json.loads(j.stdout)["displacement"][2], rel=1e-9)
