@@ -69,3 +69,31 @@ def test_cli_one_target_and_a_list(tmp_path):
 def test_bad_compensations_are_usage_errors(args, message):
     r = run("compensate", ROBOTS / "delta.yaml", *args)
     assert r.exit_code == 2 and message in r.stderr and "Traceback" not in r.output
+
+
+def test_no_load_needs_no_correction():
+    robot = load(ROBOTS / "delta.yaml")
+    c = compensate(robot, np.array([0.0, 0.0, -0.9]), np.zeros(6))
+    assert c.iterations == 1 and np.array_equal(c.command_task, c.target)
+
+
+@pytest.mark.parametrize("rz", [-180.0, 179.99])
+def test_a_half_turn_is_compensated(rz):
+    # a rotation vector jumps by 2π r/|r| at a half turn: the loaded TCP's
+    # rotation is taken in the representation nearest to the target's
+    robot = load(ROBOTS / "gough-stewart.yaml")
+    target = np.array([0.0, 0.0, 0.9, 0.0, 0.0, np.radians(rz)])
+    wrench = np.array([0.0, 0, -1000, 0, 0, 50])
+    c = compensate(robot, target, wrench)
+    res = robot.solve(tcp=c.command_task, wrench=wrench)
+    from pkmcli.fem.frames import exp_rotation, log_rotation
+
+    landed = loaded_task(res.pose.task, res.displacement)
+    assert np.abs(landed[:3] - target[:3]).max() <= 1e-9
+    turn = log_rotation(exp_rotation(landed[3:]) @ exp_rotation(target[3:]).T)
+    assert np.linalg.norm(turn) * robot.mechanism.length <= 1e-9
+
+
+def test_a_divergent_correction_is_an_analysis_failure():
+    r = run("compensate", ROBOTS / "delta.yaml", "--tcp", "0,0,-1.0", "--wrench", "0,0,-1e7,0,0,0")
+    assert r.exit_code == 1 and "diverge" in r.stderr and "Traceback" not in r.output

@@ -109,7 +109,8 @@ def test_a_parameter_the_data_barely_see_is_reported_as_such(experiment):
     (("--params", "K_x"), "no such key or parameter 'K_x'"),
     (("--params", "K_r", "--bounds", "K_rr=1:2"), "is not one of --params"),
     (("--params", "K_r", "--bounds", "K_r=1:2"), "outside"),
-    (("--params", "K_r,K_r"), "named twice"),
+    (("--params", "K_r,parameters.K_r"), "named already"),
+    (("--params", ","), "no parameter named"),
 ])
 def test_bad_fits_are_usage_errors(experiment, args, message):
     tmp, meas, valid = experiment
@@ -122,3 +123,43 @@ def test_measurements_without_readings_are_usage_errors(tmp_path):
     p.write_text("x,y,z,fz\n0,0,-1,-200\n")
     r = run("fit", FILE, "--measurements", p, "--params", "K_r")
     assert r.exit_code == 2 and "no measured column" in r.stderr
+
+
+def test_rotations_too_and_a_wild_first_step(experiment, tmp_path):
+    # the trust region's first trial step makes K_r tiny (the structure a
+    # mechanism): the step is rejected, not the fit
+    tmp, meas, valid = experiment
+    rows = list(csv.DictReader(open(tmp / "identification.csv")))
+    rng = np.random.default_rng(SEED + 1)
+    m = tmp_path / "rot.csv"
+    cols = ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")
+    with open(m, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["x", "y", "z", "fz", *cols])
+        for row in rows:
+            w.writerow([row["x"], row["y"], row["z"], -200, *[float(row[c]) + rng.normal(0, 1e-6) for c in cols]])
+    r, out = _fit(m, "K_r,K_rr")
+    assert r.exit_code == 0, r.stderr
+    est = {p["path"].split(".")[-1]: p["estimate"] for p in out["parameters"]}
+    assert est["K_rr"] == pytest.approx(TRUE["K_rr"], rel=0.03) and est["K_r"] == pytest.approx(TRUE["K_r"], rel=0.10)
+
+
+def test_the_fitted_file_never_replaces_what_it_is_read_from(experiment, tmp_path):
+    import shutil
+
+    tmp, meas, valid = experiment
+    for name in ("delta.yaml", "delta-joint-stiffness.yaml"):
+        shutil.copy(ROBOTS / name, tmp_path / name)
+    before = {n: (tmp_path / n).read_text() for n in ("delta.yaml", "delta-joint-stiffness.yaml")}
+    for target in ("delta-joint-stiffness.yaml", "delta.yaml"):  # itself, and the file it extends
+        r = run("fit", tmp_path / "delta-joint-stiffness.yaml", "--measurements", meas, "--params", "K_r",
+                "-o", tmp_path / target)
+        assert r.exit_code == 2 and "read from" in r.stderr
+    assert {n: (tmp_path / n).read_text() for n in before} == before
+
+
+def test_too_few_readings_for_the_parameters(tmp_path):
+    p = tmp_path / "m.csv"
+    p.write_text("x,y,z,fz,disp_z\n0,0,-1,-200,-1e-4\n")
+    r = run("fit", FILE, "--measurements", p, "--params", "K_r,K_rr")
+    assert r.exit_code == 2 and "cannot determine 2 parameters" in r.stderr

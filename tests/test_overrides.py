@@ -120,3 +120,9 @@ def test_every_file_command_takes_set(tmp_path):
         r = run(*cmd, *bad)
         assert r.exit_code == 2, (cmd, r.output)
         assert "materials.steel.E" in r.stderr, (cmd, r.stderr)
+
+
+@pytest.mark.parametrize("setting", ["beams.²=1", "materials.steel.E=" + "9" * 400, "materials.steel.E=" + "9" * 5000])
+def test_odd_digits_and_huge_numbers_are_usage_errors(setting):
+    r = run("solve", CANT, "--set", setting)
+    assert r.exit_code == 2 and "Traceback" not in r.output and "internal error" not in r.output

@@ -29,3 +29,18 @@ def test_one_rotation_zero_and_half_turn():
     np.testing.assert_allclose(np.abs(phi), np.pi * k, atol=1e-7)
     batch = log_rotation(np.stack([np.eye(3), rotation_about(k, np.pi)]))
     np.testing.assert_allclose(np.abs(batch[1]), np.pi * k, atol=1e-7)
+
+
+def test_log_rotation_is_accurate_up_to_a_half_turn():
+    # exp∘log is the identity (Rodrigues' formula); near a half turn the
+    # skew part vanishes, and an arccos of the trace loses half the digits:
+    # the angle comes from atan2 and the axis from the symmetric part there
+    from pkmcli.fem.frames import exp_rotation, log_rotation
+
+    rng = np.random.default_rng(180)
+    for deg in (1e-6, 1.0, 90.0, 179.0, 179.99, 179.9999, 179.999999):
+        k = rng.normal(size=(20, 3))
+        r = k / np.linalg.norm(k, axis=1, keepdims=True) * np.radians(deg)
+        assert np.abs(log_rotation(exp_rotation(r)) - r).max() < 1e-12, deg
+    half = log_rotation(exp_rotation(np.array([0.0, 0.0, np.pi])))
+    assert np.abs(np.abs(half) - [0, 0, np.pi]).max() < 1e-15

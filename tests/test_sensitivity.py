@@ -130,3 +130,30 @@ def test_cli_json_and_table():
 def test_bad_parameters_are_located_usage_errors(params, message):
     r = run("sensitivity", ROBOTS / "delta.yaml", "--q", "15,45,75", "--params", params)
     assert r.exit_code == 2 and message in r.stderr and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("params, message", [
+    ("K_rr,parameters.K_rr", "named already"),
+    (",", "no parameter named"),
+])
+def test_repeated_or_no_parameters_are_usage_errors(params, message):
+    r = run("sensitivity", ROBOTS / "delta-joint-stiffness.yaml", "--q", "20,30,40", "--wrench", "0,0,-100,0,0,0",
+            "--params", params)
+    assert r.exit_code == 2 and message in r.stderr
+
+
+def test_a_zero_wrench_has_no_deflection_to_differentiate():
+    res = sensitivities(ROBOTS / "delta.yaml", q=np.radians([20, 30, 40]), wrench=np.zeros(6),
+                        params=["materials.steel.E"])
+    p = res.parameters[0]
+    assert np.all(p.d_displacement == 0) and np.isnan(p.relative_deflection)
+    # the stiffness still scales with E (all beams; G is written apart, 210e9/2.6)
+    assert 0.9 < p.relative_stiffness[0] <= 1.0 + 1e-9
+
+
+def test_a_count_is_not_a_continuous_parameter(tmp_path):
+    doc = (ROOT / "tests" / "golden" / "base.yaml").read_text().replace("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 2}")
+    f = tmp_path / "c.yaml"
+    f.write_text(doc)
+    r = run("sensitivity", f, "--params", "bodies.beam.beams.0.elements")
+    assert r.exit_code == 2 and "cannot be varied continuously" in r.stderr

@@ -52,10 +52,23 @@ def loaded_task(task6: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.concatenate([task6[:3] + u[:3], log_rotation(R)])
 
 
+def _nearest_equivalent(r: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """The rotation vector of the same rotation as ``r`` (3,) nearest to
+    ``near``: ``r`` or, past a half turn, ``r − 2π r/|r|``."""
+    a = float(np.linalg.norm(r))
+    if a < 1e-12:
+        return r
+    other = r - 2.0 * np.pi * r / a
+    return other if np.linalg.norm(other - near) < np.linalg.norm(r - near) else r
+
+
 def compensate(robot, target: np.ndarray, wrench: np.ndarray) -> Compensation:
     """Compensate ``wrench`` (6,) at the TCP for the task-coordinate
     ``target`` (k,) in the file's order (SI). AnalysisError if a command
-    cannot be posed or the iteration does not reach :data:`TOLERANCE`."""
+    cannot be posed or the iteration does not reach :data:`TOLERANCE`.
+
+    The loaded TCP's rotation vector is taken in the representation nearest
+    to the target's (a rotation vector jumps by 2π r/|r| at a half turn)."""
     coords = list(robot.structure.task_coordinates)
     target = np.asarray(target, dtype=float).reshape(len(coords))
     wrench = np.asarray(wrench, dtype=float).reshape(6)
@@ -63,14 +76,31 @@ def compensate(robot, target: np.ndarray, wrench: np.ndarray) -> Compensation:
     scale = np.where(np.array(coords) >= 3, L, 1.0)
     command = target.copy()
     start = None
-    error = np.inf
+    previous = np.inf
+    growing = 0
     for it in range(1, MAX_ITERATIONS + 1):
-        res = robot.solve(tcp=command, wrench=wrench, start=start)
-        loaded = loaded_task(res.pose.task, res.displacement)[coords]
-        err = loaded - target
+        try:
+            res = robot.solve(tcp=command, wrench=wrench, start=start)
+        except AnalysisError as exc:
+            if it == 1:
+                raise
+            raise AnalysisError(f"the compensation diverged: the corrected command cannot be posed ({exc})",
+                                Failure.NOT_CONVERGED) from None
+        u = np.zeros(6) if res.displacement is None else res.displacement  # no load: no deflection
+        full = loaded_task(res.pose.task, u)
+        goal = full.copy()
+        goal[coords] = target
+        full[3:] = _nearest_equivalent(full[3:], goal[3:])
+        err = full[coords] - target
         error = float(np.abs(err * scale).max())
         if error <= TOLERANCE:
-            return Compensation(target, res.pose.q.copy(), command.copy(), loaded, error, it, res.displacement.copy())
+            return Compensation(target, res.pose.q.copy(), command.copy(), full[coords], error, it, u.copy())
+        growing = growing + 1 if error >= previous and error > 1e3 * TOLERANCE else 0
+        if growing >= 2:
+            raise AnalysisError(f"the compensation diverges: the loaded TCP moves away from the target "
+                                f"({error:.3g} m after {it} corrections; the deflection changes faster than the "
+                                "command)", Failure.NOT_CONVERGED)
+        previous = error
         command = command - err
         start = res.pose
     raise AnalysisError(f"the compensation did not converge: the loaded TCP is still {error:.3g} m from the target "

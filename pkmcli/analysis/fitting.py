@@ -42,7 +42,7 @@ from typing import Sequence
 import numpy as np
 
 from pkmcli.analysis.compiled import PoseKind
-from pkmcli.analysis.sensitivity import Case, Method, case_derivatives, resolve_parameters, with_values
+from pkmcli.analysis.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
 from pkmcli.errors import AnalysisError, InputError, Problem
 from pkmcli.io.overrides import Override
 from pkmcli.io.yaml_source import dotted
@@ -127,7 +127,11 @@ def read_measurements(robot, path: str | Path, wrench: Sequence[float] | None = 
                     if std[i, k] <= 0:
                         raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {s!r}: must be positive"))
         point = (row.get("point") or "").strip() or None
-        robot.point(point)  # an unknown point is an error here, with a hint
+        try:
+            robot.point(point)
+        except InputError as exc:
+            raise InputError(Problem("--measurements", f"{path}:{i + 2}: column 'point': "
+                                     + "; ".join(p.message for p in exc.problems))) from None
         values = poses.values[i]
         cases.append(Case(q=values if poses.kind is PoseKind.JOINTS else None,
                           tcp=values if poses.kind is PoseKind.TASK else None, point=point, wrench=w))
@@ -203,53 +207,68 @@ def fit(
 
     overrides = tuple(overrides)
     paths, start = resolve_parameters(file, overrides, params, "--params")
-    if len(set(map(tuple, paths))) != len(paths):
-        raise InputError(Problem("--params", "a parameter is named twice"))
     names = list(params)
+    m = measurements
+    mask = m.mask
+    cases = m.cases
+    if int(mask.sum()) < len(paths):
+        raise InputError(Problem("--measurements", f"{int(mask.sum())} readings cannot determine {len(paths)} parameters"))
     lo = np.full(len(paths), -np.inf)
     hi = np.full(len(paths), np.inf)
     for name, (a, b) in (bounds or {}).items():
         if name not in names:
             raise InputError(Problem("--bounds", f"{name!r} is not one of --params ({', '.join(names)})"))
         j = names.index(name)
-        if not (a < b):
-            raise InputError(Problem("--bounds", f"{name}: the lower bound must be below the upper one"))
+        if math.isnan(a) or math.isnan(b) or not (a < b):
+            raise InputError(Problem("--bounds", f"{name}: the lower bound must be a number below the upper one"))
         if not (a <= start[j] <= b):
             raise InputError(Problem("--bounds", f"{name}: its start {start[j]:g} is outside {a:g}:{b:g}"))
         lo[j], hi[j] = a, b
     start = np.asarray(start)
     log = (start > 0) & ~(np.isfinite(lo) & (lo < 0))  # positive and not bounded below 0: log scale
     to_x = lambda p: np.where(log, np.log(np.where(log, p, 1.0)), p)  # noqa: E731
-    to_p = lambda x: np.where(log, np.exp(np.where(log, x, 0.0)), x)  # noqa: E731
     with np.errstate(divide="ignore"):
         x_lo = np.where(log, np.log(np.maximum(lo, 0.0)), lo)
         x_hi = np.where(log, np.log(hi), hi)
-    m = measurements
-    mask = m.mask
-    cases = m.cases
 
-    # the poses, kept while every fitted parameter is a stiffness one (the
-    # kinematics do not depend on them: see the Jacobian's methods)
-    poses: list | None = None
+    def to_p(x):
+        with np.errstate(over="ignore"):
+            return np.where(log, np.exp(np.where(log, x, 0.0)), x)
+
+    # the poses, kept when every fitted parameter is a stiffness one (the
+    # kinematics do not depend on them: the methods of the derivatives)
+    first = case_derivatives(file, overrides, paths, start, cases[:1])[0]
+    fixed_kinematics = all(mt is Method.ANALYTIC for mt in first.methods)
+    poses = [case.solve(load(file, overrides)).pose for case in cases] if fixed_kinematics else None
 
     def predict(p) -> np.ndarray:
-        nonlocal poses
-        robot = load(file, with_values(overrides, paths, p))
+        """Displacements (N, 6) of the measured points at parameters ``p``;
+        AnalysisError where the model cannot be solved there."""
+        if not np.isfinite(p).all():
+            raise AnalysisError("the parameters left the finite numbers")
+        try:
+            robot = load(file, with_values(overrides, paths, p))
+        except InputError as exc:  # e.g. a negative stiffness out of a linear-scale step
+            raise AnalysisError(f"the parameters left their valid range: {exc.problems[0].message}") from None
         out = np.empty((len(cases), 6))
-        solved = []
         for i, case in enumerate(cases):
             try:
                 res = case.solve(robot, None if poses is None else poses[i])
             except AnalysisError as exc:
                 raise AnalysisError(f"measurement row {i + 2}: {exc}") from None
-            out[i] = _at_offset(res.displacement, m.offset[i])
-            solved.append(res.pose)
-        if fixed_kinematics and poses is None:
-            poses = solved
+            out[i] = _at_offset(displacement(res), m.offset[i])
         return out
 
+    penalty = None
+
     def residuals(x) -> np.ndarray:
-        return ((predict(to_p(x)) - m.measured) / m.std)[mask]
+        try:
+            return ((predict(to_p(x)) - m.measured) / m.std)[mask]
+        except AnalysisError:
+            # a trial step the model cannot be solved at (a joint so soft the
+            # structure is a mechanism, a pose out of reach): rejected by a
+            # residual larger than at the start
+            return penalty
 
     def jacobian(x) -> np.ndarray:
         p = to_p(x)
@@ -262,13 +281,16 @@ def fit(
         J /= m.std[:, :, None]
         return J[mask]
 
-    first = case_derivatives(file, overrides, paths, start, cases[:1])[0]
-    fixed_kinematics = all(mt is Method.ANALYTIC for mt in first.methods)
-    raw_before = predict(start) - m.measured
+    raw_before = predict(start) - m.measured  # at the start the model must solve: else the error says why
+    r0 = (raw_before / m.std)[mask]
+    penalty = np.full(r0.size, 1e3 * max(float(np.abs(r0).max()), 1.0))
     sol = least_squares(residuals, to_x(start), jac=jacobian, bounds=(x_lo, x_hi), method="trf",
                         x_scale="jac", xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=100)
     p_hat = to_p(sol.x)
-    raw_after = predict(p_hat) - m.measured
+    try:
+        raw_after = predict(p_hat) - m.measured
+    except AnalysisError as exc:
+        raise AnalysisError(f"the fit diverged: {exc}") from None
     J = jacobian(sol.x)
     r = sol.fun
     n_obs, n_par = r.size, len(paths)
@@ -310,9 +332,8 @@ def fitted_document(file: str | Path, out: str | Path, result: FitResult, measur
     document instead when one of them is inside a list)."""
     import yaml
 
-    from pkmcli.io.overrides import apply_overrides
+    from pkmcli.io.overrides import apply_overrides, resolve_path
     from pkmcli.io.robot_file import read_document
-    from pkmcli.io.yaml_source import SourceMap
 
     lines = [f"# fitted by pkm fit to {measurements_file}:"]
     for p in result.parameters:
@@ -321,15 +342,12 @@ def fitted_document(file: str | Path, out: str | Path, result: FitResult, measur
     rms = lambda d: ", ".join(f"{k} {v:.4g}" for k, v in d.items())  # noqa: E731
     lines.append(f"#   RMS residual (m, rad): before {rms(result.rms_before)}; after {rms(result.rms_after)}")
     ovs = result.overrides
+    base, source = read_document(file)
     if any(isinstance(k, int) for ov in ovs for k in ov.path):
-        data, source = read_document(file)
-        doc = apply_overrides(data, source, ovs)
+        doc = apply_overrides(base, source, ovs)
     else:
-        base, source = read_document(file)
         doc: dict = {"extends": os.path.relpath(Path(file).resolve(), Path(out).resolve().parent)}
         for ov in ovs:
-            from pkmcli.io.overrides import resolve_path
-
             path = resolve_path(base, ov.path, ov.location)
             node = doc
             for k in path[:-1]:

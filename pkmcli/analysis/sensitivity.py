@@ -153,6 +153,12 @@ class Case:
         return robot.solve(point=self.point, wrench=self.wrench, q=self.q, tcp=self.tcp)
 
 
+def displacement(result) -> np.ndarray:
+    """The point's displacement (6,) of a RobotResult; zero under a zero
+    wrench (for which the solve computes none)."""
+    return np.zeros(6) if result.displacement is None else result.displacement
+
+
 @dataclass(frozen=True)
 class CaseDerivatives:
     """Of one case: the base result (a RobotResult), and per parameter the
@@ -176,9 +182,14 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
     data = apply_overrides(data, source, tuple(overrides))
     if not isinstance(data, dict):
         load(file, overrides)  # says why
+    if params is not None and not params:
+        raise InputError(Problem(option, "no parameter named"))
     if params:
         where = [Location(f"{option} {p}", 1, 1) for p in params]
         paths = [resolve_path(data, parse_path(p, w), w) for p, w in zip(params, where)]
+        for k, path in enumerate(paths):
+            if path in paths[:k]:
+                raise InputError(Problem(option, f"{params[k]!r} names {dotted(path)}, which is named already", where[k]))
     else:
         paths = default_parameters(data)
     values = []
@@ -191,7 +202,23 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
             raise InputError(Problem(dotted(path), "is 0: a relative step is not defined (and a zero stiffness is a "
                                                    "free direction)", source.value(path)))
         values.append(float(v))
+    _continuous(file, overrides, paths, values)
     return paths, values
+
+
+def _continuous(file, overrides, paths, values) -> None:
+    """Every parameter can take any nearby value (not a count): InputError
+    naming the first that cannot."""
+    from pkmcli.analysis.robot import load
+
+    for j, path in enumerate(paths):
+        vals = list(values)
+        vals[j] = values[j] * (1.0 + STIFFNESS_STEP)
+        try:
+            load(file, with_values(overrides, paths, vals))
+        except InputError as exc:
+            first = exc.problems[0].message if exc.problems else str(exc)
+            raise InputError(Problem(dotted(path), f"cannot be varied continuously ({first})")) from None
 
 
 def with_values(overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float]) -> tuple[Override, ...]:
@@ -235,7 +262,7 @@ def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple]
             posed = posed or res.pose is not None
             if _same_geometry(rp, gp, res.pose, graph, check, L) and _same_geometry(rm, gm, res.pose, graph, check, L):
                 dKc = condensed_derivative(graph, free, Phi, gp, gm, 2.0 * STIFFNESS_STEP * v)
-                C, u = res.compliance, res.displacement
+                C, u = res.compliance, displacement(res)
                 du = None if case.wrench is None or C is None else -C @ (dKc @ u)
                 method = Method.ANALYTIC
             else:
@@ -246,7 +273,7 @@ def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple]
                 except AnalysisError as exc:
                     raise AnalysisError(f"{dotted(path)}: the solve fails {GEOMETRY_STEP:g} away: {exc}") from None
                 dKc = (sp.stiffness - sm.stiffness) / (2.0 * GEOMETRY_STEP * v)
-                du = None if case.wrench is None else (sp.displacement - sm.displacement) / (2.0 * GEOMETRY_STEP * v)
+                du = None if case.wrench is None else (displacement(sp) - displacement(sm)) / (2.0 * GEOMETRY_STEP * v)
                 method = Method.CENTRAL_DIFFERENCE
             per_case[k][0].append(method)
             per_case[k][1].append(du)
@@ -272,7 +299,7 @@ def sensitivities(
                 None if wrench is None else np.asarray(wrench, float))
     d = case_derivatives(file, overrides, paths, values, [case])[0]
     base = d.result
-    u = base.displacement if wrench is not None else None
+    u = displacement(base) if wrench is not None else None
     out = []
     for path, v, method, du, dKc in zip(paths, values, d.methods, d.d_displacement, d.d_stiffness):
         dk = np.diagonal(dKc).copy()

@@ -112,6 +112,13 @@ def fit(file, measurements, params, bounds, wrench, out, fmt, overrides) -> None
     from pkmcli.analysis.robot import load
     from pkmcli.io.atomic import write_text
 
+    from pathlib import Path
+
+    from pkmcli.errors import InputError, Problem
+    from pkmcli.io.robot_file import source_files
+
+    if out and Path(out).resolve() in source_files(file):
+        raise InputError(Problem("-o", f"{out} is a file the robot is read from: write the fitted robot elsewhere"))
     robot = load(file, overrides)
     data = fitting.read_measurements(robot, measurements, wrench)
     names = [p.strip() for p in params.split(",") if p.strip()]

@@ -94,7 +94,7 @@ def sensitivity(file, q, tcp, wrench, point, params, fmt, overrides) -> None:
     from pkmcli.analysis.sensitivity import sensitivities
 
     robot = load(file, overrides)
-    names = None if params is None else [p.strip() for p in params.split(",") if p.strip()]
+    names = None if params is None else [p.strip() for p in params.split(",") if p.strip()]  # [] is an error
     res = sensitivities(
         file, overrides, names, point=point, wrench=wrench,
         q=None if q is None else robot.values_to_si(q),

@@ -99,22 +99,36 @@ def exp_rotation(phi: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * K + c * (K @ K)
 
 
+#: Within this of a half turn, the axis of :func:`log_rotation` comes from
+#: the symmetric part of the rotation (the skew part vanishes there).
+_NEAR_HALF_TURN = 1e-3
+
+
 def log_rotation(R: np.ndarray) -> np.ndarray:
     """Rotation vectors (..., 3) of rotation matrices (..., 3, 3), angle in
-    [0, π]; near π the axis comes from the symmetric part."""
+    [0, π], to round-off at every angle: the angle is
+    ``atan2(|v|/2, (tr R − 1)/2)`` with ``v`` the skew part, the axis
+    ``v/|v|`` -- or, near a half turn where ``v`` vanishes, the dominant
+    column of the symmetric part ``(R + Rᵀ)/2 − cos(θ) I = (1 − cos θ) k kᵀ``,
+    signed by ``v``."""
     R = np.asarray(R, dtype=float)
-    c = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-    a = np.arccos(c)
+    c = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
     v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    s = np.linalg.norm(v, axis=-1) / 2.0
+    a = np.arctan2(s, c)
     small = a < 1e-8
-    near_pi = np.pi - a < 1e-6
-    f = np.where(small, 0.5, a / (2.0 * np.sin(np.where(small | near_pi, 1.0, a))))
+    f = np.where(small, 0.5 + a**2 / 12.0, a / (2.0 * np.where(small, 1.0, s)))
     out = f[..., None] * v
-    for idx in zip(*np.nonzero(np.atleast_1d(near_pi))):
-        idx = idx if R.ndim > 2 else ()
-        w, V = np.linalg.eigh(0.5 * (R[idx] + R[idx].T))
-        axis = V[:, np.argmax(w)]
-        out[idx] = a[idx] * (axis if axis @ v[idx] >= 0 else -axis)
+    half = np.pi - a < _NEAR_HALF_TURN
+    if np.any(half):
+        B = 0.5 * (R + np.swapaxes(R, -1, -2)) - c[..., None, None] * np.eye(3)
+        d = np.diagonal(B, axis1=-2, axis2=-1)
+        i = np.argmax(d, axis=-1)
+        col = np.take_along_axis(B, np.asarray(i)[..., None, None], axis=-1)[..., 0]  # column i
+        k = col / np.sqrt(np.maximum(np.take_along_axis(d, i[..., None], axis=-1), 1e-300))
+        k = k / np.maximum(np.linalg.norm(k, axis=-1, keepdims=True), 1e-300)  # (unused away from a half turn)
+        k = np.where((np.sum(k * v, axis=-1) < 0)[..., None], -k, k)
+        out = np.where(half[..., None], a[..., None] * k, out)
     return out
 
 

@@ -43,10 +43,10 @@ class Override:
 
 def parse_path(text: str, where: Location) -> tuple[str | int, ...]:
     """``a.b[0].c`` or ``a.b.0.c`` → ``("a", "b", 0, "c")``."""
-    parts = re.sub(r"\[(\d+)\]", r".\1", text.strip()).split(".")
+    parts = re.sub(r"\[([0-9]+)\]", r".\1", text.strip()).split(".")
     if not text.strip() or any(not p for p in parts):
         raise InputError(Problem("--set", f"empty name in the path {text.strip()!r}", where))
-    return tuple(int(p) if p.isdigit() else p for p in parts)
+    return tuple(int(p) if re.fullmatch(r"[0-9]+", p) else p for p in parts)
 
 
 def parse_override(text: str) -> Override:
@@ -56,10 +56,16 @@ def parse_override(text: str) -> Override:
     if not sep or not name.strip() or not value.strip():
         raise InputError(Problem("--set", f"expected PATH=VALUE, e.g. materials.steel.E=2.1e11, got {text!r}", where))
     path = parse_path(name, where)
-    parsed = parse_yaml(value.strip(), f"--set {text}")[0]
-    if isinstance(parsed, bool) or not isinstance(parsed, (int, float, str)):
-        raise InputError(Problem("--set", f"{value.strip()!r} is not a number or an expression", where))
-    return Override(path, float(parsed) if isinstance(parsed, (int, float)) else parsed, text)
+    short = value.strip() if len(value.strip()) <= 60 else value.strip()[:57] + "..."
+    try:
+        parsed = parse_yaml(value.strip(), f"--set {name.strip()}=…")[0]
+        if isinstance(parsed, int) and not isinstance(parsed, bool):
+            parsed = float(parsed)
+    except (ValueError, OverflowError):  # e.g. an integer of thousands of digits
+        raise InputError(Problem("--set", f"{short!r} is not a number that fits a double", where)) from None
+    if isinstance(parsed, bool) or not isinstance(parsed, (float, str)):
+        raise InputError(Problem("--set", f"{short!r} is not a number, an expression or a name", where))
+    return Override(path, parsed, text)
 
 
 def resolve_path(data: Any, path: tuple[str | int, ...], where: Location) -> tuple[str | int, ...]:

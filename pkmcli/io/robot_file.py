@@ -241,6 +241,28 @@ def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
     return merged, combined
 
 
+def source_files(path: str | Path) -> list[Path]:
+    """The files a robot file is read from: itself, the files it
+    ``extends`` and the URDF a sidecar names (resolved paths)."""
+    out = [Path(path).resolve()]
+    current = Path(path)
+    for _ in range(MAX_EXTENDS_DEPTH + 1):
+        if current.suffix.lower() == ".urdf":
+            break
+        try:
+            data, _src = read_yaml(current)
+        except InputError:
+            break
+        nxt = data.get("extends", data.get("urdf")) if isinstance(data, dict) else None
+        if not isinstance(nxt, str):
+            break
+        current = current.parent / nxt
+        if current.resolve() in out:
+            break
+        out.append(current.resolve())
+    return out
+
+
 def _sidecar(path, data: dict, source: SourceMap) -> tuple[Any, SourceMap]:
     """A YAML sidecar: the structural data of the URDF it names."""
     from pkmcli.io.urdf_source import read_urdf
