@@ -19,9 +19,12 @@ def unit(v: np.ndarray) -> np.ndarray:
     """Vectors ``v`` (..., 3) scaled to unit length; raises ValueError for
     any of length ~0."""
     v = np.asarray(v, dtype=float)
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    if not np.all(np.isfinite(n)) or np.any(n < 1e-300):
+    big = np.abs(v).max(axis=-1, keepdims=True)
+    if not np.all(np.isfinite(big)) or np.any(big < 1e-300):
         raise ValueError("zero-length direction")
+    if np.any(big > 1e150):  # the norm would overflow: scale first
+        v = v / big
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
     # a vector already of unit length to round-off is kept as it is, so that
     # unit(unit(v)) == unit(v) exactly (a written frame reads back the same)
     return np.where(np.abs(n - 1.0) <= _UNIT_TOL, v, v / n)

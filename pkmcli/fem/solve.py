@@ -244,7 +244,11 @@ class KKTSolver:
     def _shifted(self):
         n, m = self._n, self._m
         shift = sp.diags(np.concatenate([np.full(n, 1e-8), np.zeros(m)]))
-        return spla.splu((self.matrix + shift).tocsc())
+        try:
+            return spla.splu((self.matrix + shift).tocsc())
+        except RuntimeError:  # singular even shifted: the relation rows themselves
+            raise IllConditioned("the system is singular: its free motions cannot be separated "
+                                 "(dependent or degenerate relations)") from None
 
     def _one_mode(self) -> np.ndarray:
         """One free motion (scaled DOFs), by shifted inverse iteration."""

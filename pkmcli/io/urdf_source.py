@@ -141,6 +141,14 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
                 raise InputError(Problem(f"joints.{name}", f"joint {name!r}: unknown {tag} link {link!r}"
                                          + did_you_mean(link, list(links)), _where(file, sub)))
             ends.append(link)
+        for tag, attrs in (("origin", ("xyz", "rpy")), ("axis", ("xyz",))):
+            sub = el.find(tag)
+            for attr in attrs:
+                if sub is not None:
+                    _vector(file, sub, attr)  # three finite numbers, located
+        axis = el.find("axis")
+        if axis is not None and axis.get("xyz") is not None and not np.any(_vector(file, axis, "xyz")):
+            raise InputError(Problem(f"joints.{name}", f"joint {name!r}: the axis is a zero vector", _where(file, axis)))
         parent, child = ends
         if child in parent_of:
             raise InputError(Problem(f"joints.{name}", f"link {child!r} has two parents (joints "

@@ -153,7 +153,10 @@ def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:
 
 def parse_yaml(text: str, name: str) -> tuple[Any, SourceMap]:
     """Parse YAML ``text`` (named ``name`` in messages)."""
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)  # its reader refuses control characters here
+    except yaml.YAMLError as exc:
+        raise InputError(Problem("", str(exc).splitlines()[0], Location(name, 1, 1))) from None
     try:
         node = loader.get_single_node()
         builder = _Builder(name, loader)

@@ -103,7 +103,11 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
             probs.add(("instances", iname, "template"),
                       f"unknown template {inst.template!r}" + did_you_mean(inst.template, spec.templates))
             continue
-        R = np.eye(3) if inst.rotate is None else rotation_about(inst.rotate.axis, inst.rotate.angle)
+        try:
+            R = np.eye(3) if inst.rotate is None else rotation_about(inst.rotate.axis, inst.rotate.angle)
+        except ValueError as exc:
+            probs.add(("instances", iname, "rotate", "axis"), str(exc))
+            continue
         base = ("templates", inst.template)
         scope = _Scope(iname + ".", R, np.asarray(inst.translate, float), frozenset(tpl.bodies), base, iname)
         for name, body in tpl.bodies.items():
@@ -158,7 +162,20 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
             if np.linalg.norm(axis) <= COINCIDENCE_TOL * size:
                 probs.add(bpath + ("between",), "zero-length beam: its end points coincide", scope)
                 continue
-            props = properties(sec)
+            L = float(np.linalg.norm(axis))
+            try:
+                props = properties(sec)
+                # the element's stiffnesses must be numbers (EA/L … 12EI/L³)
+                with np.errstate(all="ignore"):
+                    stiff = np.array([mat.E * props.A / L, mat.shear_modulus * props.J / L,
+                                      12 * mat.E * props.Iy / L**3, 12 * mat.E * props.Iz / L**3,
+                                      4 * mat.E * props.Iy / L, 4 * mat.E * props.Iz / L])
+                if not np.all(np.isfinite(stiff)):
+                    raise OverflowError
+            except (OverflowError, ZeroDivisionError, ValueError):
+                probs.add(bpath, f"the beam's stiffness overflows: section {beam.section!r} and material "
+                                 f"{beam.material!r} give numbers beyond floating point", scope)
+                continue
             z = scope.direction(beam.z_axis)
             if z is None and not props.symmetric:
                 probs.add(bpath, "z_axis is required for a section with Iy different from Iz", scope)
