@@ -52,7 +52,9 @@
         points: {root: [0, 0, 0], end: [0.4, 0, 0]}
         beams:
           - {between: [root, end], section: tube, material: aluminium}
-    tcp: tool.origin
+      tool:
+        points: {tip: [0, 0, 0]}
+    tcp: tool.tip
     actuated: [shoulder, elbow]
     task: [x, y]
   </pkm:structure>

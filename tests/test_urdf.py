@@ -80,6 +80,7 @@ def _round_trip(tmp_path, name):
     ("four-bar.yaml", ()),
     ("logan-5-8.yaml", ()),
     ("tripod.yaml", ()),
+    ("delta-clavel.yaml", ("--q", "35.14114396036835,27.843747272619183,29.12138582516953")),
 ])
 def test_yaml_urdf_yaml_round_trip_preserves_every_result(tmp_path, name, pose):
     src, urdf, back = _round_trip(tmp_path, name)
@@ -232,3 +233,80 @@ def test_info_and_map_read_urdf(tmp_path):
     header = out.read_text().splitlines()[0].split(",")
     disp = float(last[header.index("disp_z")])
     assert disp == pytest.approx(json.loads(j.stdout)["displacement"][2], rel=1e-9)
+
+
+def _arm_with(tmp_path, old, new, name="arm.urdf"):
+    text = (ROBOTS / "serial-arm.urdf").read_text()
+    assert old in text
+    p = tmp_path / name
+    p.write_text(text.replace(old, new, 1))
+    return p
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ('<origin xyz="0 0 0.3"', '<origin xyz="1e-99999999 0 0.3"', "ordinary size"),        # no huge Fraction
+    ('<origin xyz="0 0 0.3"', '<origin xyz="' + "1" * 5000 + ' 0 0.3"', "ordinary size"),
+    ("points: {root: [0, 0, 0], end: [0.5, 0, 0]}", 'points: {root: [0, 0, 0], end: ["1e400", 0, 0]}', "expected three"),
+    ("    units: {length: m", "    units: {length: m\n\tbad: tab", "cannot start any token"),
+    ("    tcp: tool.tip", "    <!-- a comment -->\n    tcp: tool.tip", "no elements or XML comments"),
+    ("  <link name=\"tool\"/>", "  <link name=\"tool\"/>\n  <u:link xmlns:u=\"urn:x\" name=\"ghost\"/>", "unknown element"),
+    ("  <link name=\"tool\"/>", "  <link name=\"tool\"><loop_joint name=\"x\" type=\"fixed\"/></link>",
+     "must be a child of <robot>"),
+    ("<link name=\"tool\"/>", "<link name=\"tool.1\"/>", "rename it"),
+    ("    links:\n", "    links:\n      base_link: {type: rigid}\n", "root"),
+    ("    tcp: tool.tip", "    joints: {elbow: {axis: [0, 0, 1]}}\n    tcp: tool.tip", "URDF's <axis>"),
+], ids=["tiny-exponent", "5000-digits", "huge-string", "yaml-error", "xml-comment", "namespaced", "nested",
+        "dotted-name", "root-type", "axis"])
+def test_odd_urdf_content_is_a_located_usage_error(tmp_path, old, new, message):
+    p = _arm_with(tmp_path, old, new)
+    r = run("validate", p)
+    assert r.exit_code == 2 and message in r.stderr, r.stderr
+    assert f"{p}:" in r.stderr and "Traceback" not in r.output
+
+
+def test_a_yaml_error_inside_the_urdf_points_at_its_line(tmp_path):
+    p = _arm_with(tmp_path, "      aluminium: {E: 70e9, G: 26e9}", "      aluminium: {E: 70e9, G: 26e9\n      oops: [")
+    r = run("validate", p)
+    bad = p.read_text().splitlines().index("      oops: [") + 1
+    assert r.exit_code == 2 and any(f"{p}:{n}:" in r.stderr for n in (bad, bad + 1, bad + 2)), r.stderr
+
+
+def test_a_loop_joint_from_a_link_to_itself(tmp_path):
+    p = _arm_with(tmp_path, "  <pkm:structure>", '  <loop_joint name="l" type="fixed"><link1 link="tool"/>'
+                  '<link2 link="tool"/></loop_joint>\n  <pkm:structure>')
+    r = run("validate", p)
+    assert r.exit_code == 2 and "to itself" in r.stderr
+
+
+def test_device_files_and_sidecars_of_sidecars(tmp_path):
+    r = run("validate", "/dev/zero")
+    assert r.exit_code == 2 and "larger than" in r.stderr
+    one = tmp_path / "one.yaml"
+    one.write_text("urdf: two.yaml\n")
+    (tmp_path / "two.yaml").write_text(f"urdf: {ROBOTS / 'serial-arm.urdf'}\n")
+    r = run("validate", one)
+    assert r.exit_code == 2 and "names a .urdf file" in r.stderr
+
+
+def test_a_long_chain_is_checked_in_linear_time(tmp_path):
+    n = 3000
+    links = "".join(f'<link name="l{i}"/>' for i in range(n))
+    joints = "".join(f'<joint name="j{i}" type="fixed"><parent link="l{i}"/><child link="l{i + 1}"/></joint>'
+                     for i in range(n - 1))
+    p = tmp_path / "chain.urdf"
+    p.write_text(f'<?xml version="1.0"?><robot name="c">{links}{joints}</robot>')
+    from pkmcli.io.safe_xml import read_xml
+    from pkmcli.io.urdf_source import _check_tree
+
+    base, found, loops = _check_tree(str(p), read_xml(p))
+    assert base == "l0" and len(found) == n and not loops
+
+
+def test_export_never_writes_over_its_input(tmp_path):
+    import shutil
+
+    f = tmp_path / "four-bar.yaml"
+    shutil.copy(ROBOTS / "four-bar.yaml", f)
+    before = f.read_text()
+    r = run("export", f, "--to", "yaml", "-o", f)
+    assert r.exit_code == 2 and "read from" in r.stderr and f.read_text() == before

@@ -154,6 +154,12 @@ def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     from pkmcli.analysis.robot import load
     from pkmcli.io.atomic import write_text
 
+    from pathlib import Path
+
+    from pkmcli.io.robot_file import source_files
+
+    if Path(out).resolve() in source_files(file):
+        raise InputError(Problem("-o", f"{out} is a file the robot is read from: write elsewhere"))
     robot = load(file, overrides)
     if target in ("urdf", "yaml"):
         from pkmcli.analysis import export as ex

@@ -274,6 +274,8 @@ def _sidecar(path, data: dict, source: SourceMap) -> tuple[Any, SourceMap]:
     if "extends" in data:
         raise InputError(Problem("extends", "a URDF sidecar cannot also extend a file", source.key(("extends",))))
     urdf_path = Path(path).parent / target
+    if urdf_path.suffix.lower() != ".urdf":
+        raise InputError(Problem("urdf", f"{target!r}: a sidecar names a .urdf file", where))
     if not urdf_path.is_file():
         raise InputError(Problem("urdf", f"no such file {str(urdf_path)!r}", where))
     doc, urdf_source = read_urdf(urdf_path, sidecar=(data, source))

@@ -25,12 +25,12 @@ def read_xml(path: str | Path):
     name = str(path)
     where = Location(name, 1, 1)
     try:
-        p = Path(path)
-        if p.stat().st_size > MAX_XML_BYTES:
-            raise InputError(Problem("", f"file is larger than {MAX_XML_BYTES} bytes", where))
-        data = p.read_bytes()
+        with open(path, "rb") as f:
+            data = f.read(MAX_XML_BYTES + 1)  # never more, whatever the file claims to be (/dev/zero)
     except OSError as exc:
         raise InputError(Problem("", f"cannot read {name}: {exc.strerror or exc}")) from None
+    if len(data) > MAX_XML_BYTES:
+        raise InputError(Problem("", f"file is larger than {MAX_XML_BYTES} bytes", where))
     if b"<!DOCTYPE" in data or b"<!doctype" in data or b"<!ENTITY" in data:
         line = data[: max(data.find(b"<!DOCTYPE"), data.find(b"<!ENTITY"), 0)].count(b"\n") + 1
         raise InputError(Problem("", "a DOCTYPE or entity declaration is not allowed in a robot file "
@@ -42,7 +42,7 @@ def read_xml(path: str | Path):
     except etree.XMLSyntaxError as exc:
         line, col = (exc.position if exc.position else (1, 1))
         msg = str(exc.msg if hasattr(exc, "msg") else exc).split(", line ")[0]
-        raise InputError(Problem("", f"malformed XML: {msg}", Location(name, line, col + 1))) from None
+        raise InputError(Problem("", f"malformed XML: {msg}", Location(name, line, max(col, 1)))) from None
     tree = root.getroottree()
     if tree.docinfo.doctype:
         raise InputError(Problem("", "a DOCTYPE is not allowed in a robot file", where))

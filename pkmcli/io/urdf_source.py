@@ -39,10 +39,10 @@ the tree with yourdfpy and adds two things by extension:
     task: [x, y, z]
 
 The result is the document of an equivalent YAML robot file (one model, two
-readers): every link is a body whose points are its frame origin
-(``origin``), the origins of the joints it takes part in (named after the
-joint) and its extra points, all in world coordinates of the URDF's zero
-configuration; every joint joins the two bodies at its point, axes in
+readers): every link is a body whose points are the origins of the joints
+it takes part in (named after the joint, or the link's own point at the
+same place) and its own points, all in world coordinates of the URDF's
+zero configuration; every joint joins the two bodies at its point, axes in
 world coordinates. Vectors of the structural data (points, ``z_axis``,
 ``y_axis``) are in the frame of their link (a joint's: its first link's).
 Problems are located: URDF elements by ``element.sourceline``, structural
@@ -77,26 +77,56 @@ def _where(file: str, el) -> Location:
     return Location(file, int(el.sourceline or 1), 1)
 
 
+_DECIMAL = re.compile(r"^[-+]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][-+]?[0-9]{1,3})?$")
+#: Longest number read exactly (characters): a double needs 17 significant
+#: digits; exact decimals of doubles written by pkm export need up to ~770.
+_MAX_DIGITS = 800
+
+
+def _number(text: str) -> Fraction | None:
+    """The exact value of a decimal number of bounded size, else None."""
+    t = text.strip()
+    if len(t) > _MAX_DIGITS or not _DECIMAL.match(t):
+        return None
+    x = Fraction(t)
+    return x if abs(x) < Fraction(10) ** 300 else None
+
+
+def _element_path(el) -> str:
+    """The document path an element stands for in messages."""
+    while el is not None and el.get("name") is None:
+        el = el.getparent()
+    if el is None:
+        return ""
+    return ("links." if el.tag == "link" else "joints.") + el.get("name")
+
+
 def _vector(file: str, el, attr: str, default=(0.0, 0.0, 0.0)) -> np.ndarray:
-    text = el.get(attr)
-    if text is None:
-        return np.array(default, dtype=float)
-    try:
-        v = np.array([float(x) for x in text.split()], dtype=float)
-    except ValueError:
-        v = np.zeros(0)
-    if v.size != 3 or not np.isfinite(v).all():
-        raise InputError(Problem(attr, f"<{el.tag}> {attr}={text!r}: expected three finite numbers", _where(file, el)))
-    return v
+    """Three finite numbers of an attribute; InputError located at ``el``."""
+    return np.array([float(x) for x in _decimals(file, el, attr, default)])
 
 
-def _decimals(file: str, el, attr: str) -> tuple | None:
+def _decimals(file: str, el, attr: str, default=(0.0, 0.0, 0.0)) -> tuple:
     """The three numbers of ``attr`` as exact fractions of their decimals
-    (None when ``el`` is None: zero)."""
+    (``default`` where ``el`` or the attribute is missing)."""
     if el is None or el.get(attr) is None:
-        return (Fraction(0),) * 3
-    _vector(file, el, attr)  # checks them
-    return tuple(Fraction(x) for x in el.get(attr).split())
+        return tuple(Fraction(d) for d in default)
+    text = el.get(attr)
+    parts = text.split()
+    values = [_number(x) for x in parts]
+    if len(values) != 3 or any(v is None for v in values):
+        shown = text if len(text) <= 60 else text[:57] + "..."
+        raise InputError(Problem(_element_path(el) or attr, f"<{el.tag}> {attr}={shown!r}: expected three finite "
+                                 "numbers of ordinary size", _where(file, el)))
+    return tuple(values)
+
+
+def _float(file: str, x: Fraction, el) -> float:
+    """``x`` rounded to a double; InputError where it is out of range."""
+    try:
+        return float(x)
+    except OverflowError:
+        raise InputError(Problem(_element_path(el), "coordinates beyond floating point", _where(file, el))) from None
 
 
 def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -108,15 +138,37 @@ def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
+
+
+def _plain_name(file: str, el, what: str) -> None:
+    """pkmcli's names are plain (they are joined with dots: BODY.POINT)."""
+    name = el.get("name")
+    if not _NAME.match(name):
+        raise InputError(Problem(f"{what}s.{name}".replace("loop joints", "joints"), f"{what} name {name!r}: pkmcli "
+                                 "needs names of letters, digits, _ and -, not starting with a digit (rename it)",
+                                 _where(file, el)))
+
+
 def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
     """Our own checks of the ``<joint>`` tree (yourdfpy's validate() does
     not make them): known links, one parent per link, no cycle, one root.
     Returns the root link, the link elements by name and the loop joints."""
+    for el in root.iter():
+        if not isinstance(el.tag, str):
+            continue
+        if el.tag in ("loop_joint", "joint", "link") and el.getparent() is not root and el.getparent().tag != "transmission":
+            raise InputError(Problem(el.tag, f"<{el.tag}> must be a child of <robot>", _where(file, el)))
+        if el.getparent() is root and (el.tag.startswith("{") and el.tag != STRUCTURE_TAG or el.tag == "structure"):
+            hint = (f' (pkm\'s structural data is <pkm:structure xmlns:pkm="{NAMESPACE}">)'
+                    if el.tag.endswith("structure") else "")
+            raise InputError(Problem("", f"unknown element <{el.tag}>{hint}", _where(file, el)))
     links = {}
     for el in root.findall("link"):
         name = el.get("name")
         if not name:
             raise InputError(Problem("link", "a <link> without a name", _where(file, el)))
+        _plain_name(file, el, "link")
         if name in links:
             raise InputError(Problem(f"links.{name}", f"link {name!r} is defined twice", _where(file, el)))
         links[name] = el
@@ -131,6 +183,7 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
         if name in names:
             raise InputError(Problem(f"joints.{name}", f"joint {name!r} is defined twice", _where(file, el)))
         names.add(name)
+        _plain_name(file, el, "joint")
         ends = []
         for tag in ("parent", "child"):
             sub = el.find(tag)
@@ -155,18 +208,22 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
                                      f"{parent_of[child][1].get('name')!r} and {name!r}): a URDF is a tree; "
                                      "close loops with <loop_joint>", _where(file, el)))
         parent_of[child] = (parent, el)
+    rooted: set[str] = set()  # links known to reach a root
     for start in links:  # a cycle: walking up never reaches a root
-        seen = [start]
+        walk = [start]
+        on_walk = {start}
         link = start
-        while link in parent_of:
+        while link in parent_of and link not in rooted:
             link = parent_of[link][0]
-            if link in seen:
-                cycle = seen[seen.index(link):] + [link]
+            if link in on_walk:
+                cycle = walk[walk.index(link):] + [link]
                 el = parent_of[start][1]
                 raise InputError(Problem(f"joints.{el.get('name')}", "the <joint>s form a loop ("
                                          + " → ".join(reversed(cycle)) + "); a URDF is a tree: close loops "
                                          "with <loop_joint>", _where(file, el)))
-            seen.append(link)
+            walk.append(link)
+            on_walk.add(link)
+        rooted.update(walk)
     roots = [n for n in links if n not in parent_of]
     if len(roots) != 1:
         raise InputError(Problem("", f"a URDF tree has one root link; these links have no parent: {', '.join(roots)}",
@@ -179,6 +236,7 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
         if name in names:
             raise InputError(Problem(f"joints.{name}", f"joint {name!r} is defined twice", _where(file, el)))
         names.add(name)
+        _plain_name(file, el, "loop joint")
         kind = el.get("type")
         if kind not in _LOOP_TYPES:
             raise InputError(Problem(f"joints.{name}", f"loop joint {name!r}: unknown type {kind!r}, expected one of "
@@ -191,6 +249,14 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
             if link not in links:
                 raise InputError(Problem(f"joints.{name}", f"loop joint {name!r}: unknown link {link!r}"
                                          + did_you_mean(link, list(links)), _where(file, sub)))
+        if el.find("link1").get("link") == el.find("link2").get("link"):
+            raise InputError(Problem(f"joints.{name}", f"loop joint {name!r} joins link "
+                                     f"{el.find('link1').get('link')!r} to itself", _where(file, el)))
+        for tag in ("link1", "link2", "axis", "axis2"):
+            sub = el.find(tag)
+            for attr in ("xyz", "rpy"):
+                if sub is not None:
+                    _vector(file, sub, attr)
         loops.append(el)
     return roots[0], links, loops
 
@@ -207,12 +273,20 @@ def _structure(file: str, root, sidecar: tuple[dict, SourceMap] | None) -> tuple
         raise InputError(Problem("", "more than one <pkm:structure> element", _where(file, found[1])))
     if found:
         el = found[0]
-        parsed, smap = parse_yaml(el.text or "", file)
+        if len(el):
+            raise InputError(Problem("", "<pkm:structure> holds YAML text only: no elements or XML comments "
+                                         "(write comments as YAML # comments)", _where(file, el[0])))
+        shift = int(el.sourceline or 1) - 1
+        try:
+            parsed, smap = parse_yaml(el.text or "", file)
+        except InputError as exc:  # located in the text: moved to the file's lines
+            raise InputError([Problem(p.path, p.message, None if p.location is None else
+                                      Location(file, p.location.line + shift, p.location.column))
+                              for p in exc.problems]) from None
         if parsed is None:
             parsed = {}
         if not isinstance(parsed, dict):
             raise InputError(Problem("", "<pkm:structure> must hold a YAML mapping", _where(file, el)))
-        shift = int(el.sourceline or 1) - 1
         for k, loc in list(smap.values.items()):
             smap.values[k] = Location(file, loc.line + shift, loc.column)
         for k, loc in list(smap.keys.items()):
@@ -243,6 +317,10 @@ def _load_tree(file: str, root):
     for el in list(clean):
         if not isinstance(el.tag, str) or el.tag == "loop_joint" or el.tag.startswith("{"):
             clean.remove(el)
+    for link in clean.findall("link"):  # what the model never uses (and never opens: meshes)
+        for sub in list(link):
+            if not isinstance(sub.tag, str) or sub.tag in ("visual", "collision", "inertial"):
+                link.remove(sub)
     etree.cleanup_namespaces(clean)
     try:
         return yourdfpy.URDF.load(io.BytesIO(etree.tostring(clean)), build_scene_graph=False, load_meshes=False,
@@ -293,14 +371,14 @@ def read_urdf(path: str | Path, sidecar: tuple[dict, SourceMap] | None = None) -
             o = joint_el[j.name].find("origin")
             xyz = _decimals(file, o, "xyz")
             still = exact[link] is not None and not np.any(_vector(file, o, "rpy") if o is not None else 0.0)
-            exact[j.child] = tuple(a + b for a, b in zip(exact[link], xyz)) if still and xyz is not None else None
+            exact[j.child] = tuple(a + b for a, b in zip(exact[link], xyz)) if still else None
             if exact[j.child] is not None:
                 frames[j.child][:3, 3] = [float(v) for v in exact[j.child]]
             stack.append(j.child)
 
     def at(link, local_decimals, local) -> np.ndarray:
         """World coordinates (SI) of a point of ``link`` given in its frame."""
-        if exact[link] is not None and local_decimals is not None:
+        if exact[link] is not None:
             return np.array([float(a + b) for a, b in zip(exact[link], local_decimals)])
         return frames[link][:3, :3] @ local + frames[link][:3, 3]
 
@@ -328,6 +406,9 @@ def read_urdf(path: str | Path, sidecar: tuple[dict, SourceMap] | None = None) -
             if key not in LINK_KEYS:
                 raise InputError(Problem(f"links.{name}.{key}", f"unknown key {key!r}" + did_you_mean(str(key), list(LINK_KEYS)),
                                          ssrc.key(("links", name, key))))
+        if name == base and "type" in extra:
+            raise InputError(Problem(f"links.{name}.type", f"link {name!r} is the URDF's root: the ground, with no type",
+                                     ssrc.key(("links", name, "type"))))
         kind = "ground" if name == base else extra.get("type", "rigid")
         body: dict = {"type": kind, "points": {}}
         source.values[("bodies", name)] = _where(file, el)
@@ -349,9 +430,6 @@ def read_urdf(path: str | Path, sidecar: tuple[dict, SourceMap] | None = None) -
             own[name][p] = world
             bodies[name]["points"][p] = list(world * per_length)
             source.values[("bodies", name, "points", p)] = ssrc.value(path)
-    for name, body in bodies.items():
-        if body["type"] != "flexible" and "origin" not in body["points"]:
-            body["points"]["origin"] = list(frames[name][:3, 3] * per_length)
 
     def add_point(link, point, world, el) -> str:
         """The name of the link's point at ``world`` (SI): one of its own
@@ -440,7 +518,6 @@ def read_urdf(path: str | Path, sidecar: tuple[dict, SourceMap] | None = None) -
     return doc, source
 
 
-_DECIMAL = re.compile(r"^[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$")
 
 
 def _exact_vector(v, path, ssrc) -> tuple[np.ndarray, tuple]:
@@ -449,12 +526,14 @@ def _exact_vector(v, path, ssrc) -> tuple[np.ndarray, tuple]:
     as exact fractions."""
     ok = isinstance(v, list) and len(v) == 3 and all(
         (isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x))
-        or (isinstance(x, str) and _DECIMAL.match(x.strip())) for x in v)
+        or (isinstance(x, str) and _number(x) is not None) for x in v)
     if not ok:
         raise InputError(Problem(".".join(map(str, path)), "expected three numbers (expressions are not allowed in "
                                  "the vectors of a URDF's structural data: they are rotated to world axes)",
                                  ssrc.value(path)))
-    exact = tuple(Fraction(x.strip()) if isinstance(x, str) else Fraction(float(x)) for x in v)
+    exact = tuple(_number(x) if isinstance(x, str) else Fraction(float(x)) for x in v)
+    if any(x is None or abs(x) >= Fraction(10) ** 300 for x in exact):
+        raise InputError(Problem(".".join(map(str, path)), "numbers of ordinary size expected", ssrc.value(path)))
     return np.array([float(x) for x in exact]), exact
 
 
@@ -472,6 +551,10 @@ def _joint_extras(file, out: dict, extra, R_link: np.ndarray, path: tuple, ssrc:
     for key, v in extra.items():
         if key not in JOINT_KEYS:
             raise InputError(Problem(".".join(path + (key,)), f"unknown key {key!r}" + did_you_mean(str(key), list(JOINT_KEYS)),
+                                     ssrc.key(path + (key,))))
+        if key == "axis" and out["type"] not in ("fixed", "spherical"):
+            raise InputError(Problem(".".join(path + (key,)), f"the axis of a {out['type']} joint is the URDF's "
+                                     "<axis>; the structural data gives one to fixed and spherical joints only",
                                      ssrc.key(path + (key,))))
         out[key] = list(R_link @ _data_vector(v, path + (key,), ssrc)) if key in ("axis", "y_axis") else v
         _relocate(ssrc, source, path + (key,), path + (key,))

@@ -138,12 +138,12 @@ def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:
     name = str(path)
     p = Path(path)
     try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise InputError(Problem("", f"file is larger than {MAX_FILE_BYTES} bytes", Location(name, 1, 1)))
-        raw = p.read_bytes()
+        with open(p, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # never more, whatever the file claims to be (/dev/zero)
     except OSError as exc:
         raise InputError(Problem("", f"cannot read {name}: {exc.strerror or exc}")) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise InputError(Problem("", f"file is larger than {MAX_FILE_BYTES} bytes", Location(name, 1, 1)))
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
