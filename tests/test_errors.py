@@ -126,3 +126,49 @@ def test_point_held_rigidly_is_an_analysis_error(tmp_path):
     (tmp_path / "held.yaml").write_text(text)
     result = run("solve", tmp_path / "held.yaml")
     assert result.exit_code == 1 and "held rigidly" in result.stderr, result.stderr
+
+
+def test_a_delta_pose_near_its_workspace_boundary_warns_with_its_condition():
+    # x = y = 0: the three chains stretch together towards z ≈ −1.682 m,
+    # where arm and long sides line up (|C − A| → L_arm + L_fore, spec)
+    import json
+
+    from helpers import ROBOTS
+
+    near = run("solve", ROBOTS / "delta.yaml", "--tcp", "0,0,-1.6815", "--wrench", "0,0,-200,0,0,0", "--format", "json")
+    assert near.exit_code == 0
+    out = json.loads(near.stdout)
+    assert out["kinematic_condition"] > 1e3 and len(out["warnings"]) == 1
+    assert "near-singular" in near.stderr and f"{out['kinematic_condition']:.3g}" in near.stderr
+    table = run("solve", ROBOTS / "delta.yaml", "--tcp", "0,0,-1.6815")
+    assert "kinematic condition:" in table.stdout and "warning: near-singular" in table.stdout
+    regular = run("solve", ROBOTS / "delta.yaml", "--q", "15,45,75", "--format", "json")
+    ok = json.loads(regular.stdout)
+    assert 10 < ok["kinematic_condition"] < 100 and ok["warnings"] == [] and "warning" not in regular.stderr
+
+
+@pytest.mark.parametrize("tcp, chains", [("0,0,-1.69", ("c1", "c2", "c3")), ("-1.12,0,-0.9", ("c2", "c3"))])
+def test_a_delta_pose_beyond_its_boundary_names_the_chain(tcp, chains):
+    from helpers import ROBOTS
+
+    r = run("solve", ROBOTS / "delta.yaml", "--tcp", tcp)
+    assert r.exit_code == 1 and "unreachable" in r.stderr
+    assert any(f"(chain '{c}')" in r.stderr for c in chains), r.stderr
+
+
+def test_maps_carry_the_kinematic_condition(tmp_path):
+    import csv
+
+    from helpers import ROBOTS
+
+    out = tmp_path / "m.csv"
+    r = run("map", ROBOTS / "delta.yaml", "--line", "0,0,-1.3", "0,0,-1.6815", "--count", "4", "-o", out)
+    assert r.exit_code == 0, r.stderr
+    rows = list(csv.DictReader(open(out)))
+    kc = [float(row["kinematic_condition"]) for row in rows]
+    assert kc[0] < 100 and kc[-1] > 1e3 and kc == sorted(kc)
+    # the same number as pkm solve's at that pose
+    import json
+
+    one = json.loads(run("solve", ROBOTS / "delta.yaml", "--tcp", "0,0,-1.6815", "--format", "json").stdout)
+    assert kc[-1] == pytest.approx(one["kinematic_condition"], rel=1e-6)

@@ -56,6 +56,8 @@ class BatchResult:
     free directions). displacement : (P, 6) under the wrench, or None.
     status : "ok" or the failure (:class:`~pkmcli.errors.Failure` value);
     message : why, or "". batched : (P,) rows answered by the batched path.
+    kinematic_condition : (P,) see :meth:`Robot.kinematic_condition`, NaN
+    where unknown.
     """
 
     q: np.ndarray | None
@@ -66,6 +68,7 @@ class BatchResult:
     status: list[str]
     message: list[str]
     batched: np.ndarray
+    kinematic_condition: np.ndarray
 
     @staticmethod
     def concatenate(parts: list["BatchResult"]) -> "BatchResult":
@@ -75,7 +78,7 @@ class BatchResult:
 
         return BatchResult(cat("q"), cat("task"), cat("stiffness"), cat("compliance"), cat("displacement"),
                            [s for p in parts for s in p.status], [m for p in parts for m in p.message],
-                           cat("batched"))
+                           cat("batched"), cat("kinematic_condition"))
 
 
 def unit_diagonal(K: np.ndarray) -> np.ndarray:
@@ -213,6 +216,7 @@ class CompiledRobot:
                 task = np.full((P, 6), np.nan) if poses is None else poses.task.copy()
         status = ["ok"] * P
         message = [""] * P
+        kc = np.full(P, np.nan) if poses is None or poses.condition is None else poses.condition.copy()
         for i in np.flatnonzero(~ok):
             kwargs = {}
             if kin is not None:
@@ -236,4 +240,6 @@ class CompiledRobot:
                 q[i] = res.pose.q
                 if task is not None:
                     task[i] = res.pose.task
-        return BatchResult(q, task, K, C, disp, status, message, ok.copy())
+                if not np.isfinite(kc[i]):
+                    kc[i] = robot.kinematic_condition(res.pose)
+        return BatchResult(q, task, K, C, disp, status, message, ok.copy(), kc)

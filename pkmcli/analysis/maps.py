@@ -29,7 +29,7 @@ INDEX_COLUMNS = [
     "kt_min", "kt_max", "kr_min", "kr_max",
     "ct_min", "ct_max", "cr_min", "cr_max",
     "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz",
-    "stiffness_condition",
+    "stiffness_condition", "kinematic_condition",
 ]
 MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
 
@@ -185,6 +185,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
         for j, n in enumerate(DISPLACEMENT_COLUMNS):
             table[n] = res.displacement[:, j]
     table.update(indices(res.stiffness, res.compliance))
+    table["kinematic_condition"] = res.kinematic_condition
     if matrix:
         for i in range(6):
             for j in range(i, 6):

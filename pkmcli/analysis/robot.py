@@ -28,6 +28,22 @@ from pkmcli.model.structure import JointType, PointKey, Structure, point_name
 from pkmcli.schema.robot import TaskCoordinate
 
 
+#: Kinematic condition above which a pose is reported as near a
+#: singularity (regular Delta poses: 20–80; it reaches 1e3 within about
+#: 2 mm of the reference Delta's workspace boundary, and the pose solver
+#: refuses singular poses at 1e7).
+NEAR_SINGULAR = 1e3
+
+
+def singularity_warning(condition: float) -> str | None:
+    """The warning for a pose of kinematic ``condition``, or None."""
+    if condition == condition and condition > NEAR_SINGULAR:
+        return (f"near-singular configuration: kinematic condition {condition:.3g} (above {NEAR_SINGULAR:g}); "
+                "near a singularity the pose and the stiffness change fast with the actuated values, and a "
+                "small error in them moves the results a lot")
+    return None
+
+
 @dataclass(frozen=True)
 class RobotResult:
     """A static result at a pose: ``pose`` is None for a structure without
@@ -82,6 +98,19 @@ class Robot:
         else:
             bp = batch.inverse(np.asarray(tcp, dtype=float).reshape(1, -1), self.structure.task_coordinates)
         return batch.solved(bp, 0) if bp.ok[0] else None
+
+    def kinematic_condition(self, pose: SolvedPose | None) -> float:
+        """How near ``pose`` is to a singularity: the largest condition
+        number of the scaled Jacobians of the forward (closures + actuated
+        values) and inverse (closures + TCP) kinematic equations in joint
+        coordinates, without the file's idle motions. Tens in a regular
+        workspace, unbounded towards its boundary (serial singularity) or a
+        parallel singularity; NaN where it cannot be evaluated; 1 without
+        actuated joints."""
+        if pose is None:
+            return 1.0
+        bp = self.batch_pose_solver.forward(np.asarray(pose.q, dtype=float).reshape(1, -1))
+        return float(bp.condition[0]) if bp.condition is not None else float("nan")
 
     def compiled(self, point: str | None = None):
         """The robot compiled for batches of poses at ``point`` (see

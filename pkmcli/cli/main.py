@@ -91,11 +91,23 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
     robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
     tcp_si = None if tcp is None else robot.task_to_si(tcp)
+    from pkmcli.analysis.robot import singularity_warning
+
     result = robot.solve(point=point, wrench=wrench, q=q_si, tcp=tcp_si)
+    kc = robot.kinematic_condition(result.pose)
+    warning = singularity_warning(kc)
     if fmt == "json":
-        click.echo(json.dumps(render.result_json(result.static, render.pose_json(result.pose))))
+        out = render.result_json(result.static, render.pose_json(result.pose))
+        out["kinematic_condition"] = kc if kc == kc else None
+        out["warnings"] = [warning] if warning else []
+        click.echo(json.dumps(out))
     else:
-        click.echo(render.result_table(result.static, file, result.pose, robot))
+        table = render.result_table(result.static, file, result.pose, robot)
+        if result.pose is not None:
+            table += f"\nkinematic condition: {kc:.3g}" + (f"\nwarning: {warning}" if warning else "")
+        click.echo(table)
+    if warning:
+        click.echo(f"warning: {warning}", err=True)
 
 
 @cli.command()

@@ -497,22 +497,27 @@ class BatchPose:
     jacobian: np.ndarray | None = None
     closure: np.ndarray | None = None
     ik: bool = True
+    #: (P,) kinematic condition (see BatchPoseSolver._condition), NaN where
+    #: Newton did not converge
+    condition: np.ndarray | None = None
 
     def take(self, index) -> "BatchPose":
         pick = lambda a: None if a is None else a[index]  # noqa: E731
         return BatchPose(self.state.take(index), self.R[index], self.t[index], self.q[index],
-                         pick(self.task), self.ok[index], pick(self.jacobian), pick(self.closure), self.ik)
+                         pick(self.task), self.ok[index], pick(self.jacobian), pick(self.closure), self.ik,
+                         pick(self.condition))
 
     def empty(self, count: int) -> "BatchPose":
         """A batch of ``count`` unsolved poses shaped like this one."""
         z = lambda a: None if a is None else np.zeros((count,) + a.shape[1:])  # noqa: E731
         return BatchPose(State(z(self.state.theta), z(self.state.balls)), z(self.R), z(self.t), z(self.q),
-                         z(self.task), np.zeros(count, dtype=bool), z(self.jacobian), z(self.closure), self.ik)
+                         z(self.task), np.zeros(count, dtype=bool), z(self.jacobian), z(self.closure), self.ik,
+                         None if self.condition is None else np.full(count, np.nan))
 
     def put(self, index, other: "BatchPose") -> None:
         self.state.put(index, other.state)
         self.R[index], self.t[index], self.q[index], self.ok[index] = other.R, other.t, other.q, other.ok
-        for name in ("task", "jacobian", "closure"):
+        for name in ("task", "jacobian", "closure", "condition"):
             mine = getattr(self, name)
             if mine is not None:
                 mine[index] = getattr(other, name)
@@ -771,8 +776,29 @@ class BatchPoseSolver:
         regular = np.ones(len(q), dtype=bool)
         for J in systems:
             regular &= self._clearly_regular(J)
+        condition = np.full(len(q), np.nan)
+        if ok.any():
+            condition[ok] = self._condition([J[ok] for J in systems], ik)
         return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies,
-                         Js, rs[:, :e], ik)
+                         Js, rs[:, :e], ik, condition)
+
+    def _condition(self, systems: list[np.ndarray], ik: bool) -> np.ndarray:
+        """(P,) the kinematic condition: the largest condition number of
+        the scaled FK and IK Jacobians (joint coordinates), counted without
+        the idle motions of the file's configuration. It grows without
+        bound towards a singularity (at the workspace boundary, the IK
+        system; at a parallel singularity, the FK one)."""
+        null = list(self._null_ref) if len(self._null_ref) == len(systems) else [0] * len(systems)
+        if ik and len(systems) == 2:  # the systems come IK first, then FK
+            null = null[::-1]
+        out = np.zeros(systems[0].shape[0])
+        for J, k in zip(systems, null):
+            sv = np.linalg.svd(J, compute_uv=False)
+            n = J.shape[2] - int(k)
+            smallest = sv[:, n - 1] if n >= 1 else np.full(len(out), np.nan)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out = np.fmax(out, sv[:, 0] / smallest)
+        return out
 
     # -- public ---------------------------------------------------------------------
     def solved(self, bp: BatchPose, i: int):

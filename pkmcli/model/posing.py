@@ -188,6 +188,10 @@ class PoseSolver:
             if h < 1e-3:
                 norm, rs, names = last
                 k = int(np.argmax(np.abs(rs)))
+                joints = [i for i, n in enumerate(names) if n != "tcp"]
+                if names[k] == "tcp" and joints:  # the joint that cannot close, rather than the target
+                    k2 = joints[int(np.argmax(np.abs(rs[joints])))]
+                    k = k2 if abs(rs[k2]) > 1e-3 * abs(rs[k]) else k
                 who = names[k]
                 chain = f" (chain {who.rsplit('.', 1)[0]!r})" if "." in who else ""
                 raise PoseError(
