@@ -157,3 +157,19 @@ def test_a_count_is_not_a_continuous_parameter(tmp_path):
     f.write_text(doc)
     r = run("sensitivity", f, "--params", "bodies.beam.beams.0.elements")
     assert r.exit_code == 2 and "cannot be varied continuously" in r.stderr
+
+
+def test_json_output_is_strict_json_without_nan():
+    # zero wrench: the relative sensitivities are undefined (NaN inside),
+    # which JSON writes as null, never as the non-JSON NaN
+    import json
+
+    r = run("sensitivity", ROBOTS / "delta.yaml", "--q", "20,30,40", "--wrench", "0,0,0,0,0,0",
+            "--params", "materials.steel.E", "--format", "json")
+    assert r.exit_code == 0, r.stderr
+
+    def refuse(token):
+        raise ValueError(token)
+
+    out = json.loads(r.stdout, parse_constant=refuse)
+    assert out["parameters"][0]["relative_deflection"] is None

@@ -255,8 +255,9 @@ def _arm_with(tmp_path, old, new, name="arm.urdf"):
     ("<link name=\"tool\"/>", "<link name=\"tool.1\"/>", "rename it"),
     ("    links:\n", "    links:\n      base_link: {type: rigid}\n", "root"),
     ("    tcp: tool.tip", "    joints: {elbow: {axis: [0, 0, 1]}}\n    tcp: tool.tip", "URDF's <axis>"),
+    ('<limit lower="-2.9" upper="2.9"', '<limit lower="2.9" upper="-2.9"', "lower ≤ upper"),
 ], ids=["tiny-exponent", "5000-digits", "huge-string", "yaml-error", "xml-comment", "namespaced", "nested",
-        "dotted-name", "root-type", "axis"])
+        "dotted-name", "root-type", "axis", "limits"])
 def test_odd_urdf_content_is_a_located_usage_error(tmp_path, old, new, message):
     p = _arm_with(tmp_path, old, new)
     r = run("validate", p)

@@ -46,7 +46,7 @@ from pkmcli.fem.condense import Condensation
 from pkmcli.fem.frames import extent
 from pkmcli.io.overrides import Override, apply_overrides, parse_path, resolve_path, value_at
 from pkmcli.io.robot_file import read_document
-from pkmcli.io.yaml_source import SourceMap, dotted
+from pkmcli.io.yaml_source import dotted
 
 #: Relative step of the element-matrix difference (stiffness parameters).
 STIFFNESS_STEP = 1e-5

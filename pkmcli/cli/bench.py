@@ -8,13 +8,12 @@ renders). Exit 0; invalid input raises :class:`~pkmcli.errors.InputError`
 
 from __future__ import annotations
 
-import json
 
 import click
 
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import set_option
+from pkmcli.cli.options import json_text, set_option
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
 _DEFAULT_POSES = 20000
@@ -108,7 +107,7 @@ def bench(file, n, wrench, point, with_scaling, fmt, overrides) -> None:
     robot = load(file, overrides)
     result = b.run(robot, n=n, wrench=wrench, point=point, with_scaling=with_scaling)
     if fmt == "json":
-        click.echo(json.dumps(bench_json(result, file)))
+        click.echo(json_text(bench_json(result, file)))
     else:
         click.echo(bench_table(result, file))
     if result.failed == result.poses:

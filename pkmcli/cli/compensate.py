@@ -5,7 +5,6 @@ target was compensated, 1 when any could not be (the others are written)."""
 
 from __future__ import annotations
 
-import json
 import sys
 
 import click
@@ -13,7 +12,7 @@ import numpy as np
 
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import set_option
+from pkmcli.cli.options import json_text, set_option
 
 
 def compensation_json(c, wrench) -> dict:
@@ -84,7 +83,7 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
             raise InputError(Problem("--tcp", f"expected {len(robot.task_names)} task coordinates "
                                      f"({', '.join(robot.task_names)}), got {target.size}"))
         c = run(robot, target, w)
-        click.echo(json.dumps(compensation_json(c, w)) if fmt == "json" else compensation_table(robot, c, file))
+        click.echo(json_text(compensation_json(c, w)) if fmt == "json" else compensation_table(robot, c, file))
         return
     if out is None:
         raise InputError(Problem("-o", "--poses needs -o OUT.csv|.jsonl|.parquet"))

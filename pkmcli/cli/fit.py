@@ -5,7 +5,6 @@ the fit converged, 1 when it did not (the results so far are printed)."""
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 
@@ -13,7 +12,7 @@ import click
 
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import set_option
+from pkmcli.cli.options import json_text, set_option
 
 
 def _bounds(ctx, param, values):
@@ -125,7 +124,7 @@ def fit(file, measurements, params, bounds, wrench, out, fmt, overrides) -> None
     res = fitting.fit(file, data, names, overrides, bounds)
     if out:
         write_text(out, fitting.fitted_document(file, out, res, measurements))
-    click.echo(json.dumps(fit_json(res, out)) if fmt == "json" else fit_table(res, file, out))
+    click.echo(json_text(fit_json(res, out)) if fmt == "json" else fit_table(res, file, out))
     weak = [p.path for p in res.parameters if not p.identifiable]
     if weak:
         click.echo(f"warning: poorly identifiable from these data: {', '.join(weak)}", err=True)

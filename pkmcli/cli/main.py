@@ -15,6 +15,7 @@ import click
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import pose_options as _pose_options
+from pkmcli.cli.options import json_text as _json_text
 from pkmcli.cli.options import set_option as _set_option
 from pkmcli.errors import InputError, Problem
 
@@ -100,7 +101,7 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
         out = render.result_json(result.static, render.pose_json(result.pose))
         out["kinematic_condition"] = kc if kc == kc else None
         out["warnings"] = [warning] if warning else []
-        click.echo(json.dumps(out))
+        click.echo(_json_text(out))
     else:
         table = render.result_table(result.static, file, result.pose, robot)
         if result.pose is not None:
@@ -144,7 +145,7 @@ def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:
     tcp_si = None if tcp is None else robot.task_to_si(tcp)
     comparison = compare(robot, point=point, wrench=wrench, q=q_si, tcp=tcp_si, matrix=matrix)
     if fmt == "json":
-        click.echo(json.dumps(render.fea_json(comparison)))
+        click.echo(_json_text(render.fea_json(comparison)))
     else:
         click.echo(render.fea_table(comparison, file))
 

@@ -88,3 +88,22 @@ def set_option(fn):
     return click.option("--set", "overrides", multiple=True, metavar="PATH=VALUE", callback=convert,
                         help="Override a value of the file: dotted path (or a parameter's name) = number or "
                              "expression, in the file's units. Repeatable.")(fn)
+
+
+def json_text(obj) -> str:
+    """``obj`` as strict JSON: a number that is not finite (NaN, ±inf)
+    becomes ``null``, never the non-JSON ``NaN``/``Infinity``."""
+    import json
+
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if hasattr(v, "item") and not isinstance(v, (str, bytes)):  # a numpy scalar
+            return clean(v.item())
+        return v
+
+    return json.dumps(clean(obj), allow_nan=False)

@@ -5,7 +5,6 @@ the work; this module parses and renders)."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import click
@@ -13,7 +12,7 @@ import numpy as np
 
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import pose_options, set_option
+from pkmcli.cli.options import json_text, pose_options, set_option
 
 _DOF = ("x", "y", "z", "θx", "θy", "θz")
 
@@ -101,6 +100,6 @@ def sensitivity(file, q, tcp, wrench, point, params, fmt, overrides) -> None:
         tcp=None if tcp is None else robot.task_to_si(tcp),
     )
     if fmt == "json":
-        click.echo(json.dumps(sensitivity_json(res)))
+        click.echo(json_text(sensitivity_json(res)))
     else:
         click.echo(sensitivity_table(res, file))

@@ -199,6 +199,12 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
             for attr in attrs:
                 if sub is not None:
                     _vector(file, sub, attr)  # three finite numbers, located
+        limit = el.find("limit")
+        if limit is not None:  # read and checked; the model itself has no joint limits
+            bounds = [_number(limit.get(k, "0")) for k in ("lower", "upper")]
+            if any(b is None for b in bounds) or bounds[0] > bounds[1]:
+                raise InputError(Problem(f"joints.{name}", f"joint {name!r}: <limit lower upper> must be two numbers, "
+                                         "lower ≤ upper", _where(file, limit)))
         axis = el.find("axis")
         if axis is not None and axis.get("xyz") is not None and not np.any(_vector(file, axis, "xyz")):
             raise InputError(Problem(f"joints.{name}", f"joint {name!r}: the axis is a zero vector", _where(file, axis)))
