@@ -1,14 +1,18 @@
 <?xml version="1.0"?>
 <!--
-  A plain serial arm written as URDF, with link stiffness data in the pkm
-  extension element: a vertical shoulder (revolute about z), an upper arm
+  A plain planar serial arm (3R) written as URDF, with link stiffness data
+  in the pkm extension element: a vertical shoulder (revolute about z), an upper arm
   0.5 m and a forearm 0.4 m (aluminium tubes, one beam each), an elbow
   about z whose frame is rolled 90° about x (so its axis is written as the
-  frame's y), and a rigid tool bolted to the forearm's end. At the zero
-  configuration the arm is straight along x at z = 0.3 m.
+  frame's y) and turned 0.5 rad about z, and a rigid tool on a wrist
+  (continuous, about z; in the forearm's rolled frame its axis is y) at the
+  forearm's end. Task coordinates: x, y and the tool's turn rz. At the zero configuration the forearm is bent by 0.5 rad
+  in the horizontal plane (a straight arm would be a singular
+  configuration: the file's configuration seeds the pose solver).
 
-  With both joints locked (actuated, no actuator stiffness) the arm is one
-  cantilever of length 0.9 m clamped at the shoulder: tip stiffness
+  At elbow = -0.5 rad (-28.6479°) the arm is straight along x at
+  z = 0.3 m; with the joints locked (actuated, no actuator stiffness) it
+  is one cantilever of length 0.9 m clamped at the shoulder: tip stiffness
   3EI/L³ across it and EA/L along it (tests/test_urdf.py).
 -->
 <robot name="serial arm (URDF)" xmlns:pkm="urn:pkmcli:structure:1">
@@ -26,14 +30,15 @@
   <joint name="elbow" type="revolute">
     <parent link="upper_arm"/>
     <child link="forearm"/>
-    <origin xyz="0.5 0 0" rpy="1.5707963267948966 0 0"/>
+    <origin xyz="0.5 0 0" rpy="1.5707963267948966 0 0.5"/>
     <axis xyz="0 1 0"/>
     <limit lower="-2.5" upper="2.5" effort="60" velocity="2"/>
   </joint>
-  <joint name="tool_mount" type="fixed">
+  <joint name="wrist" type="continuous">
     <parent link="forearm"/>
     <child link="tool"/>
     <origin xyz="0.4 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
   </joint>
   <pkm:structure>
     units: {length: m, force: N, angle: deg}
@@ -55,7 +60,7 @@
       tool:
         points: {tip: [0, 0, 0]}
     tcp: tool.tip
-    actuated: [shoulder, elbow]
-    task: [x, y]
+    actuated: [shoulder, elbow, wrist]
+    task: [x, y, rz]
   </pkm:structure>
 </robot>

@@ -172,3 +172,32 @@ def test_maps_carry_the_kinematic_condition(tmp_path):
 
     one = json.loads(run("solve", ROBOTS / "delta.yaml", "--tcp", "0,0,-1.6815", "--format", "json").stdout)
     assert kc[-1] == pytest.approx(one["kinematic_condition"], rel=1e-6)
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("E: 210e9", "E: " + "9" * 5000, "beyond floating point"),                         # PyYAML's int limit
+    ("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 10000}", None),             # fine as it is
+])
+def test_numbers_beyond_floating_point_are_located_usage_errors(tmp_path, old, new, message):
+    base = (ROOT / "tests" / "golden" / "base.yaml").read_text()
+    assert old in base
+    p = tmp_path / "r.yaml"
+    p.write_text(base.replace(old, new))
+    r = run("validate", p)
+    if message is None:
+        assert r.exit_code == 0, r.stderr
+    else:
+        assert r.exit_code == 2 and message in r.stderr and f"{p}:" in r.stderr, r.stderr
+    assert "internal error" not in r.output + r.stderr
+
+
+def test_a_huge_modulus_over_many_elements_is_refused(tmp_path):
+    # 12 E I / l³ with l = L / elements: finite for one element (2.4e297),
+    # beyond floating point for 10,000 (2.4e309)
+    base = (ROOT / "tests" / "golden" / "base.yaml").read_text().replace("E: 210e9", "E: 1e303")
+    p = tmp_path / "r.yaml"
+    p.write_text(base)
+    assert run("validate", p).exit_code == 0
+    p.write_text(base.replace("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 10000}"))
+    r = run("validate", p)
+    assert r.exit_code == 2 and "overflows" in r.stderr

@@ -6,7 +6,9 @@ the command ends with exit 0, 1 or 2, never a traceback nor an internal
 error, and a failure says where (``FILE:LINE:COL:``) or why.
 
 2,400 cases per run (1,400 YAML, 1,000 URDF), random each run; on a failure
-hypothesis prints the falsifying file and the note with its seed."""
+the assertion and hypothesis's note give the seed, the base file and the
+kind of mutation, which regenerate the file (``random.Random(seed)`` with
+the same mutator)."""
 
 import copy
 import random
@@ -61,12 +63,14 @@ def mutate_document(doc, rng: random.Random):
         parent[key] = copy.deepcopy(rng.choice(ODD_VALUES))
     elif kind == "rename" and isinstance(parent, dict):
         parent[rng.choice(["", "x", "tcp", "a.b", "1abc", "joints", key * 2 if isinstance(key, str) else "k"])] = parent.pop(key)
+    elif kind == "rename":  # in a list: the item wrapped under a key
+        parent[key] = {rng.choice(["x", "between", "type"]): parent[key]}
     elif kind == "range":
         v = parent[key]
         if isinstance(v, (int, float)) and not isinstance(v, bool):
-            parent[key] = rng.choice([-v, 0, v * 1e12, v * 1e-12, -1e300, float("nan"), float("inf")])
+            parent[key] = rng.choice([-v, 0, v * 1e12, v * 1e-12, -1e300, 1e200, float("nan"), float("inf")])
         else:
-            parent[key] = rng.choice([-1, 0, 1e300])
+            parent[key] = rng.choice([-1, 0, 1e300, [1e200, 0, 0], [0, 1e300, 1e300]])
     elif kind == "nest":
         v = parent[key]
         for _ in range(rng.choice([3, 50, 300])):
@@ -130,7 +134,7 @@ def test_mutated_yaml_files_end_cleanly(tmp_path_factory, seed, base, textual):
     rng = random.Random(seed)
     src, doc = _YAML_DOCS[base]
     folder = tmp_path_factory.mktemp("fuzz", numbered=True)
-    if src.name == "delta.yaml" or textual:
+    if textual:
         data = mutate_text(src.read_text(), rng)
     else:
         data = yaml.safe_dump(mutate_document(doc, rng), sort_keys=False).encode()

@@ -47,20 +47,29 @@ def test_the_urdf_delta_equals_the_yaml_delta(yaml_file, urdf_file):
         _same(solve_json(ROBOTS / yaml_file, *args), solve_json(ROBOTS / urdf_file, *args))
 
 
-def test_the_serial_arm_is_a_cantilever_when_locked():
-    out = solve_json(ROBOTS / "serial-arm.urdf", "--q", "0,0")
-    E, Do = 70e9, 0.05
+def test_the_serial_arm_is_an_l_shaped_cantilever_when_locked():
+    # elbow at 90° (its frame is turned by 0.5 rad): upper arm L1 along x,
+    # forearm L2 along y, joints locked. A load along z at the tip bends both
+    # members and twists the upper arm by P·L2 (Roark, Formulas for Stress
+    # and Strain, 7th ed., Table 10.1 / right-angle frame; St-Venant
+    # torsion of the tube, J = 2I):
+    # w = P (L1³ + L2³) / (3EI) + P L2² L1 / (GJ)
+    square = f"0,{float(90 - np.degrees(0.5))!r},0"
+    out = solve_json(ROBOTS / "serial-arm.urdf", "--q", square)
+    E, G, Do = 70e9, 26e9, 0.05
     Di = Do - 2 * 0.003
-    I, A, L = math.pi * (Do**4 - Di**4) / 64, math.pi * (Do**2 - Di**2) / 4, 0.9
+    I = math.pi * (Do**4 - Di**4) / 64
+    L1, L2 = 0.5, 0.4
+    assert out["position"] == pytest.approx([L1, L2, 0.3], abs=1e-14)
     C = np.array(out["compliance"])
-    assert out["position"] == pytest.approx([0.9, 0.0, 0.3], abs=1e-15)
-    assert C[1, 1] == pytest.approx(L**3 / (3 * E * I), rel=1e-12)  # across, in the plane
-    assert C[2, 2] == pytest.approx(L**3 / (3 * E * I), rel=1e-12)  # across, vertical
-    assert C[0, 0] == pytest.approx(L / (E * A), rel=1e-12)  # along
-    # the shoulder turned by 90°: the arm along y
-    turned = solve_json(ROBOTS / "serial-arm.urdf", "--q", "90,0")
-    assert turned["position"] == pytest.approx([0.0, 0.9, 0.3], abs=1e-12)
-    assert np.array(turned["compliance"])[0, 0] == pytest.approx(L**3 / (3 * E * I), rel=1e-10)
+    assert C[2, 2] == pytest.approx((L1**3 + L2**3) / (3 * E * I) + L2**2 * L1 / (G * 2 * I), rel=1e-10)
+    assert out["kinematic_condition"] < 100 and out["warnings"] == []
+    # straight, the arm is at its workspace boundary: a singular pose (exit 1)
+    r = run("solve", ROBOTS / "serial-arm.urdf", "--q", f"0,{float(-np.degrees(0.5))!r},0")
+    assert r.exit_code == 1 and "singular" in r.stderr
+    # nearly straight: near-singular, with a warning
+    near = solve_json(ROBOTS / "serial-arm.urdf", "--q", f"0,{float(-np.degrees(0.5) + 0.05)!r},0")
+    assert near["kinematic_condition"] > 1e3 and near["warnings"]
 
 
 def _round_trip(tmp_path, name):
@@ -99,8 +108,8 @@ def test_urdf_to_yaml_is_a_valid_robot_file(tmp_path):
     out = tmp_path / "arm.yaml"
     assert run("export", ROBOTS / "serial-arm.urdf", "--to", "yaml", "-o", out).exit_code == 0
     assert run("validate", out).exit_code == 0
-    a = solve_json(ROBOTS / "serial-arm.urdf", "--q", "30,-40", "--wrench", "1,2,3,0,0,0")
-    b = solve_json(out, "--q", "30,-40", "--wrench", "1,2,3,0,0,0")
+    a = solve_json(ROBOTS / "serial-arm.urdf", "--q", "30,-40,10", "--wrench", "1,2,3,0,0,0")
+    b = solve_json(out, "--q", "30,-40,10", "--wrench", "1,2,3,0,0,0")
     _same(a, b)
 
 

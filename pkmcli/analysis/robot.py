@@ -37,7 +37,10 @@ NEAR_SINGULAR = 1e3
 
 def singularity_warning(condition: float) -> str | None:
     """The warning for a pose of kinematic ``condition``, or None."""
-    if condition == condition and condition > NEAR_SINGULAR:
+    if condition != condition:
+        return ("the kinematic condition could not be evaluated (the batched solver does not reach this pose "
+                "from the file's configuration): the pose may be near a singularity")
+    if condition > NEAR_SINGULAR:
         return (f"near-singular configuration: kinematic condition {condition:.3g} (above {NEAR_SINGULAR:g}); "
                 "near a singularity the pose and the stiffness change fast with the actuated values, and a "
                 "small error in them moves the results a lot")

@@ -105,7 +105,8 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
     else:
         table = render.result_table(result.static, file, result.pose, robot)
         if result.pose is not None:
-            table += f"\nkinematic condition: {kc:.3g}" + (f"\nwarning: {warning}" if warning else "")
+            table += f"\nkinematic condition: {kc:.3g}" if kc == kc else "\nkinematic condition: n/a"
+            table += f"\nwarning: {warning}" if warning else ""
         click.echo(table)
     if warning:
         click.echo(f"warning: {warning}", err=True)

@@ -102,8 +102,8 @@ def json_text(obj) -> str:
             return [clean(x) for x in v]
         if isinstance(v, float) and not math.isfinite(v):
             return None
-        if hasattr(v, "item") and not isinstance(v, (str, bytes)):  # a numpy scalar
-            return clean(v.item())
+        if type(v).__module__ == "numpy":  # a numpy scalar or array
+            return clean(v.tolist())
         return v
 
     return json.dumps(clean(obj), allow_nan=False)

@@ -54,6 +54,8 @@ def frame_from_x(x: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
     if hint is None:
         hint = np.eye(3)[np.argmin(np.abs(ex), axis=-1)]
     h = np.broadcast_to(np.asarray(hint, dtype=float), ex.shape)
+    big = np.abs(h).max(axis=-1, keepdims=True)
+    h = h / np.where((big > 1e150) & np.isfinite(big), big, 1.0)  # its norm must not overflow
     h_norm = np.linalg.norm(h, axis=-1, keepdims=True)
     if np.any(h_norm == 0.0):
         raise ValueError("zero-length orientation vector")
@@ -73,6 +75,8 @@ def frame_from_xy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """
     ex = unit(x)
     y = np.broadcast_to(np.asarray(y, dtype=float), ex.shape)
+    big = np.abs(y).max(axis=-1, keepdims=True)
+    y = y / np.where((big > 1e150) & np.isfinite(big), big, 1.0)  # its norm must not overflow
     along = _dot(ex, y)
     # orthogonal already (to round-off): kept as it is (see unit)
     ey = np.where(np.abs(along) <= _UNIT_TOL * np.linalg.norm(y, axis=-1, keepdims=True), y, y - ex * along)

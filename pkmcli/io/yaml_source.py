@@ -128,6 +128,8 @@ class _Builder:
             return self.loader.construct_object(node, deep=True)
         except yaml.YAMLError as exc:  # e.g. a malformed number
             self.fail(node, path, str(exc).splitlines()[0])
+        except (ValueError, OverflowError):  # e.g. an integer of thousands of digits
+            self.fail(node, path, "a number beyond floating point")
 
 
 def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from pkmcli.errors import InputError, Problem, did_you_mean
+from pkmcli.fem.beam import beam_factor
 from pkmcli.fem.frames import extent, frame_from_x, frame_from_xy, rotation_about
 from pkmcli.io.yaml_source import SourceMap, dotted
 from pkmcli.model.sections import properties
@@ -162,18 +163,16 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
             if np.linalg.norm(axis) <= COINCIDENCE_TOL * size:
                 probs.add(bpath + ("between",), "zero-length beam: its end points coincide", scope)
                 continue
-            L = float(np.linalg.norm(axis))
             try:
                 props = properties(sec)
-                # the element's stiffnesses must be numbers (EA/L … 12EI/L³)
+                # the element's matrix must be numbers (EA/L … 12EI/L³ of each element)
                 with np.errstate(all="ignore"):
-                    stiff = np.array([mat.E * props.A / L, mat.shear_modulus * props.J / L,
-                                      12 * mat.E * props.Iy / L**3, 12 * mat.E * props.Iz / L**3,
-                                      4 * mat.E * props.Iy / L, 4 * mat.E * props.Iz / L])
-                if not np.all(np.isfinite(stiff)):
+                    L = float(np.linalg.norm(axis / np.abs(axis).max())) * float(np.abs(axis).max())
+                    B = beam_factor(mat.E, mat.shear_modulus, props.A, props.Iy, props.Iz, props.J, L / beam.elements)
+                if not (np.isfinite(L) and np.all(np.isfinite(B)) and np.all(np.isfinite(B.T @ B))):
                     raise OverflowError
             except (OverflowError, ZeroDivisionError, ValueError):
-                probs.add(bpath, f"the beam's stiffness overflows: section {beam.section!r} and material "
+                probs.add(bpath, f"the beam's stiffness overflows: its length, section {beam.section!r} and material "
                                  f"{beam.material!r} give numbers beyond floating point", scope)
                 continue
             z = scope.direction(beam.z_axis)

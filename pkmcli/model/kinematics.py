@@ -549,6 +549,16 @@ class BatchPoseSolver:
         self._lengths = {self._fk: np.concatenate([self._closure_lengths, self.prismatic]),
                          self._ik: np.concatenate([self._closure_lengths, self._tcp_lengths])}
         self._null_ref = self._null_counts(self.tk.reference(1))
+        # the IK rows of the task coordinates: the closures and those TCP rows
+        coords = list(mech.structure.task_coordinates)
+        self._task_rows = np.concatenate([np.arange(len(self._closure_lengths)),
+                                          len(self._closure_lengths) + np.array(coords, dtype=int)])
+        self._null_task = 0
+        if mech.tcp is not None:
+            _, J, ln, _, _ = self._ik(self.tk.reference(1), self.task_ref[None])
+            Js = self._scaled(None, J, ln)[1][0][self._task_rows]
+            w = np.linalg.eigvalsh(Js.T @ Js)
+            self._null_task = int(np.sum(w < NULL_GAP * max(w[-1], 1e-300)))
         # idle motions (a rod spinning between ball joints) leave the pose
         # undetermined along them, and the stiffness can depend on them (a
         # section that is not round): the exact solver's path fixes them, so
@@ -765,39 +775,42 @@ class BatchPoseSolver:
         e = len(self._closure_lengths)
         q, Jq = self.tk.joint_values(R, t, om, v0, self.actuated, q_near)
         task = None
-        systems = [Js]
+        J_ik = None
         if self.mech.tcp is not None:
             x, Rb, Jt = self.tk.tcp(R, t, om, v0)
             task = np.concatenate([x, log_rotation(Rb)], axis=1)
-            if not ik:
-                systems.append(np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_lengths)[1]], axis=1))
-        if ik:
-            systems.append(np.concatenate([Js[:, :e], self._scaled(None, Jq, self.prismatic)[1]], axis=1))
+            J_ik = Js if ik else np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_lengths)[1]], axis=1)
+        J_fk = np.concatenate([Js[:, :e], self._scaled(None, Jq, self.prismatic)[1]], axis=1) if ik else Js
+        systems = [J_fk] + ([J_ik] if J_ik is not None else [])
         regular = np.ones(len(q), dtype=bool)
         for J in systems:
             regular &= self._clearly_regular(J)
         condition = np.full(len(q), np.nan)
         if ok.any():
-            condition[ok] = self._condition([J[ok] for J in systems], ik)
+            condition[ok] = self._condition(J_fk[ok], None if J_ik is None else J_ik[ok][:, self._task_rows])
         return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies,
                          Js, rs[:, :e], ik, condition)
 
-    def _condition(self, systems: list[np.ndarray], ik: bool) -> np.ndarray:
-        """(P,) the kinematic condition: the largest condition number of
-        the scaled FK and IK Jacobians (joint coordinates), counted without
-        the idle motions of the file's configuration. It grows without
-        bound towards a singularity (at the workspace boundary, the IK
-        system; at a parallel singularity, the FK one)."""
-        null = list(self._null_ref) if len(self._null_ref) == len(systems) else [0] * len(systems)
-        if ik and len(systems) == 2:  # the systems come IK first, then FK
-            null = null[::-1]
-        out = np.zeros(systems[0].shape[0])
-        for J, k in zip(systems, null):
+    def _condition(self, J_fk: np.ndarray, J_task: np.ndarray | None) -> np.ndarray:
+        """(P,) the kinematic condition: the larger condition number of the
+        scaled Jacobians (joint coordinates) of the FK equations (closures
+        and actuated values) and of the IK equations restricted to the task
+        coordinates (closures and those TCP rows), each without its null
+        directions in the file's configuration (idle motions). It grows
+        without bound towards a singularity: at the workspace boundary (a
+        serial singularity) the IK one, at a parallel singularity the FK
+        one."""
+        out = np.zeros(J_fk.shape[0])
+        for J, null in ((J_fk, self._null_ref[0]), (J_task, self._null_task)):
+            if J is None:
+                continue
             sv = np.linalg.svd(J, compute_uv=False)
-            n = J.shape[2] - int(k)
-            smallest = sv[:, n - 1] if n >= 1 else np.full(len(out), np.nan)
+            n = J.shape[2] - int(null)
+            if n < 1:
+                continue
             with np.errstate(divide="ignore", invalid="ignore"):
-                out = np.fmax(out, sv[:, 0] / smallest)
+                c = sv[:, 0] / sv[:, n - 1]
+            out = np.maximum(out, np.where(np.isfinite(c), c, np.inf))
         return out
 
     # -- public ---------------------------------------------------------------------

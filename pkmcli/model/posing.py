@@ -194,10 +194,11 @@ class PoseSolver:
                     k = k2 if abs(rs[k2]) > 1e-3 * abs(rs[k]) else k
                 who = names[k]
                 chain = f" (chain {who.rsplit('.', 1)[0]!r})" if "." in who else ""
+                where = "in the TCP's equations" if who == "tcp" else f"in the equations of joint {who!r}{chain}"
                 raise PoseError(
                     f"{what} is unreachable: the pose solver stops at {100 * s:.1f}% of the way "
-                    f"from the file's configuration with a residual of {norm * self.mech.length:.3g} m "
-                    f"in the closure of joint {who!r}{chain}",
+                    f"from the file's configuration with a residual of {abs(rs[k]) * self.mech.length:.3g} m "
+                    f"{where}",
                     Failure.UNREACHABLE,
                 )
         return pose
