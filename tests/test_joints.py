@@ -163,3 +163,29 @@ def test_ball_jointed_truss_node_reports_its_free_spin():
     # statics: the three rods carry the load, reactions balance it
     total = sum(r.force for r in res.reactions if r.joint.startswith("g_"))
     np.testing.assert_allclose(total, [0, 0, 1000], atol=1e-6)
+
+
+def test_a_yaml_mimic_must_hold_in_the_files_configuration(tmp_path):
+    # the planar 3R arm in YAML (exported from robots/serial-arm.urdf), its
+    # wrist made to mimic the elbow: the file's configuration has elbow = 0
+    # and wrist = 0, so value = −1 · 0 + 0.2 does not hold there
+    import yaml as _yaml
+
+    from helpers import ROBOTS, run
+
+    out = tmp_path / "arm.yaml"
+    assert run("export", ROBOTS / "serial-arm.urdf", "--to", "yaml", "-o", out).exit_code == 0
+    doc = _yaml.safe_load(out.read_text())
+    doc["actuated"] = ["shoulder", "elbow"]
+    doc["task"] = ["x", "y"]
+    doc["joints"]["wrist"]["mimic"] = {"joint": "elbow", "multiplier": -1, "offset": 0.2}
+    out.write_text(_yaml.safe_dump(doc))
+    r = run("validate", out)
+    assert r.exit_code == 2 and "does not satisfy it" in r.stderr and f"{out}:" in r.stderr
+    doc["joints"]["wrist"]["mimic"]["offset"] = 0
+    out.write_text(_yaml.safe_dump(doc))
+    assert run("validate", out).exit_code == 0
+    doc["joints"]["wrist"]["mimic"]["joint"] = "nowhere"
+    out.write_text(_yaml.safe_dump(doc))
+    r = run("validate", out)
+    assert r.exit_code == 2 and "unknown joint 'nowhere'" in r.stderr

@@ -216,13 +216,13 @@ def test_structural_errors_point_into_the_urdf_and_the_sidecar(tmp_path):
     assert r.exit_code == 2 and "links:" in r.stderr
 
 
-def test_mimic_joints_are_refused_with_a_reason(tmp_path):
+def test_an_actuated_joint_cannot_also_mimic(tmp_path):
     text = (ROBOTS / "serial-arm.urdf").read_text().replace(
-        '<axis xyz="0 1 0"/>', '<axis xyz="0 1 0"/>\n    <mimic joint="shoulder" multiplier="1"/>')
+        '<axis xyz="0 1 0"/>', '<axis xyz="0 1 0"/>\n    <mimic joint="shoulder" multiplier="1"/>', 1)
     p = tmp_path / "mimic.urdf"
     p.write_text(text)
     r = run("validate", p)
-    assert r.exit_code == 2 and "mimic" in r.stderr and "Traceback" not in r.output
+    assert r.exit_code == 2 and "cannot also mimic" in r.stderr and "Traceback" not in r.output
 
 
 def test_export_refuses_pose_options_for_files(tmp_path):
@@ -320,3 +320,48 @@ def test_export_never_writes_over_its_input(tmp_path):
     before = f.read_text()
     r = run("export", f, "--to", "yaml", "-o", f)
     assert r.exit_code == 2 and "read from" in r.stderr and f.read_text() == before
+
+
+def _mimic_arm(tmp_path, extra=""):
+    """The serial arm with its wrist mimicking the elbow (multiplier −1):
+    the tool keeps the upper arm's heading; two actuators."""
+    text = (ROBOTS / "serial-arm.urdf").read_text()
+    text = text.replace('    <axis xyz="0 1 0"/>\n  </joint>\n  <pkm:structure>',
+                        f'    <axis xyz="0 1 0"/>\n    <mimic joint="elbow" multiplier="-1"{extra}/>\n  </joint>\n  <pkm:structure>')
+    text = text.replace("    actuated: [shoulder, elbow, wrist]\n    task: [x, y, rz]", "    actuated: [shoulder, elbow]")
+    p = tmp_path / "mimic.urdf"
+    p.write_text(text)
+    return p
+
+
+def test_a_mimic_joint_follows_its_actuator_and_is_locked_like_it(tmp_path):
+    p = _mimic_arm(tmp_path)
+    info = run("info", p)
+    assert info.exit_code == 0 and "mobility: 2" in info.stdout
+    out = solve_json(p, "--q", "10,40", "--wrench", "1,2,3,0.1,0.2,0.3")
+    j = out["pose"]["joints"]
+    assert j["wrist"] == pytest.approx(-j["elbow"], abs=1e-12)
+    # locked by its coupling: the same structure as the arm with an actuated
+    # (locked) wrist at the same joint values
+    same = solve_json(ROBOTS / "serial-arm.urdf", "--q", "10,40,-40", "--wrench", "1,2,3,0.1,0.2,0.3")
+    np.testing.assert_allclose(out["stiffness"], same["stiffness"], rtol=1e-12, atol=1e-9 * np.abs(same["stiffness"]).max())
+    # and through YAML and back
+    back = tmp_path / "mimic.yaml"
+    assert run("export", p, "--to", "yaml", "-o", back).exit_code == 0
+    _same(out, solve_json(back, "--q", "10,40", "--wrench", "1,2,3,0.1,0.2,0.3"))
+    again = tmp_path / "again.urdf"
+    assert run("export", back, "--to", "urdf", "-o", again).exit_code == 0
+    _same(out, solve_json(again, "--q", "10,40", "--wrench", "1,2,3,0.1,0.2,0.3"))
+
+
+def test_mimic_errors_are_located(tmp_path):
+    r = run("validate", _mimic_arm(tmp_path, ' offset="0.1"'))
+    assert r.exit_code == 2 and "mimic offset" in r.stderr
+    p = _mimic_arm(tmp_path)
+    p.write_text(p.read_text().replace('<mimic joint="elbow"', '<mimic joint="elbw"'))
+    r = run("validate", p)
+    assert r.exit_code == 2 and "did you mean 'elbow'" in r.stderr and f"{p}:" in r.stderr
+    p = _mimic_arm(tmp_path)
+    p.write_text(p.read_text().replace("    actuated: [shoulder, elbow]", "    actuated: [shoulder]"))
+    r = run("validate", p)
+    assert r.exit_code == 2 and "not actuated" in r.stderr

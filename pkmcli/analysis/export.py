@@ -161,6 +161,8 @@ def _joint_fields(j) -> dict:
     stiff = _joint_stiffness(j)
     if stiff:
         out["stiffness"] = stiff
+    if j.mimic is not None:
+        out["mimic"] = {"joint": j.mimic[0], "multiplier": float(j.mimic[1]), "offset": float(j.mimic[2])}
     return out
 
 
@@ -207,6 +209,9 @@ def to_document(s: Structure) -> dict:
         doc["bodies"][names(b.name)] = body
     doc["joints"] = {names(j.name): {"type": j.type.value, "between": [ref(j.ends[0]), ref(j.ends[1])], **_joint_fields(j)}
                      for j in s.joints.values()}
+    for j in s.joints.values():
+        if j.mimic is not None:
+            doc["joints"][names(j.name)]["mimic"]["joint"] = names(j.mimic[0])
     doc.update(_footer(s, ref))
     if s.actuated:
         doc["actuated"] = [names(n) for n in s.actuated]
@@ -248,6 +253,8 @@ def _tree(s: Structure):
 
 
 def _loop_joint(s: Structure, j, names, origin, fmt) -> list[str]:
+    if j.mimic is not None:
+        raise AnalysisError(f"joint {j.name!r}: a mimic joint that closes a loop has no URDF form")
     (b1, p1), (b2, p2) = j.ends
     lines = [f'  <loop_joint name="{names(j.name)}" type="{j.type.value}">',
              f'    <link1 link="{names(b1)}" xyz="{_exact_offset(s.point((b1, p1)), origin[b1])}" rpy="0 0 0"/>',
@@ -314,6 +321,11 @@ def to_urdf(s: Structure) -> str:
             lines.append(f'    <axis xyz="{fmt(j.frame[0])}"/>')
         if j.type is JointType.PRISMATIC:
             lines.append('    <limit lower="-1e9" upper="1e9" effort="0" velocity="0"/>')
+        if j.mimic is not None:
+            if j.mimic[2] != 0.0:
+                raise AnalysisError(f"joint {j.name!r}: a mimic offset cannot be written as URDF "
+                                    "(its zero configuration would not satisfy it)")
+            lines.append(f'    <mimic joint="{names(j.mimic[0])}" multiplier="{float(j.mimic[1])!r}" offset="0"/>')
         lines.append("  </joint>")
 
     materials, sections = _catalogues(s)

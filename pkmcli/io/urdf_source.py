@@ -460,15 +460,30 @@ def read_urdf(path: str | Path, sidecar: tuple[dict, SourceMap] | None = None) -
             raise InputError(Problem(f"joints.{name}", f"joint {name!r}: type {j.type!r} is not supported "
                                      f"(use {', '.join(_TREE_TYPES)}, or floating for a link held by loop joints)",
                                      _where(file, el)))
+        mimic = None
         if j.mimic is not None:
-            raise InputError(Problem(f"joints.{name}", f"joint {name!r}: mimic joints are not supported yet "
-                                     "(its value would follow joint " + repr(j.mimic.joint) + ")", _where(file, el.find("mimic"))))
+            m_el = el.find("mimic")
+            k = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
+            c = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
+            if not (np.isfinite(k) and np.isfinite(c)):
+                raise InputError(Problem(f"joints.{name}", "mimic multiplier and offset must be finite numbers",
+                                         _where(file, m_el)))
+            if c != 0.0:
+                # at the URDF's zero configuration the relation would not hold
+                raise InputError(Problem(f"joints.{name}", f"joint {name!r}: a mimic offset ({c:g}) is not "
+                                         "supported: the URDF's zero configuration would not satisfy it",
+                                         _where(file, m_el)))
+            mimic = {"joint": j.mimic.joint, "multiplier": k, "offset": 0.0}
         F = frames[j.child]
         a, b = add_point(j.parent, name, F[:3, 3], el), add_point(j.child, name, F[:3, 3], el)
         out = {"type": _TREE_TYPES[j.type], "between": [f"{j.parent}.{a}", f"{j.child}.{b}"]}
         if out["type"] != "fixed":
             axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
             out["axis"] = list(F[:3, :3] @ axis)
+        if mimic is not None:
+            if out["type"] == "fixed":
+                raise InputError(Problem(f"joints.{name}", "a fixed joint cannot mimic", _where(file, el)))
+            out["mimic"] = mimic
         out_joints[name] = out
         source.values[("joints", name)] = _where(file, el)
         _joint_extras(file, out, joints_data.get(name), R[j.parent], ("joints", name), ssrc, source)

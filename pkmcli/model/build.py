@@ -263,7 +263,14 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
         jt = JointType(joint.type)
         # an actuated joint is locked (held) along its own mobility unless a
         # stiffness is given there (an actuator stiffness)
-        free_state = DirectionState.HELD if name in actuated else DirectionState.FREE
+        mimic = getattr(joint, "mimic", None)
+        driven = None
+        if mimic is not None:
+            driven = _mimic(probs, name, joint, mimic, scope, path, actuated, entries_j)
+            if driven is None:
+                continue
+        # a mimic joint is driven by its actuated joint: locked like it
+        free_state = DirectionState.HELD if name in actuated or driven else DirectionState.FREE
         states = [free_state if d in FREE_DIRECTIONS[jt] else DirectionState.HELD for d in range(6)]
         stiff = np.zeros(6)
         for d, value in joint.stiffness.items():
@@ -284,7 +291,7 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
             continue
         joints[name] = JointDef(
             name, jt, (k1, k2), frame, tuple(states), stiff, path,
-            reference=float(getattr(joint, "reference", 0.0)),
+            reference=float(getattr(joint, "reference", 0.0)), mimic=driven,
         )
 
     # -- loads and output points ----------------------------------------------
@@ -333,3 +340,33 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
         task=tuple(task),
         source=source,
     )
+
+
+def _mimic(probs, name, joint, mimic, scope, path, actuated, entries_j) -> tuple[str, float, float] | None:
+    """(master, multiplier, offset) of a mimic joint, checked: the master
+    is an actuated joint (inside a template, one of its own joints first),
+    and the file's configuration satisfies the relation."""
+    by_name = {n: j for n, j, _, _ in entries_j}
+    master = scope.prefix + mimic.joint if scope.prefix + mimic.joint in by_name else mimic.joint
+    where = path + ("mimic", "joint")
+    if master not in by_name:
+        probs.add(where, f"unknown joint {mimic.joint!r}" + did_you_mean(mimic.joint, by_name), scope)
+        return None
+    if master == name:
+        probs.add(where, "a joint cannot mimic itself", scope)
+        return None
+    if name in actuated:
+        probs.add(path + ("mimic",), f"joint {name!r} is actuated: it has its own value and cannot also mimic", scope)
+        return None
+    if master not in actuated:
+        probs.add(where, f"joint {master!r} is not actuated: only a joint driven by an actuator can be "
+                         "mimicked (the elastic model locks the coupling with it)", scope)
+        return None
+    ref_m = float(getattr(by_name[master], "reference", 0.0))
+    ref = float(getattr(joint, "reference", 0.0))
+    k, c = float(mimic.multiplier), float(mimic.offset)
+    if abs(ref - (k * ref_m + c)) > 1e-9 * (1.0 + abs(ref)):
+        probs.add(path + ("mimic",), f"the file's configuration does not satisfy it: reference {ref:.6g} ≠ "
+                                     f"{k:.6g} · {ref_m:.6g} + {c:.6g} (SI)", scope)
+        return None
+    return master, k, c

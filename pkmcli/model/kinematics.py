@@ -234,6 +234,9 @@ class TreeKinematics:
         for g in self._closure_groups:  # the order of closure()'s rows
             rows += [True] * (3 * g.a.size if g.full else 0) + [True] * (g.a.size * len(g.trans))
             rows += [False] * (g.a.size * len(g.rots))
+        # then one row per mimic coupling: value − k · value(master) − c
+        self._mimics = [je for je in mech.joints if je.mimic is not None]
+        rows += [je.type is JointType.PRISMATIC for je in self._mimics]
         self._closure_row_lengths = np.array(rows, dtype=bool)
         # per coordinate, for the twists: carrier body, axis, sign, pivot
         self._carrier = np.array([c.carrier for c in coords], dtype=int)
@@ -420,6 +423,15 @@ class TreeKinematics:
                 res[:, row : row + k] = np.einsum("pki,pki->pk", u, w)
                 jac[:, row : row + k] = (cross(u, w) @ omT) * (g.ma - g.mb).T[None]
                 row += k
+        if self._mimics:
+            names = [je.name for je in self._mimics] + [je.mimic[0] for je in self._mimics]
+            refs = np.array([[self._by_name[n].reference for n in names]])
+            vals, jv = self.joint_values(R, t, omega, v0, names, np.broadcast_to(refs, (P, len(names))))
+            m = len(self._mimics)
+            k = np.array([je.mimic[1] for je in self._mimics])
+            c = np.array([je.mimic[2] for je in self._mimics])
+            res[:, row : row + m] = vals[:, :m] - k * vals[:, m:] - c
+            jac[:, row : row + m] = jv[:, :m] - k[None, :, None] * jv[:, m:]
         return res, jac, lengths
 
     def joint_values(self, R, t, omega, v0, names, previous: np.ndarray | None):

@@ -41,6 +41,7 @@ class JointEq:
     type: JointType
     reference: float
     free: tuple[int, ...]  # the joint-frame directions it lets move
+    mimic: tuple[str, float, float] | None = None  # (actuated joint, multiplier, offset)
 
 
 #: The axes (i, j), u_i carried by body 1 and w_j by body 2, whose dot
@@ -107,7 +108,7 @@ class Mechanism:
             trans = tuple(d for d in range(3) if d not in free)
             self.joints.append(JointEq(
                 j.name, a, b, structure.point(j.ends[0]), structure.point(j.ends[1]),
-                j.frame, trans, rotation_equations(free), j.type, j.reference, free,
+                j.frame, trans, rotation_equations(free), j.type, j.reference, free, j.mimic,
             ))
         self._by_name = {je.name: je for je in self.joints}
         self.tree, self.closures = self._spanning_tree()
@@ -181,6 +182,15 @@ class Mechanism:
             rows.append(J)
             res.append(r)
             what += [(je.name, k) for k in kinds]
+        for je in self.joints:  # mimic couplings: value = k · value(master) + c
+            if je.mimic is not None:
+                master = self._by_name[je.mimic[0]]
+                v, row = self.joint_value(pose, je, je.reference)
+                vm, row_m = self.joint_value(pose, master, master.reference)
+                k, c = je.mimic[1], je.mimic[2]
+                res.append(np.array([v - k * vm - c]))
+                rows.append((row - k * row_m)[None, :])
+                what.append((je.name, je.type is JointType.PRISMATIC))
         n = 6 * self.nb
         if not rows:
             return np.zeros(0), np.zeros((0, n)), []

@@ -86,6 +86,8 @@ class JointDef:
     stiffness: np.ndarray
     path: tuple  # where it is defined in the file (a source-map path)
     reference: float = 0.0  # joint value in the file's configuration (rad or m)
+    #: (actuated joint, multiplier, offset SI): value = multiplier · its value + offset
+    mimic: tuple[str, float, float] | None = None
 
     @property
     def kinematic_free(self) -> tuple[int, ...]:

@@ -92,6 +92,19 @@ class FixedJoint(_JointBase):
     y_axis: Direction | None = None
 
 
+class RevoluteMimic(Strict):
+    """This joint follows an actuated joint: value = multiplier · value(joint)
+    + offset (a gear or belt coupling; URDF's ``<mimic>``)."""
+
+    joint: Annotated[str, Field(max_length=400)]
+    multiplier: Number = 1.0
+    offset: Angle = Field(default=0.0, description="File angle unit")
+
+
+class PrismaticMimic(RevoluteMimic):
+    offset: Length = Field(default=0.0, description="File length unit")
+
+
 class RevoluteJoint(_JointBase):
     """Free rotation about ``axis``."""
 
@@ -100,6 +113,9 @@ class RevoluteJoint(_JointBase):
     y_axis: Direction | None = None
     reference: Angle = Field(
         default=0.0, description="The joint's angle in the file's configuration (file angle unit)"
+    )
+    mimic: RevoluteMimic | None = Field(
+        default=None, description="Driven by an actuated joint: locked in the elastic model like it"
     )
 
 
@@ -111,6 +127,9 @@ class PrismaticJoint(_JointBase):
     y_axis: Direction | None = None
     reference: Length = Field(
         default=0.0, description="The joint's length in the file's configuration (file length unit)"
+    )
+    mimic: PrismaticMimic | None = Field(
+        default=None, description="Driven by an actuated joint: locked in the elastic model like it"
     )
 
 
