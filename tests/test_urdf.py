@@ -365,3 +365,18 @@ def test_mimic_errors_are_located(tmp_path):
     p.write_text(p.read_text().replace("    actuated: [shoulder, elbow]", "    actuated: [shoulder]"))
     r = run("validate", p)
     assert r.exit_code == 2 and "not actuated" in r.stderr
+
+
+def test_the_batched_path_equals_the_exact_one_with_a_mimic_joint(tmp_path):
+    from pkmcli.analysis.compiled import PoseKind
+    from pkmcli.analysis.robot import load
+
+    robot = load(_mimic_arm(tmp_path))
+    q = np.radians(np.array([[10, 40], [30, -20], [-50, 70.0]]))
+    w = np.array([1, 2, 3, 0.1, 0.2, 0.3])
+    res = robot.compiled().evaluate(PoseKind.JOINTS, q, w)
+    assert res.batched.all()
+    for i in range(len(q)):
+        ex = robot.solve(q=q[i], wrench=w, exact=True)
+        assert np.abs(res.stiffness[i] - ex.stiffness).max() <= 1e-10 * np.abs(ex.stiffness).max()
+        assert np.abs(res.displacement[i] - ex.displacement).max() <= 1e-10 * np.abs(ex.displacement).max()
