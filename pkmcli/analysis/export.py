@@ -311,10 +311,10 @@ def to_urdf(s: Structure) -> str:
             lines += _loop_joint(s, j, names, origin, fmt)
             continue
         b = child_of[j.name]
-        pb = parent_body = j.ends[0][0]
+        parent_body = j.ends[0][0]
         kind = {JointType.REVOLUTE: "continuous", JointType.PRISMATIC: "prismatic", JointType.FIXED: "fixed"}[j.type]
         lines.append(f'  <joint name="{names(j.name)}" type="{kind}">')
-        lines.append(f'    <parent link="{names(pb)}"/>')
+        lines.append(f'    <parent link="{names(parent_body)}"/>')
         lines.append(f'    <child link="{names(b)}"/>')
         lines.append(f'    <origin xyz="{_exact_offset(origin[b], origin[parent_body])}" rpy="0 0 0"/>')
         if j.type is not JointType.FIXED:
