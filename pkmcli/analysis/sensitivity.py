@@ -40,9 +40,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from pkmcli.errors import AnalysisError, InputError, Location, Problem
-from pkmcli.fem.assembly import assemble
 from pkmcli.fem.beam import beam_factor
-from pkmcli.fem.condense import Condensation
 from pkmcli.fem.frames import extent
 from pkmcli.io.overrides import Override, apply_overrides, parse_path, resolve_path, value_at
 from pkmcli.io.robot_file import read_document
@@ -202,23 +200,17 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
             raise InputError(Problem(dotted(path), "is 0: a relative step is not defined (and a zero stiffness is a "
                                                    "free direction)", source.value(path)))
         values.append(float(v))
-    _continuous(file, overrides, paths, values)
     return paths, values
 
 
-def _continuous(file, overrides, paths, values) -> None:
-    """Every parameter can take any nearby value (not a count): InputError
-    naming the first that cannot."""
+def _loads(file, overrides) -> bool:
     from pkmcli.analysis.robot import load
 
-    for j, path in enumerate(paths):
-        vals = list(values)
-        vals[j] = values[j] * (1.0 + STIFFNESS_STEP)
-        try:
-            load(file, with_values(overrides, paths, vals))
-        except InputError as exc:
-            first = exc.problems[0].message if exc.problems else str(exc)
-            raise InputError(Problem(dotted(path), f"cannot be varied continuously ({first})")) from None
+    try:
+        load(file, overrides)
+    except InputError:
+        return False
+    return True
 
 
 def with_values(overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float]) -> tuple[Override, ...]:
@@ -233,41 +225,48 @@ def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple]
     the cases' poses, when known to be those of these values."""
     from pkmcli.analysis.robot import load
 
-    base_ov = with_values(overrides, paths, values)
-    robot = load(file, base_ov)
+    def varied(j, h):
+        """The robot with parameter ``j`` at ``value · (1 + h)`` (all of
+        them as given for ``j`` None)."""
+        vals = list(values)
+        if j is not None:
+            vals[j] = values[j] * (1.0 + h)
+        try:
+            return load(file, with_values(overrides, paths, vals))
+        except InputError as exc:  # e.g. an integer field: a count, not a parameter
+            bad = j if j is not None else next(
+                (k for k in range(len(paths)) if not _loads(file, with_values(overrides, paths[k:k + 1], vals[k:k + 1]))),
+                None)
+            if bad is None:
+                raise
+            first = exc.problems[0].message if exc.problems else str(exc)
+            raise InputError(Problem(dotted(paths[bad]), f"cannot be varied continuously ({first})")) from None
+
+    robot = varied(None, 0.0)
     bases = []
     for k, case in enumerate(cases):
         res = case.solve(robot, None if poses is None else poses[k])
-        graph = robot.graph(res.pose)
-        system = assemble(graph)
-        node = robot.topology.point_node[robot.point(case.point)]
-        Phi = Condensation(system, node, extent(graph.positions)).motion(np.eye(6))  # unit motions of the point
-        bases.append((res, graph, system.free_dofs, Phi))
+        bases.append((res, robot.graph(res.pose)))
     per_case = [([], [], []) for _ in cases]
     for j, (path, v) in enumerate(zip(paths, values)):
-        def at(h):
-            vals = list(values)
-            vals[j] = v * (1.0 + h)
-            return with_values(overrides, paths, vals)
-
-        rp, rm = load(file, at(STIFFNESS_STEP)), load(file, at(-STIFFNESS_STEP))
+        rp, rm = varied(j, STIFFNESS_STEP), varied(j, -STIFFNESS_STEP)
         far = None
         # the kinematics either depend on the parameter or not: the pose is
         # compared at the first case, positions and relations at every one
         posed = False
-        for k, (case, (res, graph, free, Phi)) in enumerate(zip(cases, bases)):
+        for k, (case, (res, graph)) in enumerate(zip(cases, bases)):
             gp, gm = rp.graph(res.pose), rm.graph(res.pose)
             L = extent(graph.positions)
             check = case if not posed else None
             posed = posed or res.pose is not None
             if _same_geometry(rp, gp, res.pose, graph, check, L) and _same_geometry(rm, gm, res.pose, graph, check, L):
-                dKc = condensed_derivative(graph, free, Phi, gp, gm, 2.0 * STIFFNESS_STEP * v)
+                dKc = condensed_derivative(graph, res.unit_motions, gp, gm, 2.0 * STIFFNESS_STEP * v)
                 C, u = res.compliance, displacement(res)
                 du = None if case.wrench is None or C is None else -C @ (dKc @ u)
                 method = Method.ANALYTIC
             else:
                 if far is None:
-                    far = load(file, at(GEOMETRY_STEP)), load(file, at(-GEOMETRY_STEP))
+                    far = varied(j, GEOMETRY_STEP), varied(j, -GEOMETRY_STEP)
                 try:
                     sp, sm = case.solve(far[0]), case.solve(far[1])
                 except AnalysisError as exc:
@@ -321,9 +320,11 @@ def _properties(beam) -> np.ndarray:
                      beam.E * beam.Iy, beam.E * beam.Iy])
 
 
-def condensed_derivative(graph, free_dofs: np.ndarray, Phi: np.ndarray, plus, minus, step: float) -> np.ndarray:
-    """(6, 6) ∂K_c/∂p = Φᵀ (∂K/∂p) Φ, element by element, with ``plus``
-    and ``minus`` the graphs at ``p ± step`` (same geometry as ``graph``).
+def condensed_derivative(graph, full: np.ndarray, plus, minus, step: float) -> np.ndarray:
+    """(6, 6) ∂K_c/∂p = Φᵀ (∂K/∂p) Φ, element by element, with ``full``
+    (n_nodes, 6, 6) the point's unit motions Φ over the nodes
+    (:attr:`StaticResult.unit_motions`) and ``plus``, ``minus`` the graphs
+    at ``p ± step`` (same geometry as ``graph``).
 
     Each element's energy is a sum over its deformations δ_r (stretch,
     twist, bending per plane; joint-frame directions for a spring) of
@@ -332,9 +333,6 @@ def condensed_derivative(graph, free_dofs: np.ndarray, Phi: np.ndarray, plus, mi
     Forming the deformations of Φ first keeps the rigid motions of an
     element out exactly: a stiff element whose deformation is tiny still
     gets its derivative to full precision."""
-    full = np.zeros((6 * graph.n_nodes, 6))
-    full[free_dofs] = Phi
-    full = full.reshape(graph.n_nodes, 6, 6)  # node, DOF, unit motion
     out = np.zeros((6, 6))
     for k, beam in enumerate(graph.beams):
         ds = (_properties(plus.beams[k]) - _properties(minus.beams[k])) / step

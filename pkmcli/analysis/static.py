@@ -46,6 +46,10 @@ class StaticResult:
         the point, e.g. a rod spinning between two ball joints), removed
         from the solve.
     condition : condition estimate of the equilibrated Lagrange system.
+    unit_motions : (n_nodes, 6, 6) every node's displacement [node, DOF,
+        k] when the point moves by the unit motion k with every relation
+        satisfied and no load elsewhere: the condensation's own fields
+        (K_c = Φᵀ K Φ), for sensitivities.
     """
 
     point: str
@@ -60,6 +64,7 @@ class StaticResult:
     reactions: tuple[JointReaction, ...]
     idle: tuple[str, ...]
     condition: float
+    unit_motions: np.ndarray
 
 
 def _describe_motion(graph: NodeGraph, system: LinearSystem, mode: np.ndarray) -> tuple[str, str | None]:
@@ -188,6 +193,8 @@ def analyse(
         node_disp[node] = resp.u
         displacement = resp.u.copy()
         reactions = _reactions(graph, system, node_disp, resp.lam)
+    unit = np.zeros((6 * graph.n_nodes, 6))
+    unit[system.free_dofs] = cond.motion(np.eye(6))
     return StaticResult(
         point=point,
         position=graph.positions[node].copy(),
@@ -201,4 +208,5 @@ def analyse(
         reactions=reactions,
         idle=idle,
         condition=cond.solver.condition,
+        unit_motions=unit.reshape(graph.n_nodes, 6, 6),
     )
