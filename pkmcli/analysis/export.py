@@ -73,6 +73,25 @@ def _exact_offset(target, base) -> str:
     return " ".join(_decimal(Fraction(float(t)) - Fraction(float(b))) for t, b in zip(target, base))
 
 
+class _Naming:
+    """Plain names for bodies and joints (one namespace) and, per body,
+    for its points; ``ref`` writes ``BODY.POINT``."""
+
+    def __init__(self, s: Structure):
+        self.name = _Names()
+        self._points: dict[str, _Names] = {}
+        for j in s.joints:  # joints first: points named after them are the joints'
+            self.name(j)
+        for b in s.bodies:
+            self.name(b)
+
+    def point(self, body: str, point: str) -> str:
+        return self._points.setdefault(body, _Names())(point)
+
+    def ref(self, key) -> str:
+        return f"{self.name(key[0])}.{self.point(*key)}"
+
+
 def _offset(target: np.ndarray, base: np.ndarray) -> np.ndarray:
     """Doubles ``d`` (3,) such that ``base + d``, summed exactly and rounded
     once, is ``target`` (the nearest double to ``target − base`` or a
@@ -154,7 +173,8 @@ def _frame_fields(j) -> dict:
     return out
 
 
-def _joint_fields(j) -> dict:
+def _joint_fields(j, naming: _Naming) -> dict:
+    """A joint's frame, reference, stiffness and mimic, as a file has them."""
     out: dict = _frame_fields(j)
     if j.type in (JointType.REVOLUTE, JointType.PRISMATIC) and j.reference != 0.0:
         out["reference"] = float(j.reference)
@@ -162,7 +182,7 @@ def _joint_fields(j) -> dict:
     if stiff:
         out["stiffness"] = stiff
     if j.mimic is not None:
-        out["mimic"] = {"joint": j.mimic[0], "multiplier": float(j.mimic[1]), "offset": float(j.mimic[2])}
+        out["mimic"] = {"joint": naming.name(j.mimic[0]), "multiplier": float(j.mimic[1]), "offset": float(j.mimic[2])}
     return out
 
 
@@ -176,47 +196,38 @@ def _header(s: Structure, materials, sections) -> dict:
     }
 
 
-def _footer(s: Structure, ref) -> dict:
+def _footer(s: Structure, naming: _Naming) -> dict:
+    """Loads, TCP, outputs, actuated joints and task coordinates."""
     out: dict = {}
     if s.loads:
-        out["loads"] = [{"at": ref(ld.point), "force": _vec(ld.wrench[:3]), "moment": _vec(ld.wrench[3:])}
+        out["loads"] = [{"at": naming.ref(ld.point), "force": _vec(ld.wrench[:3]), "moment": _vec(ld.wrench[3:])}
                         for ld in s.loads]
     if s.tcp is not None:
-        out["tcp"] = ref(s.tcp)
+        out["tcp"] = naming.ref(s.tcp)
     if s.outputs:
-        out["outputs"] = {n: ref(k) for n, k in s.outputs.items()}
+        out["outputs"] = {n: naming.ref(k) for n, k in s.outputs.items()}
+    if s.actuated:
+        out["actuated"] = [naming.name(n) for n in s.actuated]
+    if s.task:
+        out["task"] = [_TASK[i] for i in s.task]
     return out
 
 
 def to_document(s: Structure) -> dict:
     """The flat, SI YAML document of ``s``."""
-    names = _Names()
-    point_names: dict[str, _Names] = {}
-
-    def pname(body, point):
-        return point_names.setdefault(body, _Names())(point)
-
-    def ref(key):
-        return f"{names(key[0])}.{pname(*key)}"
-
+    naming = _Naming(s)
     materials, sections = _catalogues(s)
     doc = _header(s, materials, sections)
     doc["bodies"] = {}
     for b in s.bodies.values():
-        body: dict = {"type": b.kind.value, "points": {pname(b.name, p): _vec(x) for p, x in b.points.items()}}
+        body: dict = {"type": b.kind.value, "points": {naming.point(b.name, p): _vec(x) for p, x in b.points.items()}}
         if b.beams:
-            body["beams"] = [_beam(bm, lambda p, b=b: pname(b.name, p), materials, sections) for bm in b.beams]
-        doc["bodies"][names(b.name)] = body
-    doc["joints"] = {names(j.name): {"type": j.type.value, "between": [ref(j.ends[0]), ref(j.ends[1])], **_joint_fields(j)}
+            body["beams"] = [_beam(bm, lambda p, b=b: naming.point(b.name, p), materials, sections) for bm in b.beams]
+        doc["bodies"][naming.name(b.name)] = body
+    doc["joints"] = {naming.name(j.name): {"type": j.type.value, "between": [naming.ref(j.ends[0]), naming.ref(j.ends[1])],
+                                           **_joint_fields(j, naming)}
                      for j in s.joints.values()}
-    for j in s.joints.values():
-        if j.mimic is not None:
-            doc["joints"][names(j.name)]["mimic"]["joint"] = names(j.mimic[0])
-    doc.update(_footer(s, ref))
-    if s.actuated:
-        doc["actuated"] = [names(n) for n in s.actuated]
-    if s.task:
-        doc["task"] = [_TASK[i] for i in s.task]
+    doc.update(_footer(s, naming))
     return doc
 
 
@@ -278,24 +289,12 @@ def to_urdf(s: Structure) -> str:
         if j.type is JointType.CYLINDRICAL:
             raise AnalysisError(f"joint {j.name!r}: a cylindrical joint has no URDF form")
     root, parent = _tree(s)
-    names = _Names()
+    naming = _Naming(s)
+    names = naming.name
     # the link frames: world-aligned, at the parent joint's point (at the
     # world origin for the ground and for floating bodies)
     origin = {b: (np.zeros(3) if j is None else s.point(j.ends[1])) for b, j in parent.items()}
     tree_joints = {j.name for j in parent.values() if j is not None}
-    point_names: dict[str, _Names] = {}
-
-    def pname(body, point):
-        return point_names.setdefault(body, _Names())(point)
-
-    for j in s.joints.values():  # joint names first: the points named after them are the joints'
-        names(j.name)
-    for b in s.bodies:
-        names(b)
-
-    def ref(key):
-        return f"{names(key[0])}.{pname(*key)}"
-
     fmt = lambda v: " ".join(repr(float(x)) for x in v)  # noqa: E731
     lines = ['<?xml version="1.0"?>', f'<robot name={quoteattr(s.name or "robot")} xmlns:pkm="{NAMESPACE}">']
     # links and joints in the structure's order (a reader keeps the document's)
@@ -336,36 +335,26 @@ def to_urdf(s: Structure) -> str:
         entry: dict = {}
         if b.kind is BodyKind.FLEXIBLE:
             entry["type"] = "flexible"
-        own = {pname(b.name, p): _exact_point(x, origin[b.name]) for p, x in b.points.items()}
+        own = {naming.point(b.name, p): _exact_point(x, origin[b.name]) for p, x in b.points.items()}
         if own:
             entry["points"] = own
         if b.beams:
-            entry["beams"] = [_beam(bm, lambda p, b=b: pname(b.name, p), materials, sections) for bm in b.beams]
+            entry["beams"] = [_beam(bm, lambda p, b=b: naming.point(b.name, p), materials, sections) for bm in b.beams]
         if entry:
             links[names(b.name)] = entry
     data["links"] = links
     joints: dict = {}
     for j in s.joints.values():
-        extra: dict = {}
-        fields = _frame_fields(j)
-        if "y_axis" in fields:
-            extra["y_axis"] = fields["y_axis"]
-        if j.name in tree_joints and j.type is JointType.FIXED and "axis" in fields:
-            extra["axis"] = fields["axis"]  # a URDF fixed joint has no axis
-        if j.type in (JointType.REVOLUTE, JointType.PRISMATIC) and j.reference != 0.0:
-            extra["reference"] = float(j.reference)
-        stiff = _joint_stiffness(j)
-        if stiff:
-            extra["stiffness"] = stiff
+        # what the XML does not carry: axis and axis2 are in it (except a
+        # tree fixed joint's: a URDF fixed joint has no axis), mimic too
+        fields = _joint_fields(j, naming)
+        keep = ("y_axis", "reference", "stiffness") + (("axis",) if j.name in tree_joints and j.type is JointType.FIXED else ())
+        extra = {k: v for k, v in fields.items() if k in keep}
         if extra:
             joints[names(j.name)] = extra
     data["joints"] = joints
     # the structure's own points keep their names; the TCP and loads refer to them
-    data.update(_footer(s, ref))
-    if s.actuated:
-        data["actuated"] = [names(n) for n in s.actuated]
-    if s.task:
-        data["task"] = [_TASK[i] for i in s.task]
+    data.update(_footer(s, naming))
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=120)
     text = text.replace("]]>", "]]]]><![CDATA[>")
     lines.append("  <pkm:structure><![CDATA[")

@@ -13,7 +13,7 @@ import click
 
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import json_text, set_option
+from pkmcli.cli.options import format_option, json_text, set_option
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
 _DEFAULT_POSES = 20000
@@ -95,7 +95,7 @@ def bench_table(result, file: str) -> str:
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--scaling", "with_scaling", is_flag=True,
               help="Also time the batch path with every beam split into 1, 4, 16, 64 elements.")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@format_option
 @set_option
 @_guard
 def bench(file, n, wrench, point, with_scaling, fmt, overrides) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import json_text, set_option
+from pkmcli.cli.options import format_option, json_text, set_option
 
 
 def compensation_json(c, wrench) -> dict:
@@ -59,7 +59,7 @@ def compensation_table(robot, c, file: str) -> str:
               help="Wrench at the TCP, N and N·m, world axes.")
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
               help="With --poses: OUT.csv, OUT.jsonl or OUT.parquet, one row per target.")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@format_option
 @set_option
 @_guard
 def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:

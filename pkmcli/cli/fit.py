@@ -12,7 +12,7 @@ import click
 
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import json_text, set_option
+from pkmcli.cli.options import format_option, json_text, set_option
 
 
 def _bounds(ctx, param, values):
@@ -100,7 +100,7 @@ def fit_table(res, file: str, out: str | None) -> str:
               help="Load of the rows without load columns, N and N·m, world axes.")
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
               help="Write the fitted robot: a file extending FILE with the fitted values.")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@format_option
 @set_option
 @_guard
 def fit(file, measurements, params, bounds, wrench, out, fmt, overrides) -> None:

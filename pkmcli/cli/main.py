@@ -15,6 +15,7 @@ import click
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import pose_options as _pose_options
+from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import json_text as _json_text
 from pkmcli.cli.options import set_option as _set_option
 from pkmcli.errors import InputError, Problem
@@ -81,7 +82,7 @@ def validate(files: tuple[str, ...], overrides) -> None:
 @_pose_options
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@_format_option
 @_set_option
 @_guard
 def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
@@ -132,7 +133,7 @@ def info(file, overrides) -> None:
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--matrix", is_flag=True, help="Also compare the full 6×6 stiffness (six unit load cases).")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@_format_option
 @_set_option
 @_guard
 def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:

@@ -34,6 +34,11 @@ def floats(n: int | None, what: str):
     return convert
 
 
+#: ``--format table|json`` of the commands that print a result.
+format_option = click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table",
+                             show_default=True, help="A table for people, or one JSON object (SI).")
+
+
 def pose_options(fn):
     """``--q`` and ``--tcp``, in the units people type (deg, m)."""
     fn = click.option("--tcp", "tcp", callback=floats(None, "task coordinates"),

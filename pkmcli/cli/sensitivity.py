@@ -12,7 +12,7 @@ import numpy as np
 
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import json_text, pose_options, set_option
+from pkmcli.cli.options import format_option, json_text, pose_options, set_option
 
 _DOF = ("x", "y", "z", "θx", "θy", "θz")
 
@@ -82,7 +82,7 @@ def sensitivity_table(res, file: str) -> str:
 @click.option("--params", default=None, metavar="P1,P2,...",
               help="Dotted paths into the file or parameter names (default: every parameter, material, "
                    "section and stiffness number).")
-@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@format_option
 @set_option
 @_guard
 def sensitivity(file, q, tcp, wrench, point, params, fmt, overrides) -> None:

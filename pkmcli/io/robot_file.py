@@ -10,7 +10,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
-from pkmcli.io.overrides import Override, apply_overrides
+from pkmcli.io.overrides import Override, apply_overrides, value_at
 from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml
 from pkmcli.schema import RobotSpec
 from pkmcli.schema.expressions import ExpressionError, evaluate
@@ -126,8 +126,8 @@ def problems_from_validation(
             options = [t.strip(" '\"") for t in str(expected).replace(" or ", ",").split(",")]
             msg = f"unknown value {got!r}, expected one of {expected}" + did_you_mean(got, options)
             tag_path = path + ("type",) if kind == "union_tag_invalid" else path
-            if kind == "union_tag_invalid" and isinstance(_lookup(data, path), dict):
-                key = next((k for k in ("type", "shape") if k in _lookup(data, path)), "type")
+            if kind == "union_tag_invalid" and isinstance(value_at(data, path), dict):
+                key = next((k for k in ("type", "shape") if k in value_at(data, path)), "type")
                 tag_path = path + (key,)
             location = source.value(tag_path)
             path = tag_path
@@ -145,12 +145,6 @@ def problems_from_validation(
         seen.add(key)
         problems.append(Problem(dotted(path), msg, location))
     return problems
-
-
-def _lookup(data: Any, path: tuple[Any, ...]) -> Any:
-    for p in path:
-        data = data[p]
-    return data
 
 
 def _parameters(data: dict, source: SourceMap) -> dict[str, float]:

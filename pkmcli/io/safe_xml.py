@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pkmcli.errors import InputError, Location, Problem
+from pkmcli.io.files import read_capped
 
 MAX_XML_BYTES = 8 * 1024 * 1024
 
@@ -24,13 +25,7 @@ def read_xml(path: str | Path):
 
     name = str(path)
     where = Location(name, 1, 1)
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_XML_BYTES + 1)  # never more, whatever the file claims to be (/dev/zero)
-    except OSError as exc:
-        raise InputError(Problem("", f"cannot read {name}: {exc.strerror or exc}")) from None
-    if len(data) > MAX_XML_BYTES:
-        raise InputError(Problem("", f"file is larger than {MAX_XML_BYTES} bytes", where))
+    data = read_capped(path, MAX_XML_BYTES)
     if b"<!DOCTYPE" in data or b"<!doctype" in data or b"<!ENTITY" in data:
         line = data[: max(data.find(b"<!DOCTYPE"), data.find(b"<!ENTITY"), 0)].count(b"\n") + 1
         raise InputError(Problem("", "a DOCTYPE or entity declaration is not allowed in a robot file "

@@ -150,6 +150,44 @@ def _plain_name(file: str, el, what: str) -> None:
                                  _where(file, el)))
 
 
+def _new_name(file: str, el, seen: set, what: str) -> str:
+    """The plain name of a new ``<link>``, ``<joint>`` or ``<loop_joint>``
+    (``what``), not among ``seen``."""
+    name = el.get("name")
+    if not name:
+        raise InputError(Problem(el.tag, f"a <{el.tag}> without a name", _where(file, el)))
+    section = "links" if el.tag == "link" else "joints"
+    if name in seen:
+        raise InputError(Problem(f"{section}.{name}", f"{'link' if el.tag == 'link' else 'joint'} {name!r} is "
+                                 "defined twice", _where(file, el)))
+    _plain_name(file, el, what)
+    return name
+
+
+def _check_vectors(file: str, el, tags: tuple[str, ...]) -> None:
+    """The ``xyz`` and ``rpy`` of these children of ``el`` are three finite
+    numbers of ordinary size (located errors otherwise)."""
+    for tag in tags:
+        sub = el.find(tag)
+        if sub is not None:
+            for attr in ("xyz", "rpy"):
+                _vector(file, sub, attr)
+
+
+def _link_of(file: str, el, tag: str, links, what: str) -> str:
+    """The known link a joint's ``<tag link="..."/>`` names."""
+    name = el.get("name")
+    sub = el.find(tag)
+    link = None if sub is None else sub.get("link")
+    if link is None:
+        raise InputError(Problem(f"joints.{name}", f"{what} {name!r} needs <{tag} link=\"...\"/>", _where(file, el)))
+    if link not in links:
+        kind = f"{tag} link" if what == "joint" else "link"
+        raise InputError(Problem(f"joints.{name}", f"{what} {name!r}: unknown {kind} {link!r}"
+                                 + did_you_mean(link, list(links)), _where(file, sub)))
+    return link
+
+
 def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
     """Our own checks of the ``<joint>`` tree (yourdfpy's validate() does
     not make them): known links, one parent per link, no cycle, one root.
@@ -165,40 +203,16 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
             raise InputError(Problem("", f"unknown element <{el.tag}>{hint}", _where(file, el)))
     links = {}
     for el in root.findall("link"):
-        name = el.get("name")
-        if not name:
-            raise InputError(Problem("link", "a <link> without a name", _where(file, el)))
-        _plain_name(file, el, "link")
-        if name in links:
-            raise InputError(Problem(f"links.{name}", f"link {name!r} is defined twice", _where(file, el)))
-        links[name] = el
+        links[_new_name(file, el, set(links), "link")] = el
     if not links:
         raise InputError(Problem("", "a URDF needs at least one <link>", _where(file, root)))
     parent_of: dict[str, tuple[str, Any]] = {}
     names = set()
     for el in root.findall("joint"):
-        name = el.get("name")
-        if not name:
-            raise InputError(Problem("joint", "a <joint> without a name", _where(file, el)))
-        if name in names:
-            raise InputError(Problem(f"joints.{name}", f"joint {name!r} is defined twice", _where(file, el)))
+        name = _new_name(file, el, names, "joint")
         names.add(name)
-        _plain_name(file, el, "joint")
-        ends = []
-        for tag in ("parent", "child"):
-            sub = el.find(tag)
-            link = None if sub is None else sub.get("link")
-            if link is None:
-                raise InputError(Problem(f"joints.{name}", f"joint {name!r} needs <{tag} link=\"...\"/>", _where(file, el)))
-            if link not in links:
-                raise InputError(Problem(f"joints.{name}", f"joint {name!r}: unknown {tag} link {link!r}"
-                                         + did_you_mean(link, list(links)), _where(file, sub)))
-            ends.append(link)
-        for tag, attrs in (("origin", ("xyz", "rpy")), ("axis", ("xyz",))):
-            sub = el.find(tag)
-            for attr in attrs:
-                if sub is not None:
-                    _vector(file, sub, attr)  # three finite numbers, located
+        ends = [_link_of(file, el, tag, links, "joint") for tag in ("parent", "child")]
+        _check_vectors(file, el, ("origin", "axis"))
         limit = el.find("limit")
         if limit is not None:  # read and checked; the model itself has no joint limits
             bounds = [_number(limit.get(k, "0")) for k in ("lower", "upper")]
@@ -236,33 +250,18 @@ def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
                                  _where(file, links[roots[1]])))
     loops = []
     for el in root.findall("loop_joint"):
-        name = el.get("name")
-        if not name:
-            raise InputError(Problem("loop_joint", "a <loop_joint> without a name", _where(file, el)))
-        if name in names:
-            raise InputError(Problem(f"joints.{name}", f"joint {name!r} is defined twice", _where(file, el)))
+        name = _new_name(file, el, names, "loop joint")
         names.add(name)
-        _plain_name(file, el, "loop joint")
         kind = el.get("type")
         if kind not in _LOOP_TYPES:
             raise InputError(Problem(f"joints.{name}", f"loop joint {name!r}: unknown type {kind!r}, expected one of "
                                      + ", ".join(_LOOP_TYPES) + did_you_mean(str(kind), list(_LOOP_TYPES)), _where(file, el)))
         for tag in ("link1", "link2"):
-            sub = el.find(tag)
-            link = None if sub is None else sub.get("link")
-            if link is None:
-                raise InputError(Problem(f"joints.{name}", f"loop joint {name!r} needs <{tag} link=\"...\"/>", _where(file, el)))
-            if link not in links:
-                raise InputError(Problem(f"joints.{name}", f"loop joint {name!r}: unknown link {link!r}"
-                                         + did_you_mean(link, list(links)), _where(file, sub)))
+            _link_of(file, el, tag, links, "loop joint")
         if el.find("link1").get("link") == el.find("link2").get("link"):
             raise InputError(Problem(f"joints.{name}", f"loop joint {name!r} joins link "
                                      f"{el.find('link1').get('link')!r} to itself", _where(file, el)))
-        for tag in ("link1", "link2", "axis", "axis2"):
-            sub = el.find(tag)
-            for attr in ("xyz", "rpy"):
-                if sub is not None:
-                    _vector(file, sub, attr)
+        _check_vectors(file, el, ("link1", "link2", "axis", "axis2"))
         loops.append(el)
     return roots[0], links, loops
 

@@ -19,6 +19,7 @@ from typing import Any
 import yaml
 
 from pkmcli.errors import InputError, Location, Problem
+from pkmcli.io.files import read_capped
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
 MAX_VALUES = 1_000_000
@@ -138,14 +139,7 @@ def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:
     Raises :class:`InputError` with a located problem on any YAML error.
     """
     name = str(path)
-    p = Path(path)
-    try:
-        with open(p, "rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)  # never more, whatever the file claims to be (/dev/zero)
-    except OSError as exc:
-        raise InputError(Problem("", f"cannot read {name}: {exc.strerror or exc}")) from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise InputError(Problem("", f"file is larger than {MAX_FILE_BYTES} bytes", Location(name, 1, 1)))
+    raw = read_capped(path, MAX_FILE_BYTES)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
