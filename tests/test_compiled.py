@@ -182,3 +182,48 @@ def test_round_off_stiffness_does_not_scale_the_lagrange_system():
     res = robot.compiled().evaluate(PoseKind.JOINTS, q[None], WRENCH)
     assert res.batched[0]
     assert _relative(res.stiffness[0], plain.stiffness) < RTOL
+
+
+KERNEL_FILES = FILES + sorted(p.name for p in ROBOTS.glob("*.urdf"))
+
+
+@pytest.mark.parametrize("name", KERNEL_FILES)
+def test_compiled_condensation_equals_the_numpy_reference(name):
+    """The condensation compiled to machine code (:mod:`pkmcli.fem.kernel`)
+    computes what the NumPy block elimination computes, on the same
+    geometries, to round-off; both certify the same poses."""
+    robot = pkmcli.load(ROBOTS / name)
+    compiled = robot.compiled()
+    model = compiled.model
+    if model is None or compiled.kinematics is None or model.kernel_tables() is None:
+        assert name not in ("delta.yaml", "delta.urdf", "delta-joint-stiffness.yaml", "planar-3rrr.yaml")
+        return
+    rng = np.random.default_rng(11)
+    kin = compiled.kinematics
+    q = kin.q_ref + rng.uniform(-1, 1, (40, kin.q_ref.size)) * np.radians(4.0)
+    poses = kin.forward(q)
+    idx = np.flatnonzero(poses.ok)
+    assert idx.size >= 30
+    geo = compiled.geometry(poses.R[idx], poses.t[idx])
+    K, good = model.stiffness(geo)
+    K_ref, good_ref = model.stiffness(geo, compiled=False)
+    np.testing.assert_array_equal(good, good_ref)
+    assert good.all()
+    assert _relative(K, K_ref) < 1e-12
+    # one pose at a time (the real-time path) gives the same numbers
+    one = type(geo)(geo.positions[:1], geo.beam_frames[:1], geo.relation_frames[:1], geo.spring_frames[:1])
+    assert _relative(model.stiffness(one)[0][0], K_ref[0]) < 1e-12
+
+
+def test_compiled_condensation_refuses_what_the_reference_refuses():
+    """A geometry whose pivots are not positive definite (frames of zero
+    beams: no stiffness anywhere) is certified by neither path."""
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    compiled = robot.compiled()
+    kin = compiled.kinematics
+    poses = kin.forward(kin.q_ref[None])
+    geo = compiled.geometry(poses.R, poses.t)
+    flat = type(geo)(geo.positions, np.zeros_like(geo.beam_frames), geo.relation_frames, geo.spring_frames)
+    for use in (True, False):
+        _, good = compiled.model.stiffness(flat, compiled=use)
+        assert not good.any()

@@ -257,6 +257,7 @@ class ReducedModel:
         self.plan = blocks.plan(self.sizes, pairs, self.kept)
         self.groups = self._group_elements()
         self._dense_flat: np.ndarray | None = None
+        self._kernel = None  # see kernel_tables
         # the dense order for small batches: the kept block last
         order = [b for b in range(len(self.sizes)) if b != self.kept] + [self.kept]
         offs = np.cumsum([0] + [self.sizes[b] for b in order])
@@ -482,10 +483,30 @@ class ReducedModel:
         A = np.stack([np.bincount(flat, weights=values[p], minlength=n2) for p in range(P)])
         return A.reshape(P, self.n, self.n), ok
 
-    def stiffness(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    def kernel_tables(self):
+        """The arrays of the compiled condensation (:mod:`pkmcli.fem.kernel`),
+        built on first use; None where it does not apply, or where numba is
+        missing (then the NumPy code below answers)."""
+        if self._kernel is None:
+            try:
+                from pkmcli.fem import kernel
+            except ImportError:  # numba not installed on this platform
+                self._kernel = False
+            else:
+                self._kernel = kernel.tables(self) if kernel.supports(self) else False
+        return self._kernel or None
+
+    def stiffness(self, geo: Geometry, compiled: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """The point's 6×6 stiffness (P, 6, 6) [N/m, N, N·m/rad], world
-        axes, and which geometries (P,) were condensed with certainty."""
+        axes, and which geometries (P,) were condensed with certainty.
+        ``compiled``: by the compiled kernel where it applies (the NumPy
+        block elimination is the reference; both agree to round-off)."""
         P = geo.positions.shape[0]
+        tables = self.kernel_tables() if compiled else None
+        if tables is not None:
+            from pkmcli.fem import kernel
+
+            return kernel.stiffness(tables, geo.positions, geo.beam_frames, geo.relation_frames, geo.spring_frames)
         if P <= DENSE_BATCH and self.n <= DENSE_SIZE and not self.ranks:
             # a few matrices: one dense Cholesky each, the kept block last, so
             # that its trailing factor L_kk gives the Schur complement L_kk L_kkᵀ

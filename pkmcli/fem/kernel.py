@@ -1,0 +1,404 @@
+"""The condensation of a :class:`~pkmcli.fem.reduced.ReducedModel` compiled
+to machine code (numba), one pose after the other.
+
+It computes what :meth:`ReducedModel.stiffness
+<pkmcli.fem.reduced.ReducedModel.stiffness>` computes with NumPy over the
+batch -- node maps along the relation trees, element Gram matrices, the
+block elimination in the plan's order with the same certification of every
+pivot -- but keeps each pose's numbers in cache instead of streaming every
+intermediate array of the batch through memory. It covers reduced models
+whose components are trees (no closing relations, the point the root of its
+component) and whose pivots are definite (no idle motions); the NumPy code
+is the reference and handles the rest.
+
+Import this module only where numba may be imported (never on the path of
+``pkm solve``); the compiled functions are cached on disk by numba.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from pkmcli.fem.blocks import EMPTY_DIAGONAL, PIVOT_RATIO
+
+#: Link kinds of :class:`Tables`.
+RIGID, JOINT = 0, 1
+#: Element kinds: which frames an element takes.
+BEAM, SPRING = 0, 1
+#: Floating-point liberties of the inner loops: reassociation and fused
+#: multiply-add (round-off only; NaN and infinities keep their meaning).
+FAST = {"reassoc", "contract", "nsz"}
+
+
+@dataclass(frozen=True)
+class Tables:
+    """The integer and constant arrays the kernel runs on, built once per
+    reduced model by :func:`tables`.
+
+    Node maps live in ``slots``: slot 0 is the ground's (zero columns, or
+    the ground component's joint parameters), slot v + 1 graph node v's.
+    Blocks (i, j), i <= j, are stored row-major in one buffer at
+    ``block_offset[i, j]`` (−1: never coupled).
+    """
+
+    node_slot: np.ndarray  # (n,) slot of each graph node's map
+    slot_size: np.ndarray  # (slots,) columns of the map (its component's size)
+    roots: np.ndarray  # (k,) slots whose map starts as [I6 0]
+    link_child: np.ndarray  # (links,) slots, in an order that places parents first
+    link_parent: np.ndarray
+    link_kind: np.ndarray  # RIGID or JOINT
+    link_sign: np.ndarray  # +1 along the relation's own direction, −1 against it
+    link_relation: np.ndarray  # relation index (joint frames)
+    link_slave: np.ndarray  # graph nodes of a rigid relation
+    link_master: np.ndarray
+    link_free: np.ndarray  # (links, 6) free directions d of a joint, −1 padding
+    link_column: np.ndarray  # (links, 6) their columns
+    elem_kind: np.ndarray  # (E,) BEAM or SPRING
+    elem_index: np.ndarray  # its frame in the beam or spring frames
+    elem_rows: np.ndarray  # rows of its factor
+    elem_B: np.ndarray  # (E, rows_max, 4, 3) local factor, Bᵀ B its 12×12
+    elem_v: np.ndarray  # slots of its two nodes
+    elem_w: np.ndarray
+    elem_same: np.ndarray  # both nodes in one component: one set of columns
+    elem_width: np.ndarray  # its columns: v's component's, then w's unless the same
+    elem_block: np.ndarray  # (E, width_max) the block of each column
+    elem_local: np.ndarray  # (E, width_max) its position in the block
+    block_size: np.ndarray  # (blocks,)
+    block_offset: np.ndarray  # (blocks, blocks)
+    buffer: int
+    step_pivot: np.ndarray  # (steps,)
+    step_start: np.ndarray  # (steps + 1,) into step_neighbours
+    step_neighbours: np.ndarray
+    step_col_start: np.ndarray  # (steps + 1,) into step_block, step_local:
+    step_block: np.ndarray  # the neighbours' columns, their blocks
+    step_local: np.ndarray  # and positions in them
+    kept: int
+
+
+def tables(model) -> Tables:
+    """The kernel's arrays of a reduced model that :func:`supports`."""
+    from pkmcli.fem.graph import RelationKind
+    from pkmcli.fem.reduced import ElementKind
+
+    graph = model.graph
+    n = graph.n_nodes
+    fixed = np.asarray(graph.fixed, dtype=bool)
+    slot = lambda v: 0 if v < 0 else v + 1  # noqa: E731  (GROUND = −1)
+    node_slot = np.array([0 if fixed[v] else v + 1 for v in range(n)], dtype=np.int64)
+    comp_of_slot = np.empty(n + 1, dtype=np.int64)
+    ground = next(c for c, cp in enumerate(model.components) if cp.root < 0)
+    comp_of_slot[0] = ground
+    comp_of_slot[1:] = np.where(fixed, ground, model.comp_of)
+    sizes = np.array([cp.size for cp in model.components], dtype=np.int64)
+    slot_size = sizes[comp_of_slot]
+
+    def columns(c):  # (block, position) of each unknown of component c
+        return [(b, i - first) for b, first, end in model.components[c].blocks for i in range(first, end)]
+
+    roots, child, parent, kind, sign, rel, slave, master, free, column = ([] for _ in range(10))
+    for cp in model.components:
+        if cp.root >= 0:
+            roots.append(slot(cp.root))
+        for lk in cp.links:
+            r = graph.relations[lk.relation]
+            child.append(slot(lk.node))
+            parent.append(slot(lk.parent))
+            rigid = r.kind is RelationKind.RIGID
+            kind.append(RIGID if rigid else JOINT)
+            sign.append(1.0 if lk.forward else -1.0)
+            rel.append(lk.relation)
+            slave.append(r.nodes[0] if rigid else 0)
+            master.append(r.nodes[1] if rigid else 0)
+            f = list(lk.free) + [-1] * (6 - len(lk.free))
+            c = list(lk.params) + [-1] * (6 - len(lk.params))
+            free.append(f)
+            column.append(c)
+    ekind, eindex, erows, eB, ev, ew, esame, ecols = ([] for _ in range(8))
+    rows_max = max([B.shape[0] for *_, B in model.elements], default=1)
+    for (v, w), k, index, B in model.elements:
+        cv, cw = model.comp_of[v], model.comp_of[w]
+        if not (model.components[cv].size or model.components[cw].size):
+            continue
+        ekind.append(BEAM if k is ElementKind.BEAM else SPRING)
+        eindex.append(index)
+        erows.append(B.shape[0])
+        padded = np.zeros((rows_max, 12))
+        padded[: B.shape[0]] = B.reshape(B.shape[0], 12)
+        eB.append(padded.reshape(rows_max, 4, 3))
+        ev.append(node_slot[v])
+        ew.append(node_slot[w])
+        esame.append(cv == cw)
+        ecols.append(columns(cv) + ([] if cv == cw else columns(cw)))
+    width_max = max([len(c) for c in ecols], default=1)
+    eblock = np.zeros((len(ecols), width_max), dtype=np.int64)
+    elocal = np.zeros((len(ecols), width_max), dtype=np.int64)
+    for e, cols in enumerate(ecols):
+        eblock[e, : len(cols)] = [b for b, _ in cols]
+        elocal[e, : len(cols)] = [i for _, i in cols]
+    nblocks = len(model.sizes)
+    coupled = {(i, i) for i in range(nblocks)}
+    for cols in ecols:
+        bl = {b for b, _ in cols}
+        coupled |= {(min(a, b), max(a, b)) for a in bl for b in bl}
+    sblock, slocal, sstart = [], [], [0]
+    for p, nbrs in model.plan.steps:  # fill-in, and the neighbours' columns
+        bl = (p,) + nbrs
+        coupled |= {(min(a, b), max(a, b)) for a in bl for b in bl}
+        for b in nbrs:
+            sblock += [b] * model.sizes[b]
+            slocal += list(range(model.sizes[b]))
+        sstart.append(len(sblock))
+    offset = np.full((nblocks, nblocks), -1, dtype=np.int64)
+    total = 0
+    for i, j in sorted(coupled):
+        offset[i, j] = total
+        total += model.sizes[i] * model.sizes[j]
+    starts = np.cumsum([0] + [len(nb_) for _, nb_ in model.plan.steps])
+    as_int = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
+    return Tables(
+        node_slot=node_slot, slot_size=slot_size, roots=as_int(roots),
+        link_child=as_int(child), link_parent=as_int(parent), link_kind=as_int(kind),
+        link_sign=np.array(sign, dtype=float), link_relation=as_int(rel), link_slave=as_int(slave),
+        link_master=as_int(master), link_free=np.array(free, dtype=np.int64).reshape(-1, 6),
+        link_column=np.array(column, dtype=np.int64).reshape(-1, 6),
+        elem_kind=as_int(ekind), elem_index=as_int(eindex), elem_rows=as_int(erows),
+        elem_B=np.array(eB, dtype=float).reshape(-1, rows_max, 4, 3), elem_v=as_int(ev), elem_w=as_int(ew),
+        elem_same=np.array(esame, dtype=np.bool_), elem_width=as_int([len(c) for c in ecols]),
+        elem_block=eblock, elem_local=elocal,
+        block_size=np.array(model.sizes, dtype=np.int64), block_offset=offset, buffer=int(total),
+        step_pivot=as_int([p for p, _ in model.plan.steps]), step_start=as_int(starts),
+        step_neighbours=as_int([b for _, nb_ in model.plan.steps for b in nb_]),
+        step_col_start=as_int(sstart), step_block=as_int(sblock), step_local=as_int(slocal), kept=int(model.kept),
+    )
+
+
+def supports(model) -> bool:
+    """Whether the kernel computes this reduced model: every component a
+    tree rooted at its own first node, every pivot definite."""
+    return not model.ranks and all(not cp.closures and not cp.through_point for cp in model.components)
+
+
+def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames) -> tuple[np.ndarray, np.ndarray]:
+    """(P, 6, 6) the point's stiffness, and which poses (P,) were
+    condensed with certainty, for a batch of geometries (see
+    :class:`~pkmcli.fem.reduced.Geometry`)."""
+    P = positions.shape[0]
+
+    def frames(F):  # (P, k, 3, 3), also for k = 0
+        return np.ascontiguousarray(F, dtype=float).reshape(P, F.shape[1] if F.size else 0, 3, 3)
+
+    return _stiffness(
+        np.ascontiguousarray(positions, dtype=float), frames(beam_frames), frames(relation_frames), frames(spring_frames),
+        t.node_slot, t.slot_size, t.roots, t.link_child, t.link_parent, t.link_kind, t.link_sign,
+        t.link_relation, t.link_slave, t.link_master, t.link_free, t.link_column,
+        t.elem_kind, t.elem_index, t.elem_rows, t.elem_B, t.elem_v, t.elem_w, t.elem_same, t.elem_width,
+        t.elem_block, t.elem_local, t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start,
+        t.step_neighbours, t.step_col_start, t.step_block, t.step_local, t.kept,
+    )
+
+
+@njit(cache=True)
+def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, link_kind, link_sign,
+               link_relation, link_slave, link_master, link_free, link_column):
+    """M (slots, 6, size_max): every node's DOFs from its component's
+    unknowns, along the relation trees (see :mod:`pkmcli.fem.reduced`)."""
+    M[:] = 0.0
+    for r in roots:
+        for i in range(6):
+            M[r, i, i] = 1.0
+    for k in range(link_child.size):
+        c, p, m = link_child[k], link_parent[k], slot_size[link_child[k]]
+        sg = link_sign[k]
+        for i in range(6):
+            for j in range(m):
+                M[c, i, j] = M[p, i, j]
+        if link_kind[k] == RIGID:
+            # slave from master: dP_s = dP_m − r × δ_m (sign +), the inverse + r × δ_s
+            s, mm = link_slave[k], link_master[k]
+            rx = sg * (pos[s, 0] - pos[mm, 0])
+            ry = sg * (pos[s, 1] - pos[mm, 1])
+            rz = sg * (pos[s, 2] - pos[mm, 2])
+            for j in range(m):
+                a, b, cc = M[p, 3, j], M[p, 4, j], M[p, 5, j]
+                M[c, 0, j] += ry * cc - rz * b
+                M[c, 1, j] += rz * a - rx * cc
+                M[c, 2, j] += rx * b - ry * a
+        else:
+            F = rel_frames[link_relation[k]]
+            for f in range(6):
+                d = link_free[k, f]
+                if d < 0:
+                    break
+                col = link_column[k, f]
+                off = 0 if d < 3 else 3
+                for i in range(3):
+                    M[c, off + i, col] += sg * F[d % 3, i]
+
+
+@njit(cache=True, fastmath=FAST)
+def _gram_upper(G, Z, rows, width):
+    """G[i, j] = Σ_r Z[r, i] Z[r, j] for i <= j < width (rows along the
+    contiguous axis of the inner loop)."""
+    for i in range(width):
+        for j in range(i, width):
+            G[i, j] = 0.0
+    for r in range(rows):
+        for i in range(width):
+            z = Z[r, i]
+            for j in range(i, width):
+                G[i, j] += z * Z[r, j]
+
+
+@njit(cache=True)
+def _scatter(buf, G, width, sign, col_block, col_local, block_size, block_offset):
+    """Add ``sign · G`` (its upper triangle, the matrix symmetric) over
+    columns of blocks ``col_block`` at positions ``col_local`` to the
+    stored blocks (i, j), i <= j; diagonal blocks are stored whole."""
+    for i in range(width):
+        bi, li = col_block[i], col_local[i]
+        for j in range(i, width):
+            bj, lj = col_block[j], col_local[j]
+            g = sign * G[i, j]
+            if bi < bj:
+                buf[block_offset[bi, bj] + li * block_size[bj] + lj] += g
+            elif bi > bj:
+                buf[block_offset[bj, bi] + lj * block_size[bi] + li] += g
+            else:
+                n = block_size[bi]
+                buf[block_offset[bi, bi] + li * n + lj] += g
+                if li != lj:
+                    buf[block_offset[bi, bi] + lj * n + li] += g
+
+
+@njit(cache=True, fastmath=FAST)
+def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w,
+              elem_same, elem_width, elem_block, elem_local, slot_size, block_size, block_offset, Z, G, BF):
+    """The reduced stiffness into ``buf``: each element the Gram matrix of
+    ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]`` (one set of columns when
+    both nodes are in one component) over its components' blocks."""
+    buf[:] = 0.0
+    for e in range(elem_kind.size):
+        F = beam_frames[elem_index[e]] if elem_kind[e] == BEAM else spring_frames[elem_index[e]]
+        rows = elem_rows[e]
+        for r in range(rows):
+            for q in range(4):
+                for l in range(3):
+                    acc = 0.0
+                    for j in range(3):
+                        acc += elem_B[e, r, q, j] * F[j, l]
+                    BF[r, 3 * q + l] = acc
+        v, w = elem_v[e], elem_w[e]
+        mv, mw = slot_size[v], slot_size[w]
+        shift = 0 if elem_same[e] else mv
+        width = elem_width[e]
+        for r in range(rows):
+            for c in range(width):
+                Z[r, c] = 0.0
+            for i in range(6):
+                b = BF[r, i]
+                for c in range(mv):
+                    Z[r, c] += b * M[v, i, c]
+                b = BF[r, 6 + i]
+                for c in range(mw):
+                    Z[r, shift + c] += b * M[w, i, c]
+        _gram_upper(G, Z, rows, width)
+        _scatter(buf, G, width, 1.0, elem_block[e], elem_local[e], block_size, block_offset)
+
+
+@njit(cache=True, fastmath=FAST)
+def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, step_col_start,
+               step_block, step_local, original, L, W, G):
+    """The block elimination of the plan in ``buf``; False as soon as a
+    pivot is not certainly positive definite (:func:`pkmcli.fem.blocks.cholesky`'s rule)."""
+    for k in range(step_pivot.size):
+        p = step_pivot[k]
+        s = block_size[p]
+        op = block_offset[p, p]
+        # Cholesky of the pivot, every pivot checked against its diagonal
+        for j in range(s):
+            a = buf[op + j * s + j]
+            d = a
+            for q in range(j):
+                d -= L[j, q] * L[j, q]
+            if not (d > PIVOT_RATIO * abs(a) and a > EMPTY_DIAGONAL * abs(original[k, j])):
+                return False
+            lj = np.sqrt(d)
+            L[j, j] = lj
+            for i in range(j + 1, s):
+                acc = buf[op + i * s + j]
+                for q in range(j):
+                    acc -= L[i, q] * L[j, q]
+                L[i, j] = acc / lj
+        # the panel [K_pn ...] over the neighbours, then W = L⁻¹ panel row by row
+        col = 0
+        for t in range(step_start[k], step_start[k + 1]):
+            nb = step_neighbours[t]
+            sn = block_size[nb]
+            for i in range(s):
+                for c in range(sn):
+                    if p < nb:
+                        W[i, col + c] = buf[block_offset[p, nb] + i * sn + c]
+                    else:
+                        W[i, col + c] = buf[block_offset[nb, p] + c * s + i]
+            col += sn
+        for i in range(s):
+            for q in range(i):
+                f = L[i, q]
+                for c in range(col):
+                    W[i, c] -= f * W[q, c]
+            f = 1.0 / L[i, i]
+            for c in range(col):
+                W[i, c] *= f
+        # K_NN −= Wᵀ W over the neighbours
+        _gram_upper(G, W, s, col)
+        a, b = step_col_start[k], step_col_start[k + 1]
+        _scatter(buf, G, col, -1.0, step_block[a:b], step_local[a:b], block_size, block_offset)
+    return True
+
+
+@njit(cache=True)
+def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size, roots, link_child, link_parent,
+               link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
+               elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, elem_block,
+               elem_local, block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
+               step_col_start, step_block, step_local, kept):
+    P = pos.shape[0]
+    K = np.full((P, 6, 6), np.nan)
+    ok = np.zeros(P, dtype=np.bool_)
+    size_max = max(1, slot_size.max())
+    M = np.zeros((slot_size.size, 6, size_max))
+    rows_max = elem_B.shape[1]
+    width = max(1, elem_block.shape[1])
+    for k in range(step_pivot.size):
+        width = max(width, step_col_start[k + 1] - step_col_start[k])
+    Z = np.zeros((rows_max, width))
+    G = np.zeros((width, width))
+    BF = np.zeros((rows_max, 12))
+    buf = np.zeros(buffer)
+    bmax = block_size.max()
+    L = np.zeros((bmax, bmax))
+    W = np.zeros((bmax, width))
+    original = np.zeros((step_pivot.size, bmax))
+    ko = block_offset[kept, kept]
+    for p in range(P):
+        _node_maps(M, pos[p], rel_frames[p], slot_size, roots, link_child, link_parent, link_kind, link_sign,
+                   link_relation, link_slave, link_master, link_free, link_column)
+        _assemble(buf, M, beam_frames[p], spring_frames[p], elem_kind, elem_index, elem_rows, elem_B, elem_v,
+                  elem_w, elem_same, elem_width, elem_block, elem_local, slot_size, block_size, block_offset,
+                  Z, G, BF)
+        for k in range(step_pivot.size):
+            b = step_pivot[k]
+            s = block_size[b]
+            for j in range(s):
+                original[k, j] = buf[block_offset[b, b] + j * s + j]
+        if not _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, step_col_start,
+                          step_block, step_local, original, L, W, G):
+            continue
+        for i in range(6):
+            for j in range(6):
+                K[p, i, j] = 0.5 * (buf[ko + i * 6 + j] + buf[ko + j * 6 + i])
+        ok[p] = True
+    return K, ok
