@@ -227,3 +227,54 @@ def test_compiled_condensation_refuses_what_the_reference_refuses():
     for use in (True, False):
         _, good = compiled.model.stiffness(flat, compiled=use)
         assert not good.any()
+
+
+KINEMATIC_FILES = [ROBOTS / n for n in KERNEL_FILES] + sorted((ROBOTS.parent / "tests" / "cases").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", KINEMATIC_FILES, ids=lambda p: p.name)
+def test_compiled_kinematic_equations_equal_the_numpy_reference(path):
+    """The inverse kinematic equations compiled to machine code
+    (:mod:`pkmcli.model.kernel`) -- placements, closures, TCP and their
+    Jacobians -- equal the NumPy reference to round-off at states away
+    from the file's configuration (ball joints turned too)."""
+    from pkmcli.model import kernel
+
+    robot = pkmcli.load(path)
+    if not robot.actuated or robot.structure.tcp is None:
+        return
+    kin = robot.batch_pose_solver
+    tk = kin.tk
+    assert kernel.supports(tk)  # no file here has mimic couplings
+    rng = np.random.default_rng(5)
+    state = tk.update(tk.reference(16), rng.normal(0.0, 0.1, (16, tk.n)))
+    target = kin.task_ref + rng.normal(0.0, 0.02, (16, 6))
+    reference = kin._ik(state, target)
+    kin._kernel = kernel.tables(tk)
+    try:
+        compiled = kin._ik(state, target)
+    finally:
+        kin._kernel = None
+    for name, a, b in zip(("residuals", "jacobian", "lengths", "R", "t"), compiled, reference):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * max(1.0, tk.mech.length), err_msg=name)
+
+
+def test_compiled_rotation_maps_equal_the_numpy_ones():
+    """The kernel's exp and log of rotations equal :mod:`pkmcli.fem.frames`
+    at every angle, half turns (where the axis comes from the symmetric
+    part) and tiny angles included."""
+    from pkmcli.fem.frames import exp_rotation, log_rotation
+    from pkmcli.model import kernel
+
+    rng = np.random.default_rng(3)
+    axes = rng.normal(size=(300, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate([rng.uniform(0, np.pi, 100), np.pi - np.logspace(-12, -2, 100), np.logspace(-12, -6, 100)])
+    phis = axes * angles[:, None]
+    E, v = np.empty((3, 3)), np.empty(3)
+    for phi in phis:
+        kernel._exp_rotation(phi, E)
+        np.testing.assert_allclose(E, exp_rotation(phi), rtol=0, atol=1e-15)
+        R = exp_rotation(phi)
+        kernel._log_rotation(R, v)
+        np.testing.assert_allclose(v, log_rotation(R), rtol=0, atol=1e-14)

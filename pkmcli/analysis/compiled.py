@@ -103,6 +103,7 @@ class CompiledRobot:
         reference = robot.graph()
         if s.actuated:
             self.kinematics = robot.batch_pose_solver
+            self.kinematics.compile()
             self.geometry = GeometryMap(s, robot.topology, self.kinematics.mech.bodies, reference)
         try:
             self.model: ReducedModel | None = ReducedModel(reference, self.node)

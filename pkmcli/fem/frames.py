@@ -108,7 +108,7 @@ def exp_rotation(phi: np.ndarray) -> np.ndarray:
 
 #: Within this of a half turn, the axis of :func:`log_rotation` comes from
 #: the symmetric part of the rotation (the skew part vanishes there).
-_NEAR_HALF_TURN = 1e-3
+NEAR_HALF_TURN = 1e-3
 
 
 def log_rotation(R: np.ndarray) -> np.ndarray:
@@ -126,7 +126,7 @@ def log_rotation(R: np.ndarray) -> np.ndarray:
     small = a < 1e-8
     f = np.where(small, 0.5 + a**2 / 12.0, a / (2.0 * np.where(small, 1.0, s)))
     out = f[..., None] * v
-    half = np.pi - a < _NEAR_HALF_TURN
+    half = np.pi - a < NEAR_HALF_TURN
     if np.any(half):
         B = 0.5 * (R + np.swapaxes(R, -1, -2)) - c[..., None, None] * np.eye(3)
         d = np.diagonal(B, axis1=-2, axis2=-1)

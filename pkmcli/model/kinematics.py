@@ -558,8 +558,9 @@ class BatchPoseSolver:
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
         self._closure_lengths = self.tk.closure(*self._frame(self.tk.reference(1)))[2]
         self._tcp_lengths = np.array([True] * 3 + [False] * 3)
-        self._lengths = {self._fk: np.concatenate([self._closure_lengths, self.prismatic]),
-                         self._ik: np.concatenate([self._closure_lengths, self._tcp_lengths])}
+        self._kernel = None  # see compile()
+        self._lengths_ik = np.concatenate([self._closure_lengths, self._tcp_lengths])
+        self._lengths = {self._fk: np.concatenate([self._closure_lengths, self.prismatic]), self._ik: self._lengths_ik}
         self._null_ref = self._null_counts(self.tk.reference(1))
         # the IK rows of the task coordinates: the closures and those TCP rows
         coords = list(mech.structure.task_coordinates)
@@ -601,7 +602,22 @@ class BatchPoseSolver:
         return (np.concatenate([r, v - q], axis=1), np.concatenate([J, Jq], axis=1),
                 np.concatenate([ln, self.prismatic]), R, t)
 
+    def compile(self) -> None:
+        """Evaluate the inverse kinematic equations by the compiled kernel
+        (:mod:`pkmcli.model.kernel`) from now on, where it applies; it
+        imports numba, so the compiled robot calls this, ``pkm solve`` does
+        not."""
+        from pkmcli.model import kernel
+
+        if self._kernel is None and kernel.supports(self.tk) and self.mech.tcp is not None:
+            self._kernel = kernel.tables(self.tk)
+
     def _ik(self, state: State, target: np.ndarray):
+        if self._kernel is not None:
+            from pkmcli.model import kernel
+
+            R, t, r, J = kernel.evaluate(self._kernel, state.theta, state.balls, target)
+            return r, J, self._lengths_ik, R, t
         R, t, om, v0 = self._frame(state)
         r, J, ln = self.tk.closure(R, t, om, v0)
         x, Rb, Jt = self.tk.tcp(R, t, om, v0)

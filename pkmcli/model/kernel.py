@@ -1,0 +1,374 @@
+"""The joint-coordinate equations of :class:`~pkmcli.model.kinematics.TreeKinematics`
+compiled to machine code (numba), one pose after the other: the body
+placements along the spanning tree, the coordinates' twists, the residuals
+and Jacobian of the loop-closing joints, and the TCP with its Jacobian.
+
+These are the numbers of ``TreeKinematics._placements``, ``twists``,
+``closure`` and ``tcp`` (the NumPy reference, tested equal to round-off),
+for the evaluations that Newton's method repeats many times per pose. Mimic
+couplings are left to the reference (:func:`supports`).
+
+Imported only by the compiled robot (maps, benchmarks, the real-time API),
+never on the path of ``pkm solve``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from pkmcli.fem.frames import NEAR_HALF_TURN
+from pkmcli.model.mechanism import GROUND
+
+
+@dataclass(frozen=True)
+class Tables:
+    """Per tree joint, per coordinate and per closing joint, the constants
+    of the equations (built by :func:`tables`); bodies are indices with the
+    ground as ``nb``."""
+
+    nb: int
+    j_parent: np.ndarray  # (J,) in an order that places parents first
+    j_child: np.ndarray
+    j_forward: np.ndarray  # the parent is the joint's body 1
+    j_o: np.ndarray  # (J, 3) joint point
+    j_first: np.ndarray  # first column in theta
+    j_ntrans: np.ndarray
+    j_trans: np.ndarray  # (J, 3, 3) translation axes (rows)
+    j_nrot: np.ndarray  # 0, 1 or 2 scalar rotations
+    j_rot: np.ndarray  # (J, 2, 3) their axes
+    j_ball: np.ndarray  # index of its ball rotation, or −1
+    c_carrier: np.ndarray  # (n,) per coordinate: body carrying its axis
+    c_axis: np.ndarray  # (n, 3)
+    c_sign: np.ndarray
+    c_body2: np.ndarray  # body of its pivot
+    c_pivot: np.ndarray  # (n, 3)
+    c_rot: np.ndarray  # a rotation (else a translation)
+    moves: np.ndarray  # (n, nb + 1) coordinate c moves body b
+    k_a: np.ndarray  # (C,) per closing joint: its bodies, points, frame
+    k_b: np.ndarray
+    k_pa: np.ndarray
+    k_pb: np.ndarray
+    k_frame: np.ndarray  # (C, 3, 3)
+    k_full: np.ndarray  # first of its 3 point rows, or −1
+    k_trans: np.ndarray  # (C, 3, 2) (row, axis m) of held translations, row −1 padding
+    k_rots: np.ndarray  # (C, 3, 3) (row, axis i of a, axis j of b) of held rotations
+    rows: int
+    tcp_body: int
+    tcp_point: np.ndarray
+
+
+def supports(tk) -> bool:
+    """Whether the kernel evaluates these kinematics (no mimic couplings)."""
+    return not tk._mimics
+
+
+def tables(tk) -> Tables:
+    """The kernel's arrays of a :class:`TreeKinematics` it :func:`supports`."""
+    nb = tk.mech.nb
+    body = lambda b: nb if b == GROUND else b  # noqa: E731
+    J = len(tk.joints)
+    trans = np.zeros((J, 3, 3))
+    rot = np.zeros((J, 2, 3))
+    for k, tj in enumerate(tk.joints):
+        for i, d in enumerate(tj.trans):
+            trans[k, i] = tj.frame[d]
+        if tj.ball < 0:
+            for i, d in enumerate(tj.rot_axes):
+                rot[k, i] = tj.frame[d]
+    # closing joints, in closure()'s row order: by group, then its rows
+    rows = 0
+    a, b, pa, pb, frame, full, ktrans, krots = ([] for _ in range(8))
+    for g in tk._closure_groups:
+        k = g.a.size
+        first_full = rows if g.full else -1
+        rows += 3 * k if g.full else 0
+        trans_rows = [rows + m_i * k for m_i in range(len(g.trans))]
+        rows += k * len(g.trans)
+        rot_rows = [rows + r_i * k for r_i in range(len(g.rots))]
+        rows += k * len(g.rots)
+        for jj in range(k):
+            a.append(body(g.a[jj]))
+            b.append(body(g.b[jj]))
+            pa.append(g.pa[jj])
+            pb.append(g.pb[jj])
+            frame.append(g.frame[jj])
+            full.append(-1 if first_full < 0 else first_full + 3 * jj)
+            t = np.full((3, 2), -1, dtype=np.int64)
+            for m_i, m in enumerate(g.trans):
+                t[m_i] = (trans_rows[m_i] + jj, m)
+            ktrans.append(t)
+            r = np.full((3, 3), -1, dtype=np.int64)
+            for r_i, (i, j) in enumerate(g.rots):
+                r[r_i] = (rot_rows[r_i] + jj, i, j)
+            krots.append(r)
+    tcp_body, tcp_point = (nb, np.zeros(3)) if tk.mech.tcp is None else (body(tk.mech.tcp[0]), np.asarray(tk.mech.tcp[1], float))
+    i64 = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
+    v3 = lambda x: np.array(x, dtype=float).reshape(-1, 3)  # noqa: E731
+    return Tables(
+        nb=nb,
+        j_parent=i64([body(tj.parent) for tj in tk.joints]), j_child=i64([body(tj.child) for tj in tk.joints]),
+        j_forward=np.array([tj.parent == tj.body1 for tj in tk.joints], dtype=np.bool_),
+        j_o=v3([tj.o for tj in tk.joints]), j_first=i64([tj.first for tj in tk.joints]),
+        j_ntrans=i64([len(tj.trans) for tj in tk.joints]), j_trans=trans,
+        j_nrot=i64([0 if tj.ball >= 0 else len(tj.rot_axes) for tj in tk.joints]), j_rot=rot,
+        j_ball=i64([tj.ball for tj in tk.joints]),
+        c_carrier=i64([body(c) for c in tk._carrier]), c_axis=v3(tk._axis), c_sign=np.asarray(tk._sign, float),
+        c_body2=i64([body(c) for c in tk._body2]), c_pivot=v3(tk._pivot),
+        c_rot=np.asarray(~tk.is_translation, dtype=np.bool_), moves=np.ascontiguousarray(tk.moves, dtype=np.bool_),
+        k_a=i64(a), k_b=i64(b), k_pa=v3(pa), k_pb=v3(pb), k_frame=np.array(frame, dtype=float).reshape(-1, 3, 3),
+        k_full=i64(full), k_trans=np.array(ktrans, dtype=np.int64).reshape(-1, 3, 2),
+        k_rots=np.array(krots, dtype=np.int64).reshape(-1, 3, 3), rows=rows,
+        tcp_body=int(tcp_body), tcp_point=tcp_point,
+    )
+
+
+def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
+    """For a batch of states (``theta`` (P, m), ``balls`` (P, k, 3, 3)):
+    placements ``R`` (P, nb + 1, 3, 3), ``t`` (P, nb + 1, 3) with the ground
+    last; the closure residuals (P, e) and Jacobian (P, e, n), followed,
+    with a TCP ``target`` (P, 6) (position, rotation vector), by the six
+    rows of the inverse kinematics: the TCP's position error and rotation
+    error (:func:`~pkmcli.model.kinematics.rotation_error`) and their
+    Jacobian (``TreeKinematics.tcp``)."""
+    tcp = target is not None
+    goal = np.zeros((theta.shape[0], 6)) if target is None else np.ascontiguousarray(target, dtype=float)
+    return _evaluate(
+        np.ascontiguousarray(theta, dtype=float), np.ascontiguousarray(balls, dtype=float), tcp, goal, t.nb,
+        t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot, t.j_ball,
+        t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
+        t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point,
+    )
+
+
+@njit(cache=True)
+def _rodrigues(out, axis, angle):
+    """Rotation (3, 3) of ``angle`` about unit ``axis``: I + sin K + (1 − cos) K²."""
+    s, c = np.sin(angle), 1.0 - np.cos(angle)
+    x, y, z = axis[0], axis[1], axis[2]
+    out[0, 0] = 1.0 - c * (y * y + z * z)
+    out[1, 1] = 1.0 - c * (x * x + z * z)
+    out[2, 2] = 1.0 - c * (x * x + y * y)
+    out[0, 1] = -s * z + c * x * y
+    out[1, 0] = s * z + c * x * y
+    out[0, 2] = s * y + c * x * z
+    out[2, 0] = -s * y + c * x * z
+    out[1, 2] = -s * x + c * y * z
+    out[2, 1] = s * x + c * y * z
+
+
+@njit(cache=True)
+def _exp_rotation(phi, out):
+    """:func:`pkmcli.fem.frames.exp_rotation` of one rotation vector."""
+    a = np.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
+    if a < 1e-8:
+        s, c = 1.0 - a * a / 6.0, 0.5 - a * a / 24.0
+    else:
+        s, c = np.sin(a) / a, (1.0 - np.cos(a)) / (a * a)
+    x, y, z = phi[0], phi[1], phi[2]
+    # I + s K + c K², K = skew(phi), K² = phi phiᵀ − a² I
+    out[0, 0] = 1.0 + c * (-y * y - z * z)
+    out[1, 1] = 1.0 + c * (-x * x - z * z)
+    out[2, 2] = 1.0 + c * (-x * x - y * y)
+    out[0, 1] = -s * z + c * x * y
+    out[1, 0] = s * z + c * x * y
+    out[0, 2] = s * y + c * x * z
+    out[2, 0] = -s * y + c * x * z
+    out[1, 2] = -s * x + c * y * z
+    out[2, 1] = s * x + c * y * z
+
+
+@njit(cache=True)
+def _log_rotation(R, out):
+    """:func:`pkmcli.fem.frames.log_rotation` of one rotation matrix."""
+    c = (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0
+    v0, v1, v2 = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    s = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) / 2.0
+    a = np.arctan2(s, c)
+    f = 0.5 + a * a / 12.0 if a < 1e-8 else a / (2.0 * s)
+    out[0], out[1], out[2] = f * v0, f * v1, f * v2
+    if np.pi - a < NEAR_HALF_TURN:
+        i = 0
+        for k in range(1, 3):
+            if R[k, k] > R[i, i]:  # the largest diagonal of (R + Rᵀ)/2 − c I
+                i = k
+        d = R[i, i] - c
+        r = 1.0 / np.sqrt(max(d, 1e-300))
+        k0 = (0.5 * (R[0, i] + R[i, 0]) - (c if i == 0 else 0.0)) * r
+        k1 = (0.5 * (R[1, i] + R[i, 1]) - (c if i == 1 else 0.0)) * r
+        k2 = (0.5 * (R[2, i] + R[i, 2]) - (c if i == 2 else 0.0)) * r
+        nk = max(np.sqrt(k0 * k0 + k1 * k1 + k2 * k2), 1e-300)
+        k0, k1, k2 = k0 / nk, k1 / nk, k2 / nk
+        if k0 * v0 + k1 * v1 + k2 * v2 < 0:
+            k0, k1, k2 = -k0, -k1, -k2
+        out[0], out[1], out[2] = a * k0, a * k1, a * k2
+
+
+@njit(cache=True)
+def _place(R, t, body, p, out):
+    for i in range(3):
+        out[i] = R[body, i, 0] * p[0] + R[body, i, 1] * p[1] + R[body, i, 2] * p[2] + t[body, i]
+
+
+@njit(cache=True)
+def _velocity(om, v0, moves, c, body, x, out):
+    """How point ``x`` of ``body`` moves with coordinate ``c``: v0 + ω × x."""
+    if moves[c, body]:
+        out[0] = v0[c, 0] + om[c, 1] * x[2] - om[c, 2] * x[1]
+        out[1] = v0[c, 1] + om[c, 2] * x[0] - om[c, 0] * x[2]
+        out[2] = v0[c, 2] + om[c, 0] * x[1] - om[c, 1] * x[0]
+    else:
+        out[0] = out[1] = out[2] = 0.0
+
+
+@njit(cache=True)
+def _evaluate(theta, balls, with_tcp, target, nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans, j_trans, j_nrot,
+              j_rot, j_ball, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves,
+              k_a, k_b, k_pa, k_pb, k_frame, k_full, k_trans, k_rots, rows, tcp_body, tcp_point):
+    P = theta.shape[0]
+    n = c_axis.shape[0]
+    R = np.zeros((P, nb + 1, 3, 3))
+    t = np.zeros((P, nb + 1, 3))
+    e = rows + (6 if with_tcp else 0)
+    res = np.zeros((P, e))
+    jac = np.zeros((P, e, n))
+    x_tcp = np.zeros(3)
+    R_err = np.empty((3, 3))
+    E = np.empty((3, 3))
+    rv = np.empty(3)
+    Rr = np.empty((3, 3))
+    R2 = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    cvec = np.empty(3)
+    om = np.empty((n, 3))
+    v0 = np.empty((n, 3))
+    xa = np.empty(3)
+    xb = np.empty(3)
+    d = np.empty(3)
+    u = np.empty(3)
+    w = np.empty(3)
+    va = np.empty(3)
+    vb = np.empty(3)
+    for p in range(P):
+        Rp_, tp_ = R[p], t[p]
+        for i in range(3):
+            Rp_[nb, i, i] = 1.0
+        # placements along the tree: x ↦ Rr (x − o) + o + s relative to the parent
+        for k in range(j_parent.size):
+            col = j_first[k] + j_ntrans[k]
+            if j_ball[k] >= 0:
+                Rr[:, :] = balls[p, j_ball[k]]
+            elif j_nrot[k] == 0:
+                Rr[:, :] = 0.0
+                Rr[0, 0] = Rr[1, 1] = Rr[2, 2] = 1.0
+            else:
+                _rodrigues(Rr, j_rot[k, 0], theta[p, col])
+                if j_nrot[k] == 2:
+                    _rodrigues(R2, j_rot[k, 1], theta[p, col + 1])
+                    for i in range(3):
+                        for j in range(3):
+                            tmp[i, j] = Rr[i, 0] * R2[0, j] + Rr[i, 1] * R2[1, j] + Rr[i, 2] * R2[2, j]
+                    Rr[:, :] = tmp
+            o = j_o[k]
+            for i in range(3):
+                cvec[i] = o[i] - (Rr[i, 0] * o[0] + Rr[i, 1] * o[1] + Rr[i, 2] * o[2])
+                for m in range(j_ntrans[k]):
+                    cvec[i] += theta[p, j_first[k] + m] * j_trans[k, m, i]
+            a_, c_ = j_parent[k], j_child[k]
+            if j_forward[k]:
+                for i in range(3):
+                    for j in range(3):
+                        Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[0, j] + Rp_[a_, i, 1] * Rr[1, j] + Rp_[a_, i, 2] * Rr[2, j]
+                    tp_[c_, i] = Rp_[a_, i, 0] * cvec[0] + Rp_[a_, i, 1] * cvec[1] + Rp_[a_, i, 2] * cvec[2] + tp_[a_, i]
+            else:
+                for i in range(3):
+                    for j in range(3):
+                        Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[j, 0] + Rp_[a_, i, 1] * Rr[j, 1] + Rp_[a_, i, 2] * Rr[j, 2]
+                for i in range(3):
+                    tp_[c_, i] = tp_[a_, i] - (Rp_[c_, i, 0] * cvec[0] + Rp_[c_, i, 1] * cvec[1] + Rp_[c_, i, 2] * cvec[2])
+        # twists of the coordinates
+        for c in range(n):
+            cb, b2 = c_carrier[c], c_body2[c]
+            for i in range(3):
+                va[i] = c_sign[c] * (Rp_[cb, i, 0] * c_axis[c, 0] + Rp_[cb, i, 1] * c_axis[c, 1] + Rp_[cb, i, 2] * c_axis[c, 2])
+            if c_rot[c]:
+                _place(Rp_, tp_, b2, c_pivot[c], vb)
+                for i in range(3):
+                    om[c, i] = va[i]
+                v0[c, 0] = vb[1] * va[2] - vb[2] * va[1]
+                v0[c, 1] = vb[2] * va[0] - vb[0] * va[2]
+                v0[c, 2] = vb[0] * va[1] - vb[1] * va[0]
+            else:
+                for i in range(3):
+                    om[c, i] = 0.0
+                    v0[c, i] = va[i]
+        # closing joints
+        for q in range(k_a.size):
+            a_, b_ = k_a[q], k_b[q]
+            _place(Rp_, tp_, a_, k_pa[q], xa)
+            _place(Rp_, tp_, b_, k_pb[q], xb)
+            for i in range(3):
+                d[i] = xb[i] - xa[i]
+            r0 = k_full[q]
+            if r0 >= 0:
+                for i in range(3):
+                    res[p, r0 + i] = d[i]
+                for c in range(n):
+                    _velocity(om, v0, moves, c, a_, xa, va)
+                    _velocity(om, v0, moves, c, b_, xb, vb)
+                    for i in range(3):
+                        jac[p, r0 + i, c] = vb[i] - va[i]
+            for mi in range(3):
+                row, m = k_trans[q, mi, 0], k_trans[q, mi, 1]
+                if row < 0:
+                    break
+                for i in range(3):  # axis m carried by body a
+                    u[i] = Rp_[a_, i, 0] * k_frame[q, m, 0] + Rp_[a_, i, 1] * k_frame[q, m, 1] + Rp_[a_, i, 2] * k_frame[q, m, 2]
+                res[p, row] = u[0] * d[0] + u[1] * d[1] + u[2] * d[2]
+                for c in range(n):
+                    _velocity(om, v0, moves, c, a_, xa, va)
+                    _velocity(om, v0, moves, c, b_, xb, vb)
+                    acc = 0.0
+                    for i in range(3):
+                        acc += u[i] * (vb[i] - va[i])
+                    if moves[c, a_]:  # d · (ω × u)
+                        acc += d[0] * (om[c, 1] * u[2] - om[c, 2] * u[1]) + d[1] * (om[c, 2] * u[0] - om[c, 0] * u[2]) \
+                            + d[2] * (om[c, 0] * u[1] - om[c, 1] * u[0])
+                    jac[p, row, c] = acc
+            for ri in range(3):
+                row, ia, jb = k_rots[q, ri, 0], k_rots[q, ri, 1], k_rots[q, ri, 2]
+                if row < 0:
+                    break
+                for i in range(3):
+                    u[i] = Rp_[a_, i, 0] * k_frame[q, ia, 0] + Rp_[a_, i, 1] * k_frame[q, ia, 1] + Rp_[a_, i, 2] * k_frame[q, ia, 2]
+                    w[i] = Rp_[b_, i, 0] * k_frame[q, jb, 0] + Rp_[b_, i, 1] * k_frame[q, jb, 1] + Rp_[b_, i, 2] * k_frame[q, jb, 2]
+                res[p, row] = u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+                xa[0] = u[1] * w[2] - u[2] * w[1]  # u × w (xa is free again)
+                xa[1] = u[2] * w[0] - u[0] * w[2]
+                xa[2] = u[0] * w[1] - u[1] * w[0]
+                for c in range(n):
+                    f = (1.0 if moves[c, a_] else 0.0) - (1.0 if moves[c, b_] else 0.0)
+                    jac[p, row, c] = f * (xa[0] * om[c, 0] + xa[1] * om[c, 1] + xa[2] * om[c, 2])
+                _place(Rp_, tp_, a_, k_pa[q], xa)
+        if with_tcp:
+            _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
+            for c in range(n):
+                _velocity(om, v0, moves, c, tcp_body, x_tcp, va)
+                f = 1.0 if moves[c, tcp_body] else 0.0
+                for i in range(3):
+                    jac[p, rows + i, c] = va[i]
+                    jac[p, rows + 3 + i, c] = f * om[c, i]
+            for i in range(3):
+                res[p, rows + i] = x_tcp[i] - target[p, i]
+                rv[i] = target[p, 3 + i]
+            # rotation error: log(R_b exp(target)ᵀ)
+            _exp_rotation(rv, E)
+            for i in range(3):
+                for j in range(3):
+                    R_err[i, j] = Rp_[tcp_body, i, 0] * E[j, 0] + Rp_[tcp_body, i, 1] * E[j, 1] + Rp_[tcp_body, i, 2] * E[j, 2]
+            _log_rotation(R_err, rv)
+            for i in range(3):
+                res[p, rows + 3 + i] = rv[i]
+    return R, t, res, jac
