@@ -278,3 +278,21 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
         R = exp_rotation(phi)
         kernel._log_rotation(R, v)
         np.testing.assert_allclose(v, log_rotation(R), rtol=0, atol=1e-14)
+
+
+def test_compiled_regularity_certificate_equals_the_numpy_one():
+    """The kernel's regularity certificate (Cholesky bound on the scaled
+    Gram matrix) accepts and refuses the same Jacobians as the NumPy one:
+    random ones, nearly dependent columns and zero columns among them."""
+    from pkmcli.model import kernel
+    from pkmcli.model.kinematics import REGULAR_GAP, BatchPoseSolver
+
+    rng = np.random.default_rng(0)
+    for shape in ((300, 31, 16), (300, 6, 3)):
+        J = rng.normal(size=shape)
+        J[::7, :, 0] = J[::7, :, 1] * (1 + 1e-9)
+        J[::11, :, 2] = 0.0
+        J[::13, :, 1] = J[::13, :, 0] * (1 + 1e-3)  # dependent, but clearly not singular
+        expected = BatchPoseSolver._clearly_regular(J)
+        assert 0 < expected.sum() < len(J)
+        np.testing.assert_array_equal(kernel.clearly_regular(J, REGULAR_GAP), expected)

@@ -297,13 +297,17 @@ def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_ro
         for r in range(rows):
             for c in range(width):
                 Z[r, c] = 0.0
-            for i in range(6):
+            for i in range(6):  # the maps are sparse: most entries of M are 0 or 1
                 b = BF[r, i]
                 for c in range(mv):
-                    Z[r, c] += b * M[v, i, c]
+                    m = M[v, i, c]
+                    if m != 0.0:
+                        Z[r, c] += b * m
                 b = BF[r, 6 + i]
                 for c in range(mw):
-                    Z[r, shift + c] += b * M[w, i, c]
+                    m = M[w, i, c]
+                    if m != 0.0:
+                        Z[r, shift + c] += b * m
         _gram_upper(G, Z, rows, width)
         _scatter(buf, G, width, 1.0, elem_block[e], elem_local[e], block_size, block_offset)
 

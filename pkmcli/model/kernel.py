@@ -58,6 +58,11 @@ class Tables:
     rows: int
     tcp_body: int
     tcp_point: np.ndarray
+    u_theta: np.ndarray  # state update: theta[u_theta] += delta[u_coords]
+    u_coords: np.ndarray
+    b_index: np.ndarray  # per ball joint: its rotation, first coordinate, frame
+    b_col: np.ndarray
+    b_frame: np.ndarray
 
 
 def supports(tk) -> bool:
@@ -122,7 +127,17 @@ def tables(tk) -> Tables:
         k_full=i64(full), k_trans=np.array(ktrans, dtype=np.int64).reshape(-1, 3, 2),
         k_rots=np.array(krots, dtype=np.int64).reshape(-1, 3, 3), rows=rows,
         tcp_body=int(tcp_body), tcp_point=tcp_point,
+        u_theta=i64(tk._scalar_theta), u_coords=i64(tk._scalar_coords),
+        b_index=i64([tj.ball for tj, _ in tk._ball_joints]), b_col=i64([col for _, col in tk._ball_joints]),
+        b_frame=np.array([tj.frame for tj, _ in tk._ball_joints], dtype=float).reshape(-1, 3, 3),
     )
+
+
+def _arrays(t: Tables) -> tuple:
+    """The tables as the kernel's argument tuple (numba unpacks it)."""
+    return (t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot,
+            t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
+            t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point)
 
 
 def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
@@ -135,12 +150,229 @@ def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray
     Jacobian (``TreeKinematics.tcp``)."""
     tcp = target is not None
     goal = np.zeros((theta.shape[0], 6)) if target is None else np.ascontiguousarray(target, dtype=float)
-    return _evaluate(
-        np.ascontiguousarray(theta, dtype=float), np.ascontiguousarray(balls, dtype=float), tcp, goal, t.nb,
-        t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot, t.j_ball,
-        t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
-        t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point,
-    )
+    return _evaluate(np.ascontiguousarray(theta, dtype=float), np.ascontiguousarray(balls, dtype=float), tcp, goal,
+                     _arrays(t))
+
+
+def newton(t: Tables, theta, balls, target, first, iterations: int, tolerance: float, length: float,
+           row_scale, col_scale, damping: float):
+    """Newton's method on the inverse kinematic equations of each pose,
+    exactly the steps of ``BatchPoseSolver._newton`` (damped normal
+    equations, up to four halvings of the step, the same convergence test)
+    but pose by pose in machine code. ``first``: the scaled evaluation
+    (R, t, Js, rs) at the start, or None. Returns theta, balls, which poses
+    converged, and the last scaled evaluation (R, t, Js, rs)."""
+    P = theta.shape[0]
+    warm = first is not None
+    if warm:
+        R0, t0, J0, r0 = (np.ascontiguousarray(a, dtype=float) for a in first)
+    else:
+        R0, t0, J0, r0 = np.zeros((P, 0, 3, 3)), np.zeros((P, 0, 3)), np.zeros((P, 0, 0)), np.zeros((P, 0))
+    return _newton(np.array(theta, dtype=float), np.array(balls, dtype=float), np.ascontiguousarray(target, dtype=float),
+                   warm, R0, t0, J0, r0, iterations, tolerance, length, np.asarray(row_scale, dtype=float),
+                   np.asarray(col_scale, dtype=float), damping, t.u_theta, t.u_coords, t.b_index, t.b_col,
+                   t.b_frame, _arrays(t))
+
+
+def clearly_regular(Js: np.ndarray, gap: float) -> np.ndarray:
+    """``BatchPoseSolver._clearly_regular``: (P,) the scaled Jacobians
+    (P, e, n) are certainly of full column rank, by the bound
+    ``λ_min ≥ 1 / trace(G⁻¹)`` on their Gram matrices scaled to unit
+    diagonal, against ``gap`` times n."""
+    return _clearly_regular(np.ascontiguousarray(Js, dtype=float), gap)
+
+
+@njit(cache=True)
+def _clearly_regular(Js, gap):
+    P, e, n = Js.shape
+    out = np.zeros(P, dtype=np.bool_)
+    G = np.empty((n, n))
+    Li = np.empty((n, n))
+    s = np.empty(n)
+    for p in range(P):
+        J = Js[p]
+        G[:, :] = 0.0
+        for k in range(e):
+            for i in range(n):
+                f = J[k, i]
+                if f != 0.0:
+                    for j in range(i, n):
+                        G[i, j] += f * J[k, j]
+        good = True
+        for i in range(n):
+            if not G[i, i] > 0.0:
+                good = False
+                break
+            s[i] = 1.0 / np.sqrt(G[i, i])
+        if not good:
+            continue
+        # Cholesky of the unit-diagonal G, in place in its lower triangle
+        for j in range(n):
+            d = G[j, j] * s[j] * s[j]
+            for q in range(j):
+                d -= G[j, q] * G[j, q]
+            if not d > 0.0:
+                good = False
+                break
+            lj = np.sqrt(d)
+            G[j, j] = lj
+            for i in range(j + 1, n):
+                acc = G[j, i] * s[i] * s[j]
+                for q in range(j):
+                    acc -= G[i, q] * G[j, q]
+                G[i, j] = acc / lj
+        if not good:
+            continue
+        # trace(G⁻¹) = ‖L⁻¹‖²_F, column by column of L⁻¹
+        trace = 0.0
+        for c in range(n):
+            for i in range(n):
+                if i < c:
+                    Li[i, c] = 0.0
+                    continue
+                acc = 1.0 if i == c else 0.0
+                for q in range(c, i):
+                    acc -= G[i, q] * Li[q, c]
+                Li[i, c] = acc / G[i, i]
+                trace += Li[i, c] * Li[i, c]
+        out[p] = 1.0 / trace > gap * n
+    return out
+
+
+@njit(cache=True)
+def _scale(res, jac, row_scale, col_scale):
+    for i in range(res.size):
+        res[i] *= row_scale[i]
+        for j in range(jac.shape[1]):
+            jac[i, j] *= row_scale[i] * col_scale[j]
+
+
+@njit(cache=True)
+def _max_abs(a):
+    m = 0.0
+    for x in a.ravel():
+        m = max(m, abs(x))
+    return m
+
+
+@njit(cache=True)
+def _lu_solve(A, b):
+    """Solve A x = b in place (b becomes x) by Gaussian elimination with
+    partial pivoting (LAPACK's gesv, as ``np.linalg.solve``)."""
+    n = b.size
+    for k in range(n):
+        piv = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[piv, k]):
+                piv = i
+        if piv != k:
+            for j in range(n):
+                A[k, j], A[piv, j] = A[piv, j], A[k, j]
+            b[k], b[piv] = b[piv], b[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= f * A[k, j]
+            b[i] -= f * b[k]
+    for k in range(n - 1, -1, -1):
+        acc = b[k]
+        for j in range(k + 1, n):
+            acc -= A[k, j] * b[j]
+        b[k] = acc / A[k, k]
+
+
+@njit(cache=True)
+def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, row_scale, col_scale, damping,
+            u_theta, u_coords, b_index, b_col, b_frame, tb):
+    nb, rows, n = tb[0], tb[26], tb[12].shape[0]
+    P = theta.shape[0]
+    e = rows + 6
+    R = np.zeros((P, nb + 1, 3, 3))
+    t = np.zeros((P, nb + 1, 3))
+    Js = np.zeros((P, e, n))
+    rs = np.zeros((P, e))
+    converged = np.zeros(P, dtype=np.bool_)
+    work = _work(n)
+    Rt, tt, Jt, rt = np.zeros((nb + 1, 3, 3)), np.zeros((nb + 1, 3)), np.zeros((e, n)), np.zeros(e)
+    th = np.empty(theta.shape[1])
+    bt = np.empty((balls.shape[1], 3, 3))
+    G = np.empty((n, n))
+    step = np.empty(n)
+    phi = np.empty(3)
+    E = np.empty((3, 3))
+    for p in range(P):
+        if warm:
+            R[p] = R0[p]
+            t[p] = t0[p]
+            Js[p] = J0[p]
+            rs[p] = r0[p]
+        else:
+            _eval_pose(theta[p], balls[p], True, target[p], R[p], t[p], rs[p], Js[p], work, tb)
+            _scale(rs[p], Js[p], row_scale, col_scale)
+        norm = _max_abs(rs[p])
+        tol = floor * (1.0 + _max_abs(t[p]) / L)
+        done = norm < tol
+        for _ in range(iterations):
+            if done:
+                break
+            J, r = Js[p], rs[p]
+            # damped normal equations G step = −Jᵀ r
+            G[:, :] = 0.0
+            step[:] = 0.0
+            for k in range(e):  # upper triangle, row by row of J
+                for i in range(n):
+                    f = J[k, i]
+                    if f != 0.0:
+                        step[i] -= f * r[k]
+                        for j in range(i, n):
+                            G[i, j] += f * J[k, j]
+            trace = 0.0
+            for i in range(n):
+                trace += G[i, i]
+                for j in range(i):
+                    G[i, j] = G[j, i]
+            for i in range(n):
+                G[i, i] += damping * trace + 1e-300
+            _lu_solve(G, step)
+            for i in range(n):  # back to coordinates: translations · L
+                step[i] *= col_scale[i]
+            alpha = 1.0
+            accepted = False
+            for _try in range(4):
+                th[:] = theta[p]
+                for k in range(u_theta.size):
+                    th[u_theta[k]] += alpha * step[u_coords[k]]
+                bt[:] = balls[p]
+                for q in range(b_index.size):
+                    for j in range(3):
+                        phi[j] = 0.0
+                        for i in range(3):
+                            phi[j] += alpha * step[b_col[q] + i] * b_frame[q, i, j]
+                    _exp_rotation(phi, E)
+                    b = b_index[q]
+                    for i in range(3):
+                        for j in range(3):
+                            bt[b, i, j] = E[i, 0] * balls[p, b, 0, j] + E[i, 1] * balls[p, b, 1, j] + E[i, 2] * balls[p, b, 2, j]
+                _eval_pose(th, bt, True, target[p], Rt, tt, rt, Jt, work, tb)
+                _scale(rt, Jt, row_scale, col_scale)
+                n2 = _max_abs(rt)
+                if n2 < norm or n2 < tol:
+                    theta[p] = th
+                    balls[p] = bt
+                    R[p] = Rt
+                    t[p] = tt
+                    Js[p] = Jt
+                    rs[p] = rt
+                    norm = n2
+                    tol = floor * (1.0 + _max_abs(tt) / L)
+                    done = norm < tol
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                break  # no descent: stuck, left to the exact solver
+        converged[p] = done
+    return theta, balls, converged, R, t, Js, rs
 
 
 @njit(cache=True)
@@ -224,151 +456,154 @@ def _velocity(om, v0, moves, c, body, x, out):
 
 
 @njit(cache=True)
-def _evaluate(theta, balls, with_tcp, target, nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans, j_trans, j_nrot,
-              j_rot, j_ball, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves,
-              k_a, k_b, k_pa, k_pb, k_frame, k_full, k_trans, k_rots, rows, tcp_body, tcp_point):
+def _work(n):
+    """Scratch arrays of :func:`_eval_pose`."""
+    return (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty((n, 3)), np.empty((n, 3)),
+            np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+            np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
+
+
+@njit(cache=True)
+def _evaluate(theta, balls, with_tcp, target, tb):
+    nb, rows, n = tb[0], tb[26], tb[12].shape[0]
     P = theta.shape[0]
-    n = c_axis.shape[0]
+    e = rows + (6 if with_tcp else 0)
     R = np.zeros((P, nb + 1, 3, 3))
     t = np.zeros((P, nb + 1, 3))
-    e = rows + (6 if with_tcp else 0)
     res = np.zeros((P, e))
     jac = np.zeros((P, e, n))
-    x_tcp = np.zeros(3)
-    R_err = np.empty((3, 3))
-    E = np.empty((3, 3))
-    rv = np.empty(3)
-    Rr = np.empty((3, 3))
-    R2 = np.empty((3, 3))
-    tmp = np.empty((3, 3))
-    cvec = np.empty(3)
-    om = np.empty((n, 3))
-    v0 = np.empty((n, 3))
-    xa = np.empty(3)
-    xb = np.empty(3)
-    d = np.empty(3)
-    u = np.empty(3)
-    w = np.empty(3)
-    va = np.empty(3)
-    vb = np.empty(3)
+    work = _work(n)
     for p in range(P):
-        Rp_, tp_ = R[p], t[p]
+        _eval_pose(theta[p], balls[p], with_tcp, target[p], R[p], t[p], res[p], jac[p], work, tb)
+    return R, t, res, jac
+
+
+@njit(cache=True)
+def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
+    """One pose of :func:`evaluate` into ``Rp_`` (nb + 1, 3, 3), ``tp_``,
+    ``res`` (e,), ``jac`` (e, n)."""
+    (nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans, j_trans, j_nrot, j_rot, j_ball,
+     c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves,
+     k_a, k_b, k_pa, k_pb, k_frame, k_full, k_trans, k_rots, rows, tcp_body, tcp_point) = tb
+    n = c_axis.shape[0]
+    Rr, R2, tmp, cvec, om, v0, xa, xb, d, u, w, va, vb, x_tcp, R_err, E, rv = work
+    Rp_[nb] = 0.0
+    tp_[nb] = 0.0
+    for i in range(3):
+        Rp_[nb, i, i] = 1.0
+    # placements along the tree: x ↦ Rr (x − o) + o + s relative to the parent
+    for k in range(j_parent.size):
+        col = j_first[k] + j_ntrans[k]
+        if j_ball[k] >= 0:
+            Rr[:, :] = balls[j_ball[k]]
+        elif j_nrot[k] == 0:
+            Rr[:, :] = 0.0
+            Rr[0, 0] = Rr[1, 1] = Rr[2, 2] = 1.0
+        else:
+            _rodrigues(Rr, j_rot[k, 0], theta[col])
+            if j_nrot[k] == 2:
+                _rodrigues(R2, j_rot[k, 1], theta[col + 1])
+                for i in range(3):
+                    for j in range(3):
+                        tmp[i, j] = Rr[i, 0] * R2[0, j] + Rr[i, 1] * R2[1, j] + Rr[i, 2] * R2[2, j]
+                Rr[:, :] = tmp
+        o = j_o[k]
         for i in range(3):
-            Rp_[nb, i, i] = 1.0
-        # placements along the tree: x ↦ Rr (x − o) + o + s relative to the parent
-        for k in range(j_parent.size):
-            col = j_first[k] + j_ntrans[k]
-            if j_ball[k] >= 0:
-                Rr[:, :] = balls[p, j_ball[k]]
-            elif j_nrot[k] == 0:
-                Rr[:, :] = 0.0
-                Rr[0, 0] = Rr[1, 1] = Rr[2, 2] = 1.0
-            else:
-                _rodrigues(Rr, j_rot[k, 0], theta[p, col])
-                if j_nrot[k] == 2:
-                    _rodrigues(R2, j_rot[k, 1], theta[p, col + 1])
-                    for i in range(3):
-                        for j in range(3):
-                            tmp[i, j] = Rr[i, 0] * R2[0, j] + Rr[i, 1] * R2[1, j] + Rr[i, 2] * R2[2, j]
-                    Rr[:, :] = tmp
-            o = j_o[k]
-            for i in range(3):
-                cvec[i] = o[i] - (Rr[i, 0] * o[0] + Rr[i, 1] * o[1] + Rr[i, 2] * o[2])
-                for m in range(j_ntrans[k]):
-                    cvec[i] += theta[p, j_first[k] + m] * j_trans[k, m, i]
-            a_, c_ = j_parent[k], j_child[k]
-            if j_forward[k]:
-                for i in range(3):
-                    for j in range(3):
-                        Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[0, j] + Rp_[a_, i, 1] * Rr[1, j] + Rp_[a_, i, 2] * Rr[2, j]
-                    tp_[c_, i] = Rp_[a_, i, 0] * cvec[0] + Rp_[a_, i, 1] * cvec[1] + Rp_[a_, i, 2] * cvec[2] + tp_[a_, i]
-            else:
-                for i in range(3):
-                    for j in range(3):
-                        Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[j, 0] + Rp_[a_, i, 1] * Rr[j, 1] + Rp_[a_, i, 2] * Rr[j, 2]
-                for i in range(3):
-                    tp_[c_, i] = tp_[a_, i] - (Rp_[c_, i, 0] * cvec[0] + Rp_[c_, i, 1] * cvec[1] + Rp_[c_, i, 2] * cvec[2])
-        # twists of the coordinates
-        for c in range(n):
-            cb, b2 = c_carrier[c], c_body2[c]
-            for i in range(3):
-                va[i] = c_sign[c] * (Rp_[cb, i, 0] * c_axis[c, 0] + Rp_[cb, i, 1] * c_axis[c, 1] + Rp_[cb, i, 2] * c_axis[c, 2])
-            if c_rot[c]:
-                _place(Rp_, tp_, b2, c_pivot[c], vb)
-                for i in range(3):
-                    om[c, i] = va[i]
-                v0[c, 0] = vb[1] * va[2] - vb[2] * va[1]
-                v0[c, 1] = vb[2] * va[0] - vb[0] * va[2]
-                v0[c, 2] = vb[0] * va[1] - vb[1] * va[0]
-            else:
-                for i in range(3):
-                    om[c, i] = 0.0
-                    v0[c, i] = va[i]
-        # closing joints
-        for q in range(k_a.size):
-            a_, b_ = k_a[q], k_b[q]
-            _place(Rp_, tp_, a_, k_pa[q], xa)
-            _place(Rp_, tp_, b_, k_pb[q], xb)
-            for i in range(3):
-                d[i] = xb[i] - xa[i]
-            r0 = k_full[q]
-            if r0 >= 0:
-                for i in range(3):
-                    res[p, r0 + i] = d[i]
-                for c in range(n):
-                    _velocity(om, v0, moves, c, a_, xa, va)
-                    _velocity(om, v0, moves, c, b_, xb, vb)
-                    for i in range(3):
-                        jac[p, r0 + i, c] = vb[i] - va[i]
-            for mi in range(3):
-                row, m = k_trans[q, mi, 0], k_trans[q, mi, 1]
-                if row < 0:
-                    break
-                for i in range(3):  # axis m carried by body a
-                    u[i] = Rp_[a_, i, 0] * k_frame[q, m, 0] + Rp_[a_, i, 1] * k_frame[q, m, 1] + Rp_[a_, i, 2] * k_frame[q, m, 2]
-                res[p, row] = u[0] * d[0] + u[1] * d[1] + u[2] * d[2]
-                for c in range(n):
-                    _velocity(om, v0, moves, c, a_, xa, va)
-                    _velocity(om, v0, moves, c, b_, xb, vb)
-                    acc = 0.0
-                    for i in range(3):
-                        acc += u[i] * (vb[i] - va[i])
-                    if moves[c, a_]:  # d · (ω × u)
-                        acc += d[0] * (om[c, 1] * u[2] - om[c, 2] * u[1]) + d[1] * (om[c, 2] * u[0] - om[c, 0] * u[2]) \
-                            + d[2] * (om[c, 0] * u[1] - om[c, 1] * u[0])
-                    jac[p, row, c] = acc
-            for ri in range(3):
-                row, ia, jb = k_rots[q, ri, 0], k_rots[q, ri, 1], k_rots[q, ri, 2]
-                if row < 0:
-                    break
-                for i in range(3):
-                    u[i] = Rp_[a_, i, 0] * k_frame[q, ia, 0] + Rp_[a_, i, 1] * k_frame[q, ia, 1] + Rp_[a_, i, 2] * k_frame[q, ia, 2]
-                    w[i] = Rp_[b_, i, 0] * k_frame[q, jb, 0] + Rp_[b_, i, 1] * k_frame[q, jb, 1] + Rp_[b_, i, 2] * k_frame[q, jb, 2]
-                res[p, row] = u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
-                xa[0] = u[1] * w[2] - u[2] * w[1]  # u × w (xa is free again)
-                xa[1] = u[2] * w[0] - u[0] * w[2]
-                xa[2] = u[0] * w[1] - u[1] * w[0]
-                for c in range(n):
-                    f = (1.0 if moves[c, a_] else 0.0) - (1.0 if moves[c, b_] else 0.0)
-                    jac[p, row, c] = f * (xa[0] * om[c, 0] + xa[1] * om[c, 1] + xa[2] * om[c, 2])
-                _place(Rp_, tp_, a_, k_pa[q], xa)
-        if with_tcp:
-            _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
-            for c in range(n):
-                _velocity(om, v0, moves, c, tcp_body, x_tcp, va)
-                f = 1.0 if moves[c, tcp_body] else 0.0
-                for i in range(3):
-                    jac[p, rows + i, c] = va[i]
-                    jac[p, rows + 3 + i, c] = f * om[c, i]
-            for i in range(3):
-                res[p, rows + i] = x_tcp[i] - target[p, i]
-                rv[i] = target[p, 3 + i]
-            # rotation error: log(R_b exp(target)ᵀ)
-            _exp_rotation(rv, E)
+            cvec[i] = o[i] - (Rr[i, 0] * o[0] + Rr[i, 1] * o[1] + Rr[i, 2] * o[2])
+            for m in range(j_ntrans[k]):
+                cvec[i] += theta[j_first[k] + m] * j_trans[k, m, i]
+        a_, c_ = j_parent[k], j_child[k]
+        if j_forward[k]:
             for i in range(3):
                 for j in range(3):
-                    R_err[i, j] = Rp_[tcp_body, i, 0] * E[j, 0] + Rp_[tcp_body, i, 1] * E[j, 1] + Rp_[tcp_body, i, 2] * E[j, 2]
-            _log_rotation(R_err, rv)
+                    Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[0, j] + Rp_[a_, i, 1] * Rr[1, j] + Rp_[a_, i, 2] * Rr[2, j]
+                tp_[c_, i] = Rp_[a_, i, 0] * cvec[0] + Rp_[a_, i, 1] * cvec[1] + Rp_[a_, i, 2] * cvec[2] + tp_[a_, i]
+        else:
             for i in range(3):
-                res[p, rows + 3 + i] = rv[i]
-    return R, t, res, jac
+                for j in range(3):
+                    Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[j, 0] + Rp_[a_, i, 1] * Rr[j, 1] + Rp_[a_, i, 2] * Rr[j, 2]
+            for i in range(3):
+                tp_[c_, i] = tp_[a_, i] - (Rp_[c_, i, 0] * cvec[0] + Rp_[c_, i, 1] * cvec[1] + Rp_[c_, i, 2] * cvec[2])
+    # twists of the coordinates
+    for c in range(n):
+        cb, b2 = c_carrier[c], c_body2[c]
+        for i in range(3):
+            va[i] = c_sign[c] * (Rp_[cb, i, 0] * c_axis[c, 0] + Rp_[cb, i, 1] * c_axis[c, 1] + Rp_[cb, i, 2] * c_axis[c, 2])
+        if c_rot[c]:
+            _place(Rp_, tp_, b2, c_pivot[c], vb)
+            for i in range(3):
+                om[c, i] = va[i]
+            v0[c, 0] = vb[1] * va[2] - vb[2] * va[1]
+            v0[c, 1] = vb[2] * va[0] - vb[0] * va[2]
+            v0[c, 2] = vb[0] * va[1] - vb[1] * va[0]
+        else:
+            for i in range(3):
+                om[c, i] = 0.0
+                v0[c, i] = va[i]
+    # closing joints
+    for q in range(k_a.size):
+        a_, b_ = k_a[q], k_b[q]
+        _place(Rp_, tp_, a_, k_pa[q], xa)
+        _place(Rp_, tp_, b_, k_pb[q], xb)
+        for i in range(3):
+            d[i] = xb[i] - xa[i]
+        r0 = k_full[q]
+        if r0 >= 0:
+            for i in range(3):
+                res[r0 + i] = d[i]
+            for c in range(n):
+                _velocity(om, v0, moves, c, a_, xa, va)
+                _velocity(om, v0, moves, c, b_, xb, vb)
+                for i in range(3):
+                    jac[r0 + i, c] = vb[i] - va[i]
+        for mi in range(3):
+            row, m = k_trans[q, mi, 0], k_trans[q, mi, 1]
+            if row < 0:
+                break
+            for i in range(3):  # axis m carried by body a
+                u[i] = Rp_[a_, i, 0] * k_frame[q, m, 0] + Rp_[a_, i, 1] * k_frame[q, m, 1] + Rp_[a_, i, 2] * k_frame[q, m, 2]
+            res[row] = u[0] * d[0] + u[1] * d[1] + u[2] * d[2]
+            for c in range(n):
+                _velocity(om, v0, moves, c, a_, xa, va)
+                _velocity(om, v0, moves, c, b_, xb, vb)
+                acc = 0.0
+                for i in range(3):
+                    acc += u[i] * (vb[i] - va[i])
+                if moves[c, a_]:  # d · (ω × u)
+                    acc += d[0] * (om[c, 1] * u[2] - om[c, 2] * u[1]) + d[1] * (om[c, 2] * u[0] - om[c, 0] * u[2]) \
+                        + d[2] * (om[c, 0] * u[1] - om[c, 1] * u[0])
+                jac[row, c] = acc
+        for ri in range(3):
+            row, ia, jb = k_rots[q, ri, 0], k_rots[q, ri, 1], k_rots[q, ri, 2]
+            if row < 0:
+                break
+            for i in range(3):
+                u[i] = Rp_[a_, i, 0] * k_frame[q, ia, 0] + Rp_[a_, i, 1] * k_frame[q, ia, 1] + Rp_[a_, i, 2] * k_frame[q, ia, 2]
+                w[i] = Rp_[b_, i, 0] * k_frame[q, jb, 0] + Rp_[b_, i, 1] * k_frame[q, jb, 1] + Rp_[b_, i, 2] * k_frame[q, jb, 2]
+            res[row] = u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+            xa[0] = u[1] * w[2] - u[2] * w[1]  # u × w (xa is free again)
+            xa[1] = u[2] * w[0] - u[0] * w[2]
+            xa[2] = u[0] * w[1] - u[1] * w[0]
+            for c in range(n):
+                f = (1.0 if moves[c, a_] else 0.0) - (1.0 if moves[c, b_] else 0.0)
+                jac[row, c] = f * (xa[0] * om[c, 0] + xa[1] * om[c, 1] + xa[2] * om[c, 2])
+            _place(Rp_, tp_, a_, k_pa[q], xa)
+    if with_tcp:
+        _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
+        for c in range(n):
+            _velocity(om, v0, moves, c, tcp_body, x_tcp, va)
+            f = 1.0 if moves[c, tcp_body] else 0.0
+            for i in range(3):
+                jac[rows + i, c] = va[i]
+                jac[rows + 3 + i, c] = f * om[c, i]
+        for i in range(3):
+            res[rows + i] = x_tcp[i] - target[i]
+            rv[i] = target[3 + i]
+        # rotation error: log(R_b exp(target)ᵀ)
+        _exp_rotation(rv, E)
+        for i in range(3):
+            for j in range(3):
+                R_err[i, j] = Rp_[tcp_body, i, 0] * E[j, 0] + Rp_[tcp_body, i, 1] * E[j, 1] + Rp_[tcp_body, i, 2] * E[j, 2]
+        _log_rotation(R_err, rv)
+        for i in range(3):
+            res[rows + 3 + i] = rv[i]

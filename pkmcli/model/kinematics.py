@@ -485,6 +485,9 @@ REGULAR_GAP = 1e-8
 #: matrix resolves no better than round-off of its largest eigenvalue).
 NULL_GAP = 1e-13
 _DAMPING = 1e-14
+#: Condition numbers below this come from the Gram matrix's eigenvalues
+#: (relative error about ε·κ², 1e-8 here), larger ones from an SVD.
+GRAM_CONDITION = 1e4
 
 
 @dataclass
@@ -665,11 +668,15 @@ class BatchPoseSolver:
         return np.array(out)
 
     @staticmethod
-    def _clearly_regular(Js: np.ndarray) -> np.ndarray:
+    def _clearly_regular(Js: np.ndarray, compiled: bool = False) -> np.ndarray:
         """(P,) the scaled Jacobians (P, e, n) are certainly of full column
         rank: with G = JᵀJ scaled to unit diagonal, the bound
         ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
         REGULAR_GAP times ``trace(G) ≥ λ_max``."""
+        if compiled:
+            from pkmcli.model import kernel
+
+            return kernel.clearly_regular(Js, REGULAR_GAP)
         G = np.swapaxes(Js, 1, 2) @ Js
         d = np.diagonal(G, axis1=1, axis2=2)
         ok = np.all(d > 0, axis=1)
@@ -695,6 +702,14 @@ class BatchPoseSolver:
         L = self.L
         floor = self.tolerance
         ln = self._lengths[system]
+        if self._kernel is not None and system == self._ik:
+            from pkmcli.model import kernel
+
+            cols = np.where(self.tk.is_translation, L, 1.0)
+            theta, balls, converged, R, t, Js, rs = kernel.newton(
+                self._kernel, state.theta, state.balls, target, first, iterations, floor, L,
+                self._row_scale(ln), cols, _DAMPING)
+            return State(theta, balls), converged, (R, t, Js, rs)
         if first is None:
             r, J, _, R, t = system(state, target)
             rs, Js = self._scaled(r, J, ln)
@@ -812,7 +827,7 @@ class BatchPoseSolver:
         systems = [J_fk] + ([J_ik] if J_ik is not None else [])
         regular = np.ones(len(q), dtype=bool)
         for J in systems:
-            regular &= self._clearly_regular(J)
+            regular &= self._clearly_regular(J, self._kernel is not None)
         condition = np.full(len(q), np.nan)
         if ok.any():
             condition[ok] = self._condition(J_fk[ok], None if J_ik is None else J_ik[ok][:, self._task_rows])
@@ -832,12 +847,20 @@ class BatchPoseSolver:
         for J, null in ((J_fk, self._null_ref[0]), (J_task, self._null_task)):
             if J is None:
                 continue
-            sv = np.linalg.svd(J, compute_uv=False)
             n = J.shape[2] - int(null)
             if n < 1:
                 continue
+            # singular values from the Gram matrix's eigenvalues (half the
+            # cost of an SVD); where that would lose digits (σ_min²
+            # resolves to ε σ_max²), from the SVD itself
+            w = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)[:, ::-1]
             with np.errstate(divide="ignore", invalid="ignore"):
-                c = sv[:, 0] / sv[:, n - 1]
+                c = np.sqrt(w[:, 0] / w[:, n - 1])
+            exact = ~(np.isfinite(c) & (c < GRAM_CONDITION))
+            if exact.any():
+                sv = np.linalg.svd(J[exact], compute_uv=False)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    c[exact] = sv[:, 0] / sv[:, n - 1]
             out = np.maximum(out, np.where(np.isfinite(c), c, np.inf))
         return out
 
