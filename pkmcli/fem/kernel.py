@@ -201,11 +201,28 @@ def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames)
 
 
 @njit(cache=True)
+def _fill(a, value):
+    """``a[...] = value`` for a contiguous array (numba compiles slice
+    assignment slowly)."""
+    flat = a.reshape(a.size)
+    for i in range(flat.size):
+        flat[i] = value
+
+
+@njit(cache=True)
+def _copy(dst, src):
+    """``dst[...] = src`` for contiguous arrays of one shape."""
+    d, s = dst.reshape(dst.size), src.reshape(src.size)
+    for i in range(d.size):
+        d[i] = s[i]
+
+
+@njit(cache=True)
 def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, link_kind, link_sign,
                link_relation, link_slave, link_master, link_free, link_column):
     """M (slots, 6, size_max): every node's DOFs from its component's
     unknowns, along the relation trees (see :mod:`pkmcli.fem.reduced`)."""
-    M[:] = 0.0
+    _fill(M, 0.0)
     for r in roots:
         for i in range(6):
             M[r, i, i] = 1.0
@@ -279,7 +296,7 @@ def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_ro
     """The reduced stiffness into ``buf``: each element the Gram matrix of
     ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]`` (one set of columns when
     both nodes are in one component) over its components' blocks."""
-    buf[:] = 0.0
+    _fill(buf, 0.0)
     for e in range(elem_kind.size):
         F = beam_frames[elem_index[e]] if elem_kind[e] == BEAM else spring_frames[elem_index[e]]
         rows = elem_rows[e]

@@ -191,7 +191,7 @@ def _clearly_regular(Js, gap):
     s = np.empty(n)
     for p in range(P):
         J = Js[p]
-        G[:, :] = 0.0
+        _fill(G, 0.0)
         for k in range(e):
             for i in range(n):
                 f = J[k, i]
@@ -287,6 +287,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     nb, rows, n = tb[0], tb[26], tb[12].shape[0]
     P = theta.shape[0]
     e = rows + 6
+    with_tcp = P >= 0  # True, typed as a plain bool: one compiled _eval_pose for both callers
     R = np.zeros((P, nb + 1, 3, 3))
     t = np.zeros((P, nb + 1, 3))
     Js = np.zeros((P, e, n))
@@ -302,12 +303,12 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     E = np.empty((3, 3))
     for p in range(P):
         if warm:
-            R[p] = R0[p]
-            t[p] = t0[p]
-            Js[p] = J0[p]
-            rs[p] = r0[p]
+            _copy(R[p], R0[p])
+            _copy(t[p], t0[p])
+            _copy(Js[p], J0[p])
+            _copy(rs[p], r0[p])
         else:
-            _eval_pose(theta[p], balls[p], True, target[p], R[p], t[p], rs[p], Js[p], work, tb)
+            _eval_pose(theta[p], balls[p], with_tcp, target[p], R[p], t[p], rs[p], Js[p], work, tb)
             _scale(rs[p], Js[p], row_scale, col_scale)
         norm = _max_abs(rs[p])
         tol = floor * (1.0 + _max_abs(t[p]) / L)
@@ -317,8 +318,8 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
                 break
             J, r = Js[p], rs[p]
             # damped normal equations G step = −Jᵀ r
-            G[:, :] = 0.0
-            step[:] = 0.0
+            _fill(G, 0.0)
+            _fill(step, 0.0)
             for k in range(e):  # upper triangle, row by row of J
                 for i in range(n):
                     f = J[k, i]
@@ -339,10 +340,10 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
             alpha = 1.0
             accepted = False
             for _try in range(4):
-                th[:] = theta[p]
+                _copy(th, theta[p])
                 for k in range(u_theta.size):
                     th[u_theta[k]] += alpha * step[u_coords[k]]
-                bt[:] = balls[p]
+                _copy(bt, balls[p])
                 for q in range(b_index.size):
                     for j in range(3):
                         phi[j] = 0.0
@@ -353,16 +354,16 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
                     for i in range(3):
                         for j in range(3):
                             bt[b, i, j] = E[i, 0] * balls[p, b, 0, j] + E[i, 1] * balls[p, b, 1, j] + E[i, 2] * balls[p, b, 2, j]
-                _eval_pose(th, bt, True, target[p], Rt, tt, rt, Jt, work, tb)
+                _eval_pose(th, bt, with_tcp, target[p], Rt, tt, rt, Jt, work, tb)
                 _scale(rt, Jt, row_scale, col_scale)
                 n2 = _max_abs(rt)
                 if n2 < norm or n2 < tol:
-                    theta[p] = th
-                    balls[p] = bt
-                    R[p] = Rt
-                    t[p] = tt
-                    Js[p] = Jt
-                    rs[p] = rt
+                    _copy(theta[p], th)
+                    _copy(balls[p], bt)
+                    _copy(R[p], Rt)
+                    _copy(t[p], tt)
+                    _copy(Js[p], Jt)
+                    _copy(rs[p], rt)
                     norm = n2
                     tol = floor * (1.0 + _max_abs(tt) / L)
                     done = norm < tol
@@ -373,6 +374,23 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
                 break  # no descent: stuck, left to the exact solver
         converged[p] = done
     return theta, balls, converged, R, t, Js, rs
+
+
+@njit(cache=True)
+def _fill(a, value):
+    """``a[...] = value`` for a contiguous array (numba compiles slice
+    assignment slowly)."""
+    flat = a.reshape(a.size)
+    for i in range(flat.size):
+        flat[i] = value
+
+
+@njit(cache=True)
+def _copy(dst, src):
+    """``dst[...] = src`` for contiguous arrays of one shape."""
+    d, s = dst.reshape(dst.size), src.reshape(src.size)
+    for i in range(d.size):
+        d[i] = s[i]
 
 
 @njit(cache=True)
@@ -481,24 +499,41 @@ def _evaluate(theta, balls, with_tcp, target, tb):
 @njit(cache=True)
 def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
     """One pose of :func:`evaluate` into ``Rp_`` (nb + 1, 3, 3), ``tp_``,
-    ``res`` (e,), ``jac`` (e, n)."""
+    ``res`` (e,), ``jac`` (e, n). (Four functions, each compiled on its
+    own: one large function takes numba much longer to compile.)"""
     (nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans, j_trans, j_nrot, j_rot, j_ball,
      c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves,
      k_a, k_b, k_pa, k_pb, k_frame, k_full, k_trans, k_rots, rows, tcp_body, tcp_point) = tb
-    n = c_axis.shape[0]
     Rr, R2, tmp, cvec, om, v0, xa, xb, d, u, w, va, vb, x_tcp, R_err, E, rv = work
-    Rp_[nb] = 0.0
-    tp_[nb] = 0.0
+    _placements(theta, balls, Rp_, tp_, Rr, R2, tmp, cvec, nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans,
+                j_trans, j_nrot, j_rot, j_ball)
+    _twists(Rp_, tp_, om, v0, va, vb, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot)
+    _closures(Rp_, tp_, om, v0, res, jac, xa, xb, d, u, w, va, vb, moves, k_a, k_b, k_pa, k_pb, k_frame, k_full,
+              k_trans, k_rots)
+    if with_tcp:
+        _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves, rows, tcp_body, tcp_point)
+
+
+@njit(cache=True)
+def _placements(theta, balls, Rp_, tp_, Rr, R2, tmp, cvec, nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans,
+                j_trans, j_nrot, j_rot, j_ball):
+    """Body placements along the spanning tree, the ground (index nb) first."""
     for i in range(3):
-        Rp_[nb, i, i] = 1.0
+        tp_[nb, i] = 0.0
+        for j in range(3):
+            Rp_[nb, i, j] = 1.0 if i == j else 0.0
     # placements along the tree: x ↦ Rr (x − o) + o + s relative to the parent
     for k in range(j_parent.size):
         col = j_first[k] + j_ntrans[k]
         if j_ball[k] >= 0:
-            Rr[:, :] = balls[j_ball[k]]
+            b = j_ball[k]
+            for i in range(3):
+                for j in range(3):
+                    Rr[i, j] = balls[b, i, j]
         elif j_nrot[k] == 0:
-            Rr[:, :] = 0.0
-            Rr[0, 0] = Rr[1, 1] = Rr[2, 2] = 1.0
+            for i in range(3):
+                for j in range(3):
+                    Rr[i, j] = 1.0 if i == j else 0.0
         else:
             _rodrigues(Rr, j_rot[k, 0], theta[col])
             if j_nrot[k] == 2:
@@ -506,7 +541,9 @@ def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
                 for i in range(3):
                     for j in range(3):
                         tmp[i, j] = Rr[i, 0] * R2[0, j] + Rr[i, 1] * R2[1, j] + Rr[i, 2] * R2[2, j]
-                Rr[:, :] = tmp
+                for i in range(3):
+                    for j in range(3):
+                        Rr[i, j] = tmp[i, j]
         o = j_o[k]
         for i in range(3):
             cvec[i] = o[i] - (Rr[i, 0] * o[0] + Rr[i, 1] * o[1] + Rr[i, 2] * o[2])
@@ -524,6 +561,12 @@ def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
                     Rp_[c_, i, j] = Rp_[a_, i, 0] * Rr[j, 0] + Rp_[a_, i, 1] * Rr[j, 1] + Rp_[a_, i, 2] * Rr[j, 2]
             for i in range(3):
                 tp_[c_, i] = tp_[a_, i] - (Rp_[c_, i, 0] * cvec[0] + Rp_[c_, i, 1] * cvec[1] + Rp_[c_, i, 2] * cvec[2])
+
+
+@njit(cache=True)
+def _twists(Rp_, tp_, om, v0, va, vb, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot):
+    """World twists (ω, v0 at the origin) of the coordinates."""
+    n = c_axis.shape[0]
     # twists of the coordinates
     for c in range(n):
         cb, b2 = c_carrier[c], c_body2[c]
@@ -540,6 +583,13 @@ def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
             for i in range(3):
                 om[c, i] = 0.0
                 v0[c, i] = va[i]
+
+
+@njit(cache=True)
+def _closures(Rp_, tp_, om, v0, res, jac, xa, xb, d, u, w, va, vb, moves, k_a, k_b, k_pa, k_pb, k_frame, k_full,
+              k_trans, k_rots):
+    """Residuals and Jacobian rows of the loop-closing joints."""
+    n = om.shape[0]
     # closing joints
     for q in range(k_a.size):
         a_, b_ = k_a[q], k_b[q]
@@ -588,22 +638,28 @@ def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
                 f = (1.0 if moves[c, a_] else 0.0) - (1.0 if moves[c, b_] else 0.0)
                 jac[row, c] = f * (xa[0] * om[c, 0] + xa[1] * om[c, 1] + xa[2] * om[c, 2])
             _place(Rp_, tp_, a_, k_pa[q], xa)
-    if with_tcp:
-        _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
-        for c in range(n):
-            _velocity(om, v0, moves, c, tcp_body, x_tcp, va)
-            f = 1.0 if moves[c, tcp_body] else 0.0
-            for i in range(3):
-                jac[rows + i, c] = va[i]
-                jac[rows + 3 + i, c] = f * om[c, i]
+
+
+@njit(cache=True)
+def _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves, rows, tcp_body, tcp_point):
+    """The six inverse kinematic rows after the closures: TCP position and
+    rotation errors against ``target`` and their Jacobian."""
+    n = om.shape[0]
+    _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
+    for c in range(n):
+        _velocity(om, v0, moves, c, tcp_body, x_tcp, va)
+        f = 1.0 if moves[c, tcp_body] else 0.0
         for i in range(3):
-            res[rows + i] = x_tcp[i] - target[i]
-            rv[i] = target[3 + i]
-        # rotation error: log(R_b exp(target)ᵀ)
-        _exp_rotation(rv, E)
-        for i in range(3):
-            for j in range(3):
-                R_err[i, j] = Rp_[tcp_body, i, 0] * E[j, 0] + Rp_[tcp_body, i, 1] * E[j, 1] + Rp_[tcp_body, i, 2] * E[j, 2]
-        _log_rotation(R_err, rv)
-        for i in range(3):
-            res[rows + 3 + i] = rv[i]
+            jac[rows + i, c] = va[i]
+            jac[rows + 3 + i, c] = f * om[c, i]
+    for i in range(3):
+        res[rows + i] = x_tcp[i] - target[i]
+        rv[i] = target[3 + i]
+    # rotation error: log(R_b exp(target)ᵀ)
+    _exp_rotation(rv, E)
+    for i in range(3):
+        for j in range(3):
+            R_err[i, j] = Rp_[tcp_body, i, 0] * E[j, 0] + Rp_[tcp_body, i, 1] * E[j, 1] + Rp_[tcp_body, i, 2] * E[j, 2]
+    _log_rotation(R_err, rv)
+    for i in range(3):
+        res[rows + 3 + i] = rv[i]
