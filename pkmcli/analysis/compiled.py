@@ -143,6 +143,18 @@ class CompiledRobot:
             solved[level] = True
         return out
 
+    def warm_up(self) -> None:
+        """Load (the first time after installation: compile) the machine
+        code of the kernels in this process, by solving the file's
+        configuration; worker processes forked afterwards inherit it."""
+        kin = self.kinematics
+        if kin is None or self.model is None or not kin.certifies:
+            return
+        if kin.mech.tcp is not None:
+            self.evaluate(PoseKind.TASK, self.robot.task_values(kin.task_ref)[None])
+        else:
+            self.evaluate(PoseKind.JOINTS, kin.q_ref[None])
+
     # -- public ------------------------------------------------------------------------
     def evaluate(self, kind, values: np.ndarray | None, wrench: np.ndarray | None = None) -> BatchResult:
         """Stiffness at the point for poses ``values`` (P, k) of ``kind``
