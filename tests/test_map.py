@@ -142,3 +142,23 @@ def test_killed_run_resumes_to_the_same_file(tmp_path):
     r = subprocess.run(args + ["-o", str(killed), "--resume"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert killed.read_bytes() == full.read_bytes(), f"killed after {n_before} lines"
+
+
+def test_csv_rows_are_the_csv_modules_rows():
+    """Map rows are formatted without the csv module when no cell needs
+    quoting; either way the text is the csv module's, byte for byte
+    (floats by repr, empty for None and non-finite values, quoted
+    messages)."""
+    import csv
+    import io
+
+    from pkmcli.io.tables import format_rows
+
+    floats = [0.1, -2.5e-300, 1e300, float("nan"), float("inf"), None, 3.0, -0.0]
+    for message in ("", "plain words", 'a, "quoted"\nline', "-dash, comma"):
+        table = {"x": floats, "status": ["ok"] * len(floats), "message": [message] * len(floats)}
+        expected = io.StringIO()
+        cells = [["" if v is None or (isinstance(v, float) and v - v != 0.0) else repr(v) if isinstance(v, float) else str(v)
+                  for v in table[c]] for c in table]
+        csv.writer(expected, lineterminator="\n").writerows(zip(*cells))
+        assert format_rows("csv", list(table), table) == expected.getvalue()

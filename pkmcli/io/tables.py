@@ -45,6 +45,18 @@ def _cell(v) -> str:
     return str(v)
 
 
+def _cells(values: list) -> list[str]:
+    """:func:`_cell` of a column (one pass: the map's hot loop)."""
+    return [("" if v - v != 0.0 else repr(v)) if type(v) is float else ("" if v is None else str(v)) for v in values]
+
+
+def _plain(cells: list[str]) -> bool:
+    """No cell of the column needs CSV quoting (a delimiter, a quote or a
+    line break in it)."""
+    text = "".join(cells)
+    return not any(ch in text for ch in ',"\r\n')
+
+
 def _clean(v):
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
@@ -93,8 +105,11 @@ def format_rows(fmt: str, columns: list[str], table: dict[str, list]) -> str:
     n = len(next(iter(table.values()), []))
     cols = [table.get(c) or [None] * n for c in columns]
     if fmt == "csv":
+        cells = [_cells(c) for c in cols]
+        if len(cells) > 1 and all(_plain(c) for c in cells):  # nothing to quote: the csv module's output, faster
+            return "".join(",".join(row) + "\n" for row in zip(*cells))
         buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerows(zip(*[[_cell(v) for v in c] for c in cols]))
+        csv.writer(buf, lineterminator="\n").writerows(zip(*cells))
         return buf.getvalue()
     return "".join(json.dumps(dict(zip(columns, map(_clean, row)))) + "\n" for row in zip(*cols))
 
