@@ -64,17 +64,24 @@ class Tables:
     elem_w: np.ndarray
     elem_same: np.ndarray  # both nodes in one component: one set of columns
     elem_width: np.ndarray  # its columns: v's component's, then w's unless the same
-    elem_block: np.ndarray  # (E, width_max) the block of each column
-    elem_local: np.ndarray  # (E, width_max) its position in the block
+    nz_start: np.ndarray  # (slots + 1,) into nz_row, nz_col: the entries of each
+    nz_row: np.ndarray  # node map that can be nonzero
+    nz_col: np.ndarray
     block_size: np.ndarray  # (blocks,)
     block_offset: np.ndarray  # (blocks, blocks)
     buffer: int
     step_pivot: np.ndarray  # (steps,)
     step_start: np.ndarray  # (steps + 1,) into step_neighbours
     step_neighbours: np.ndarray
-    step_col_start: np.ndarray  # (steps + 1,) into step_block, step_local:
-    step_block: np.ndarray  # the neighbours' columns, their blocks
-    step_local: np.ndarray  # and positions in them
+    gram_width: int  # columns of the largest Gram matrix (element or update)
+    # where each entry (i <= j) of a Gram matrix goes: per element, then per
+    # step, entries [start[k], start[k + 1]) of src (flat index into the
+    # gram_width² matrix), dst and dst2 (the mirrored entry of a diagonal
+    # block, or −1) in the block buffer
+    pair_start: np.ndarray
+    pair_src: np.ndarray
+    pair_dst: np.ndarray
+    pair_dst2: np.ndarray
     kept: int
 
 
@@ -116,6 +123,22 @@ def tables(model) -> Tables:
             c = list(lk.params) + [-1] * (6 - len(lk.params))
             free.append(f)
             column.append(c)
+    # which entries of each node map can be nonzero: the pattern of _node_maps
+    size_max = max(1, int(slot_size.max()))
+    nz = np.zeros((n + 1, 6, size_max), dtype=bool)
+    for r in roots:
+        nz[r, np.arange(6), np.arange(6)] = True
+    for k in range(len(child)):
+        nz[child[k]] = nz[parent[k]]
+        if kind[k] == RIGID:
+            nz[child[k], :3] |= nz[parent[k], 3:].any(axis=0)
+        else:
+            for d, col in zip(free[k], column[k]):
+                if d >= 0:
+                    nz[child[k], (0 if d < 3 else 3) + np.arange(3), col] = True
+    nz_start = np.cumsum([0] + [int(nz[s_].sum()) for s_ in range(n + 1)])
+    nz_row = np.concatenate([np.nonzero(nz[s_])[0] for s_ in range(n + 1)])
+    nz_col = np.concatenate([np.nonzero(nz[s_])[1] for s_ in range(n + 1)])
     ekind, eindex, erows, eB, ev, ew, esame, ecols = ([] for _ in range(8))
     rows_max = max([B.shape[0] for *_, B in model.elements], default=1)
     for (v, w), k, index, B in model.elements:
@@ -132,12 +155,6 @@ def tables(model) -> Tables:
         ew.append(node_slot[w])
         esame.append(cv == cw)
         ecols.append(columns(cv) + ([] if cv == cw else columns(cw)))
-    width_max = max([len(c) for c in ecols], default=1)
-    eblock = np.zeros((len(ecols), width_max), dtype=np.int64)
-    elocal = np.zeros((len(ecols), width_max), dtype=np.int64)
-    for e, cols in enumerate(ecols):
-        eblock[e, : len(cols)] = [b for b, _ in cols]
-        elocal[e, : len(cols)] = [i for _, i in cols]
     nblocks = len(model.sizes)
     coupled = {(i, i) for i in range(nblocks)}
     for cols in ecols:
@@ -157,6 +174,30 @@ def tables(model) -> Tables:
         offset[i, j] = total
         total += model.sizes[i] * model.sizes[j]
     starts = np.cumsum([0] + [len(nb_) for _, nb_ in model.plan.steps])
+    gram_width = max([1] + [len(c) for c in ecols] + [b - a for a, b in zip(sstart[:-1], sstart[1:])])
+    src, dst, dst2, pstart = [], [], [], [0]
+
+    def pairs(cols):  # see _scatter: the upper triangle into the stored blocks
+        for i, (bi, li) in enumerate(cols):
+            for j in range(i, len(cols)):
+                bj, lj = cols[j]
+                src.append(i * gram_width + j)
+                if bi < bj:
+                    dst.append(offset[bi, bj] + li * model.sizes[bj] + lj)
+                    dst2.append(-1)
+                elif bi > bj:
+                    dst.append(offset[bj, bi] + lj * model.sizes[bi] + li)
+                    dst2.append(-1)
+                else:
+                    n_ = model.sizes[bi]
+                    dst.append(offset[bi, bi] + li * n_ + lj)
+                    dst2.append(offset[bi, bi] + lj * n_ + li if li != lj else -1)
+        pstart.append(len(src))
+
+    for cols in ecols:
+        pairs(cols)
+    for k in range(len(model.plan.steps)):
+        pairs(list(zip(sblock[sstart[k] : sstart[k + 1]], slocal[sstart[k] : sstart[k + 1]])))
     as_int = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
     return Tables(
         node_slot=node_slot, slot_size=slot_size, roots=as_int(roots),
@@ -167,11 +208,13 @@ def tables(model) -> Tables:
         elem_kind=as_int(ekind), elem_index=as_int(eindex), elem_rows=as_int(erows),
         elem_B=np.array(eB, dtype=float).reshape(-1, rows_max, 4, 3), elem_v=as_int(ev), elem_w=as_int(ew),
         elem_same=np.array(esame, dtype=np.bool_), elem_width=as_int([len(c) for c in ecols]),
-        elem_block=eblock, elem_local=elocal,
+        nz_start=as_int(nz_start), nz_row=as_int(nz_row), nz_col=as_int(nz_col),
+
         block_size=np.array(model.sizes, dtype=np.int64), block_offset=offset, buffer=int(total),
         step_pivot=as_int([p for p, _ in model.plan.steps]), step_start=as_int(starts),
         step_neighbours=as_int([b for _, nb_ in model.plan.steps for b in nb_]),
-        step_col_start=as_int(sstart), step_block=as_int(sblock), step_local=as_int(slocal), kept=int(model.kept),
+        gram_width=int(gram_width), pair_start=as_int(pstart), pair_src=as_int(src), pair_dst=as_int(dst),
+        pair_dst2=as_int(dst2), kept=int(model.kept),
     )
 
 
@@ -195,8 +238,8 @@ def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames)
         t.node_slot, t.slot_size, t.roots, t.link_child, t.link_parent, t.link_kind, t.link_sign,
         t.link_relation, t.link_slave, t.link_master, t.link_free, t.link_column,
         t.elem_kind, t.elem_index, t.elem_rows, t.elem_B, t.elem_v, t.elem_w, t.elem_same, t.elem_width,
-        t.elem_block, t.elem_local, t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start,
-        t.step_neighbours, t.step_col_start, t.step_block, t.step_local, t.kept,
+        t.nz_start, t.nz_row, t.nz_col, t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start, t.step_neighbours,
+        t.gram_width, t.pair_start, t.pair_src, t.pair_dst, t.pair_dst2, t.kept,
     )
 
 
@@ -256,43 +299,37 @@ def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, li
 
 
 @njit(cache=True, fastmath=FAST)
-def _gram_upper(G, Z, rows, width):
-    """G[i, j] = Σ_r Z[r, i] Z[r, j] for i <= j < width (rows along the
-    contiguous axis of the inner loop)."""
+def _gram(G, Z, rows, width):
+    """G[i, j] = Σ_r Z[r, i] Z[r, j] for i, j < width: the whole square,
+    whose fixed-length inner loop vectorises (twice as fast as the upper
+    triangle alone)."""
     for i in range(width):
-        for j in range(i, width):
+        for j in range(width):
             G[i, j] = 0.0
     for r in range(rows):
         for i in range(width):
             z = Z[r, i]
-            for j in range(i, width):
+            for j in range(width):
                 G[i, j] += z * Z[r, j]
 
 
 @njit(cache=True)
-def _scatter(buf, G, width, sign, col_block, col_local, block_size, block_offset):
-    """Add ``sign · G`` (its upper triangle, the matrix symmetric) over
-    columns of blocks ``col_block`` at positions ``col_local`` to the
-    stored blocks (i, j), i <= j; diagonal blocks are stored whole."""
-    for i in range(width):
-        bi, li = col_block[i], col_local[i]
-        for j in range(i, width):
-            bj, lj = col_block[j], col_local[j]
-            g = sign * G[i, j]
-            if bi < bj:
-                buf[block_offset[bi, bj] + li * block_size[bj] + lj] += g
-            elif bi > bj:
-                buf[block_offset[bj, bi] + lj * block_size[bi] + li] += g
-            else:
-                n = block_size[bi]
-                buf[block_offset[bi, bi] + li * n + lj] += g
-                if li != lj:
-                    buf[block_offset[bi, bi] + lj * n + li] += g
+def _scatter(buf, G, sign, k, pair_start, pair_src, pair_dst, pair_dst2):
+    """Add ``sign · G`` (its upper triangle; G is symmetric) to the stored
+    blocks, by the precomputed positions of Gram matrix ``k`` (an element,
+    or a step after the elements)."""
+    g = G.reshape(G.size)
+    for q in range(pair_start[k], pair_start[k + 1]):
+        v = sign * g[pair_src[q]]
+        buf[pair_dst[q]] += v
+        if pair_dst2[q] >= 0:
+            buf[pair_dst2[q]] += v
 
 
 @njit(cache=True, fastmath=FAST)
 def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w,
-              elem_same, elem_width, elem_block, elem_local, slot_size, block_size, block_offset, Z, G, BF):
+              elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_src, pair_dst, pair_dst2,
+              Z, G, BF):
     """The reduced stiffness into ``buf``: each element the Gram matrix of
     ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]`` (one set of columns when
     both nodes are in one component) over its components' blocks."""
@@ -314,24 +351,25 @@ def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_ro
         for r in range(rows):
             for c in range(width):
                 Z[r, c] = 0.0
-            for i in range(6):  # the maps are sparse: most entries of M are 0 or 1
-                b = BF[r, i]
-                for c in range(mv):
-                    m = M[v, i, c]
-                    if m != 0.0:
-                        Z[r, c] += b * m
-                b = BF[r, 6 + i]
-                for c in range(mw):
-                    m = M[w, i, c]
-                    if m != 0.0:
-                        Z[r, shift + c] += b * m
-        _gram_upper(G, Z, rows, width)
-        _scatter(buf, G, width, 1.0, elem_block[e], elem_local[e], block_size, block_offset)
+        # Z = BF_v M_v + BF_w M_w over the maps' nonzero pattern (a few
+        # entries per column: an identity and the joints' axes)
+        for q in range(nz_start[v], nz_start[v + 1]):
+            i, c = nz_row[q], nz_col[q]
+            m = M[v, i, c]
+            for r in range(rows):
+                Z[r, c] += BF[r, i] * m
+        for q in range(nz_start[w], nz_start[w + 1]):
+            i, c = nz_row[q], nz_col[q]
+            m = M[w, i, c]
+            for r in range(rows):
+                Z[r, shift + c] += BF[r, 6 + i] * m
+        _gram(G, Z, rows, width)
+        _scatter(buf, G, 1.0, e, pair_start, pair_src, pair_dst, pair_dst2)
 
 
 @njit(cache=True, fastmath=FAST)
-def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, step_col_start,
-               step_block, step_local, original, L, W, G):
+def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, n_elements,
+               pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G):
     """The block elimination of the plan in ``buf``; False as soon as a
     pivot is not certainly positive definite (:func:`pkmcli.fem.blocks.cholesky`'s rule)."""
     for k in range(step_pivot.size):
@@ -374,27 +412,24 @@ def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neigh
             for c in range(col):
                 W[i, c] *= f
         # K_NN −= Wᵀ W over the neighbours
-        _gram_upper(G, W, s, col)
-        a, b = step_col_start[k], step_col_start[k + 1]
-        _scatter(buf, G, col, -1.0, step_block[a:b], step_local[a:b], block_size, block_offset)
+        _gram(G, W, s, col)
+        _scatter(buf, G, -1.0, n_elements + k, pair_start, pair_src, pair_dst, pair_dst2)
     return True
 
 
 @njit(cache=True)
 def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size, roots, link_child, link_parent,
                link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
-               elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, elem_block,
-               elem_local, block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
-               step_col_start, step_block, step_local, kept):
+               elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, nz_start, nz_row,
+               nz_col, block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
+               gram_width, pair_start, pair_src, pair_dst, pair_dst2, kept):
     P = pos.shape[0]
     K = np.full((P, 6, 6), np.nan)
     ok = np.zeros(P, dtype=np.bool_)
     size_max = max(1, slot_size.max())
     M = np.zeros((slot_size.size, 6, size_max))
     rows_max = elem_B.shape[1]
-    width = max(1, elem_block.shape[1])
-    for k in range(step_pivot.size):
-        width = max(width, step_col_start[k + 1] - step_col_start[k])
+    width = gram_width
     Z = np.zeros((rows_max, width))
     G = np.zeros((width, width))
     BF = np.zeros((rows_max, 12))
@@ -408,15 +443,15 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
         _node_maps(M, pos[p], rel_frames[p], slot_size, roots, link_child, link_parent, link_kind, link_sign,
                    link_relation, link_slave, link_master, link_free, link_column)
         _assemble(buf, M, beam_frames[p], spring_frames[p], elem_kind, elem_index, elem_rows, elem_B, elem_v,
-                  elem_w, elem_same, elem_width, elem_block, elem_local, slot_size, block_size, block_offset,
-                  Z, G, BF)
+                  elem_w, elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_src, pair_dst,
+                  pair_dst2, Z, G, BF)
         for k in range(step_pivot.size):
             b = step_pivot[k]
             s = block_size[b]
             for j in range(s):
                 original[k, j] = buf[block_offset[b, b] + j * s + j]
-        if not _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, step_col_start,
-                          step_block, step_local, original, L, W, G):
+        if not _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, elem_kind.size,
+                          pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G):
             continue
         for i in range(6):
             for j in range(6):
