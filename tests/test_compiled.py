@@ -296,3 +296,47 @@ def test_compiled_regularity_certificate_equals_the_numpy_one():
         expected = BatchPoseSolver._clearly_regular(J)
         assert 0 < expected.sum() < len(J)
         np.testing.assert_array_equal(kernel.clearly_regular(J, REGULAR_GAP), expected)
+
+
+@pytest.mark.parametrize("path", KINEMATIC_FILES, ids=lambda p: p.name)
+def test_compiled_geometry_equals_the_numpy_reference(path):
+    """Node positions, beam, joint and spring frames by the geometry kernel
+    (:mod:`pkmcli.model.geometry_kernel`) equal GeometryMap's to round-off
+    at poses around the file's configuration."""
+    from pkmcli.model.geometry_kernel import geometry
+
+    robot = pkmcli.load(path)
+    if not robot.actuated:
+        return
+    compiled = robot.compiled()
+    kin = compiled.kinematics
+    q = kin.q_ref + np.random.default_rng(2).uniform(-1, 1, (20, kin.q_ref.size)) * np.radians(4.0)
+    poses = kin.forward(q)
+    idx = np.flatnonzero(poses.ok)
+    if idx.size == 0:  # idle motions (delta-clavel), or a review case whose q cannot move freely
+        assert not kin.certifies or path.parent.name == "cases"
+        return
+    ref = compiled.geometry(poses.R[idx], poses.t[idx])
+    *arrays, placed = geometry(compiled.geometry, poses.R[idx], poses.t[idx])
+    assert placed.all()
+    for a, b in zip(arrays, (ref.positions, ref.beam_frames, ref.relation_frames, ref.spring_frames)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-15 * max(1.0, kin.L))
+
+
+def test_compiled_geometry_marks_a_degenerate_beam():
+    """A beam of zero length at a pose (NumPy would raise) is marked, so
+    that the exact path handles that pose."""
+    from pkmcli.model.geometry_kernel import geometry
+
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    compiled = robot.compiled()
+    kin = compiled.kinematics
+    poses = kin.forward(kin.q_ref[None])
+    gm = compiled.geometry
+    saved = gm.beam_d0.copy()
+    try:
+        gm.beam_d0[0] = 0.0
+        *_, placed = geometry(gm, poses.R, poses.t)
+    finally:
+        gm.beam_d0[:] = saved
+    assert not placed.any()

@@ -195,6 +195,16 @@ class CompiledRobot:
         self._last = poses
         return self._stiffness(kind, values, w, poses)
 
+    def _geometry(self, R: np.ndarray, t: np.ndarray):
+        """The node graph's geometry at placements (P, nb, 3, 3), (P, nb, 3)
+        by the compiled kernel, and which poses (P,) have it (a degenerate
+        beam or joint direction goes to the exact path, which says why)."""
+        from pkmcli.fem.reduced import Geometry
+        from pkmcli.model.geometry_kernel import geometry
+
+        pos, beams, rel, springs, placed = geometry(self.geometry, R, t)
+        return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed
+
     def _stiffness(self, kind, values, w, poses: BatchPose) -> BatchResult:
         """Stiffness of solved poses; the uncertain ones by the exact path."""
         P = values.shape[0]
@@ -202,7 +212,9 @@ class CompiledRobot:
         ok = poses.ok.copy()
         if ok.any():
             idx = np.flatnonzero(ok)
-            Kb, good = self.model.stiffness(self.geometry(poses.R[idx], poses.t[idx]))
+            geo, placed = self._geometry(poses.R[idx], poses.t[idx])
+            Kb, good = self.model.stiffness(geo)
+            good &= placed
             w_min = np.linalg.eigvalsh(unit_diagonal(Kb))[:, 0]
             good &= w_min > DEFINITE
             K[idx[good]] = Kb[good]

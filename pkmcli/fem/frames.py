@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-_PARALLEL_TOL = 1e-9
+PARALLEL_TOL = 1e-9
 #: Lengths within this of 1 are unit already; dot products below it (times
 #: the length) orthogonal already.
-_UNIT_TOL = 4 * np.finfo(float).eps
+UNIT_TOL = 4 * np.finfo(float).eps
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -27,7 +27,7 @@ def unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     # a vector already of unit length to round-off is kept as it is, so that
     # unit(unit(v)) == unit(v) exactly (a written frame reads back the same)
-    return np.where(np.abs(n - 1.0) <= _UNIT_TOL, v, v / n)
+    return np.where(np.abs(n - 1.0) <= UNIT_TOL, v, v / n)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -60,7 +60,7 @@ def frame_from_x(x: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
     if np.any(h_norm == 0.0):
         raise ValueError("zero-length orientation vector")
     ez = h - ex * _dot(ex, h)
-    if np.any(np.linalg.norm(ez, axis=-1, keepdims=True) <= _PARALLEL_TOL * h_norm):
+    if np.any(np.linalg.norm(ez, axis=-1, keepdims=True) <= PARALLEL_TOL * h_norm):
         raise ValueError("orientation vector is parallel to the axis")
     ez = unit(ez)
     ey = cross(ez, ex)
@@ -79,8 +79,8 @@ def frame_from_xy(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     y = y / np.where((big > 1e150) & np.isfinite(big), big, 1.0)  # its norm must not overflow
     along = _dot(ex, y)
     # orthogonal already (to round-off): kept as it is (see unit)
-    ey = np.where(np.abs(along) <= _UNIT_TOL * np.linalg.norm(y, axis=-1, keepdims=True), y, y - ex * along)
-    if np.any(np.linalg.norm(ey, axis=-1, keepdims=True) <= _PARALLEL_TOL * np.linalg.norm(y, axis=-1, keepdims=True)):
+    ey = np.where(np.abs(along) <= UNIT_TOL * np.linalg.norm(y, axis=-1, keepdims=True), y, y - ex * along)
+    if np.any(np.linalg.norm(ey, axis=-1, keepdims=True) <= PARALLEL_TOL * np.linalg.norm(y, axis=-1, keepdims=True)):
         raise ValueError("second axis is parallel to the first")
     ey = unit(ey)
     return np.stack([ex, ey, cross(ex, ey)], axis=-2)
