@@ -281,6 +281,27 @@ def _lu_solve(A, b):
         b[k] = acc / A[k, k]
 
 
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+def _normal_equations(J, r, G, step, damping):
+    """The damped normal equations of a Newton step: G = JᵀJ + (δ tr(JᵀJ)
+    + 1e-300) I and step = −Jᵀ r, row by row of J skipping its zeros."""
+    e, n = J.shape
+    _fill(G, 0.0)
+    _fill(step, 0.0)
+    for k in range(e):
+        for i in range(n):
+            f = J[k, i]
+            if f != 0.0:
+                step[i] -= f * r[k]
+                for j in range(n):
+                    G[i, j] += f * J[k, j]
+    trace = 0.0
+    for i in range(n):
+        trace += G[i, i]
+    for i in range(n):
+        G[i, i] += damping * trace + 1e-300
+
+
 @njit(cache=True)
 def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, row_scale, col_scale, damping,
             u_theta, u_coords, b_index, b_col, b_frame, tb):
@@ -316,24 +337,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
         for _ in range(iterations):
             if done:
                 break
-            J, r = Js[p], rs[p]
-            # damped normal equations G step = −Jᵀ r
-            _fill(G, 0.0)
-            _fill(step, 0.0)
-            for k in range(e):  # upper triangle, row by row of J
-                for i in range(n):
-                    f = J[k, i]
-                    if f != 0.0:
-                        step[i] -= f * r[k]
-                        for j in range(i, n):
-                            G[i, j] += f * J[k, j]
-            trace = 0.0
-            for i in range(n):
-                trace += G[i, i]
-                for j in range(i):
-                    G[i, j] = G[j, i]
-            for i in range(n):
-                G[i, i] += damping * trace + 1e-300
+            _normal_equations(Js[p], rs[p], G, step, damping)
             _lu_solve(G, step)
             for i in range(n):  # back to coordinates: translations · L
                 step[i] *= col_scale[i]
