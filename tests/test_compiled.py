@@ -340,3 +340,23 @@ def test_compiled_geometry_marks_a_degenerate_beam():
     finally:
         gm.beam_d0[:] = saved
     assert not placed.any()
+
+
+def test_compiled_gram_eigenvalues_equal_lapacks():
+    """The kernel's eigenvalues of JᵀJ (Householder and implicit QL) equal
+    LAPACK's to ε·λ_max, and the condition numbers they give (below 1e4,
+    where the Gram matrix is used) to 1e-12, graded and rank-deficient
+    Jacobians included."""
+    from pkmcli.model import kernel
+
+    rng = np.random.default_rng(0)
+    for shape in ((100, 31, 16), (100, 28, 16), (100, 6, 3), (50, 40, 21)):
+        J = rng.normal(size=shape)
+        J[::3] *= np.logspace(0, -6, shape[2])  # condition numbers up to 1e6
+        J[::7, :, 0] = 0.0
+        ours = kernel.gram_eigenvalues(J)
+        lapack = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)
+        assert np.all(np.abs(ours - lapack).max(axis=1) <= 1e-14 * lapack[:, -1])
+        regular = lapack[:, 0] > 1e-8 * lapack[:, -1]
+        np.testing.assert_allclose(np.sqrt(ours[regular, -1] / ours[regular, 0]),
+                                   np.sqrt(lapack[regular, -1] / lapack[regular, 0]), rtol=1e-12)

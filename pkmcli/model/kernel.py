@@ -239,6 +239,154 @@ def _clearly_regular(Js, gap):
     return out
 
 
+def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
+    """(P, n) ascending eigenvalues of the Gram matrices JᵀJ of a batch of
+    Jacobians (P, e, n): Householder tridiagonalisation and the implicit QL
+    method (as LAPACK's dsterf; accurate to ε·λ_max), pose by pose."""
+    return _gram_eigenvalues(np.ascontiguousarray(J, dtype=float))
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+def _gram_eigenvalues(Js):
+    P, e, n = Js.shape
+    out = np.empty((P, n))
+    A = np.empty((n, n))
+    d = np.empty(n)
+    off = np.empty(n)
+    for p in range(P):
+        J = Js[p]
+        _fill(A, 0.0)
+        for k in range(e):
+            for i in range(n):
+                f = J[k, i]
+                if f != 0.0:
+                    for j in range(n):
+                        A[i, j] += f * J[k, j]
+        _tridiagonal(A, d, off)
+        _ql_eigenvalues(d, off)
+        d.sort()
+        for i in range(n):
+            out[p, i] = d[i]
+    return out
+
+
+@njit(cache=True)
+def _hypot(a, b):
+    """√(a² + b²), by the plain formula where it neither overflows nor
+    underflows (np.hypot costs more than the whole QL step)."""
+    m = max(abs(a), abs(b))
+    if 1e-150 < m < 1e150:
+        return np.sqrt(a * a + b * b)
+    return np.hypot(a, b)
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+def _tridiagonal(a, d, e):
+    """Householder reduction of the symmetric ``a`` (n, n; overwritten) to
+    tridiagonal form: diagonal ``d``, subdiagonal ``e[1:]`` (``e[0]`` = 0)."""
+    n = d.size
+    for i in range(n - 1, 0, -1):
+        m = i - 1
+        h = 0.0
+        if m > 0:
+            scale = 0.0
+            for k in range(m + 1):
+                scale += abs(a[i, k])
+            if scale == 0.0:
+                e[i] = a[i, m]
+            else:
+                for k in range(m + 1):
+                    a[i, k] /= scale
+                    h += a[i, k] * a[i, k]
+                f = a[i, m]
+                g = -np.sqrt(h) if f >= 0.0 else np.sqrt(h)
+                e[i] = scale * g
+                h -= f * g
+                a[i, m] = f - g
+                f = 0.0
+                for j in range(m + 1):
+                    g = 0.0
+                    for k in range(j + 1):
+                        g += a[j, k] * a[i, k]
+                    for k in range(j + 1, m + 1):
+                        g += a[k, j] * a[i, k]
+                    e[j] = g / h
+                    f += e[j] * a[i, j]
+                hh = f / (h + h)
+                for j in range(m + 1):
+                    f = a[i, j]
+                    g = e[j] - hh * f
+                    e[j] = g
+                    for k in range(j + 1):
+                        a[j, k] -= f * e[k] + g * a[i, k]
+        else:
+            e[i] = a[i, m]
+        d[i] = h
+    e[0] = 0.0
+    for i in range(n):
+        d[i] = a[i, i]
+
+
+@njit(cache=True)
+def _ql_eigenvalues(d, e):
+    """Eigenvalues (into ``d``, unordered) of the symmetric tridiagonal
+    matrix of :func:`_tridiagonal` by the implicit QL method with Wilkinson
+    shifts; a matrix that does not converge in 60 sweeps per eigenvalue
+    gets NaN (the caller then falls back to an SVD)."""
+    n = d.size
+    for i in range(1, n):
+        e[i - 1] = e[i]
+    e[n - 1] = 0.0
+    eps = np.finfo(np.float64).eps
+    for l in range(n):
+        it = 0
+        while True:
+            m = l
+            while m < n - 1:
+                dd = abs(d[m]) + abs(d[m + 1])
+                if abs(e[m]) <= eps * dd:
+                    break
+                m += 1
+            if m == l:
+                break
+            it += 1
+            if it > 60:
+                for i in range(n):
+                    d[i] = np.nan
+                return
+            g = (d[l + 1] - d[l]) / (2.0 * e[l])
+            r = _hypot(g, 1.0)
+            g = d[m] - d[l] + e[l] / (g + (r if g >= 0.0 else -r))
+            s = 1.0
+            c = 1.0
+            p = 0.0
+            i = m - 1
+            early = False
+            while i >= l:
+                f = s * e[i]
+                b = c * e[i]
+                r = _hypot(f, g)
+                e[i + 1] = r
+                if r == 0.0:
+                    d[i + 1] -= p
+                    e[m] = 0.0
+                    early = True
+                    break
+                s = f / r
+                c = g / r
+                g = d[i + 1] - p
+                r = (d[i] - g) * s + 2.0 * c * b
+                p = s * r
+                d[i + 1] = g + p
+                g = c * r - b
+                i -= 1
+            if early:
+                continue
+            d[l] -= p
+            e[l] = g
+            e[m] = 0.0
+
+
 @njit(cache=True)
 def _scale(res, jac, row_scale, col_scale):
     for i in range(res.size):

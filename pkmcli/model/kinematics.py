@@ -853,7 +853,12 @@ class BatchPoseSolver:
             # singular values from the Gram matrix's eigenvalues (half the
             # cost of an SVD); where that would lose digits (σ_min²
             # resolves to ε σ_max²), from the SVD itself
-            w = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)[:, ::-1]
+            if self._kernel is not None:
+                from pkmcli.model import kernel
+
+                w = kernel.gram_eigenvalues(J)[:, ::-1]
+            else:
+                w = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)[:, ::-1]
             with np.errstate(divide="ignore", invalid="ignore"):
                 c = np.sqrt(w[:, 0] / w[:, n - 1])
             exact = ~(np.isfinite(c) & (c < GRAM_CONDITION))
