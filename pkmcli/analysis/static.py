@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pkmcli.errors import AnalysisError, Failure, MechanismError
-from pkmcli.fem.assembly import LinearSystem, assemble
-from pkmcli.fem.condense import Condensation, HeldPoint
 from pkmcli.fem.frames import extent
 from pkmcli.fem.graph import NodeGraph, RelationKind
 from pkmcli.fem.motion import describe_twist
 from pkmcli.fem.relations import spring_matrix
-from pkmcli.fem.solve import IllConditioned, SingularSystem
 from pkmcli.io.yaml_source import dotted
 from pkmcli.model.structure import Structure
+
+if TYPE_CHECKING:
+    from pkmcli.fem.assembly import LinearSystem
 
 
 
@@ -136,6 +137,12 @@ def analyse(
     point's DOFs that must have stiffness (default all): a free direction
     with a component there is a mechanism; one outside it is reported.
     """
+    # the sparse Lagrange solver (SciPy), imported only when a pose is
+    # solved exactly: maps of the compiled robot start without it
+    from pkmcli.fem.assembly import assemble
+    from pkmcli.fem.condense import Condensation, HeldPoint
+    from pkmcli.fem.solve import IllConditioned, SingularSystem
+
     system = assemble(graph)
     L = extent(graph.positions)
     try:

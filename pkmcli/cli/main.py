@@ -8,6 +8,7 @@ traceback (set ``PKM_DEBUG=1`` to see one for an internal error).
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 import click
@@ -303,5 +304,24 @@ def single_threaded_blas() -> None:
 
 
 def main() -> None:
+    """The ``pkm`` command. Once a command has finished (its files written
+    and closed, its output flushed), the process ends at once: tearing down
+    the interpreter (NumPy, SciPy, numba's compiled code) would add a tenth
+    of a second to every run."""
     single_threaded_blas()
-    cli(prog_name="pkm")
+    try:
+        cli(prog_name="pkm")
+        code = 0
+    except SystemExit as exc:  # click ends every command this way
+        code = exc.code
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):
+        print(code, file=sys.stderr)
+        code = 1
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (pkm ... | head)
+            pass
+    os._exit(code)

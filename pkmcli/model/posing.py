@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-import scipy.linalg as la
 
 from pkmcli.errors import AnalysisError, Failure
 from pkmcli.model.compile import Placement
@@ -118,6 +117,8 @@ class PoseSolver:
 
     # -- Newton -----------------------------------------------------------------------
     def _newton(self, pose: Pose, system: Callable, iterations: int = 25):
+        import scipy.linalg as la  # the exact solver only: maps start without SciPy
+
         mech = self.mech
         cols = (np.arange(6 * mech.nb) % 6) < 3
         r, J, lengths, names = system(pose)
