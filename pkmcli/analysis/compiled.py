@@ -81,6 +81,25 @@ class BatchResult:
                            cat("batched"), cat("kinematic_condition"))
 
 
+def kernels_cached(compiled: "CompiledRobot") -> bool:
+    """Whether numba's cache holds the machine code of the kernels that
+    ``compiled`` uses (else its first use compiles them: about 20 s on two
+    cores, once per installation)."""
+    entries = []
+    if compiled.kinematics is not None and compiled.kinematics.compiled:
+        from pkmcli.model import geometry_kernel, kernel
+
+        entries += [kernel._newton, kernel._clearly_regular, kernel._gram_eigenvalues, geometry_kernel._geometry]
+    if compiled.model is not None and compiled.model.kernel_tables() is not None:
+        from pkmcli.fem import kernel as condensation
+
+        entries.append(condensation._stiffness)
+    try:  # numba's own index of the cached versions (empty when stale)
+        return all(bool(d._cache._cache_file._load_index()) for d in entries)
+    except Exception:  # another numba's internals: say nothing rather than guess
+        return True
+
+
 def unit_diagonal(K: np.ndarray) -> np.ndarray:
     """(..., 6, 6) ``D K D`` with ``D = diag(K)^-1/2`` (zero where the
     diagonal is not positive): a stiffness without units."""

@@ -13,6 +13,7 @@ import sys
 
 import click
 
+from pkmcli.cli.options import compile_notice
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import pose_options as _pose_options
@@ -263,6 +264,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     else:
         poses = maps.from_csv(robot, poses_file)
 
+    compile_notice(robot, point)
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm

@@ -112,3 +112,14 @@ def json_text(obj) -> str:
         return v
 
     return json.dumps(clean(obj), allow_nan=False)
+
+
+def compile_notice(robot, point: str | None = None) -> None:
+    """Say on stderr when this run will first compile the numerical kernels
+    of the compiled ``robot`` (once per installation), so that a slow first
+    run is not a mystery."""
+    from pkmcli.analysis.compiled import kernels_cached
+
+    if not kernels_cached(robot.compiled(point)):
+        click.echo("pkm: compiling the numerical kernels for this machine (once per installation, "
+                   "about 20 s); later runs load them in a fraction of a second", err=True)

@@ -615,6 +615,11 @@ class BatchPoseSolver:
         if self._kernel is None and kernel.supports(self.tk) and self.mech.tcp is not None:
             self._kernel = kernel.tables(self.tk)
 
+    @property
+    def compiled(self) -> bool:
+        """The inverse kinematics run on the compiled kernel (see :meth:`compile`)."""
+        return self._kernel is not None
+
     def _ik(self, state: State, target: np.ndarray):
         if self._kernel is not None:
             from pkmcli.model import kernel
