@@ -360,3 +360,31 @@ def test_compiled_gram_eigenvalues_equal_lapacks():
         regular = lapack[:, 0] > 1e-8 * lapack[:, -1]
         np.testing.assert_allclose(np.sqrt(ours[regular, -1] / ours[regular, 0]),
                                    np.sqrt(lapack[regular, -1] / lapack[regular, 0]), rtol=1e-12)
+
+
+def test_kernels_give_the_same_bits_compiled_or_cached(tmp_path):
+    """A freshly compiled kernel and the same kernel loaded from numba's
+    cache give bit-identical results (fast-math reassociation did not: the
+    first map after installation differed from later ones, and from Dask
+    workers, in the last digits). Two processes on an empty cache."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import hashlib, numpy as np, pkmcli\n"
+        "from pkmcli.analysis.compiled import PoseKind\n"
+        f"c = pkmcli.load({str(ROBOTS / 'delta.yaml')!r}).compiled()\n"
+        "xs = np.linspace(-0.3, 0.3, 5)\n"
+        "g = np.array([(x, y, -1.1) for x in xs for y in xs])\n"
+        "r = c.evaluate(PoseKind.TASK, g, np.array([100, 50, 200, 3, 5, 9.0]))\n"
+        "assert r.batched.all()\n"
+        "print(hashlib.sha256(r.stiffness.tobytes() + r.q.tobytes() + r.kinematic_condition.tobytes()).hexdigest())\n"
+    )
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    runs = [subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
+            for _ in range(2)]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    assert runs[0].stdout == runs[1].stdout
+    assert any((tmp_path / "cache").rglob("*.nbi"))  # the second run did load from the cache

@@ -28,9 +28,6 @@ from pkmcli.fem.blocks import EMPTY_DIAGONAL, PIVOT_RATIO
 RIGID, JOINT = 0, 1
 #: Element kinds: which frames an element takes.
 BEAM, SPRING = 0, 1
-#: Floating-point liberties of the inner loops: reassociation and fused
-#: multiply-add (round-off only; NaN and infinities keep their meaning).
-FAST = {"reassoc", "contract", "nsz"}
 
 
 @dataclass(frozen=True)
@@ -298,11 +295,12 @@ def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, li
                     M[c, off + i, col] += sg * F[d % 3, i]
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def _gram(G, Z, rows, width):
     """G[i, j] = Σ_r Z[r, i] Z[r, j] for i, j < width: the whole square,
-    whose fixed-length inner loop vectorises (twice as fast as the upper
-    triangle alone)."""
+    whose fixed-length inner loop vectorises (faster than the upper
+    triangle alone). No fast-math anywhere in the kernels: the same bits
+    whether the code was just compiled or loaded from numba's cache."""
     for i in range(width):
         for j in range(width):
             G[i, j] = 0.0
@@ -326,7 +324,7 @@ def _scatter(buf, G, sign, k, pair_start, pair_src, pair_dst, pair_dst2):
             buf[pair_dst2[q]] += v
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w,
               elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_src, pair_dst, pair_dst2,
               Z, G, BF):
@@ -367,7 +365,7 @@ def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_ro
         _scatter(buf, G, 1.0, e, pair_start, pair_src, pair_dst, pair_dst2)
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, n_elements,
                pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G):
     """The block elimination of the plan in ``buf``; False as soon as a

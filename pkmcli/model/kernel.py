@@ -246,7 +246,7 @@ def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
     return _gram_eigenvalues(np.ascontiguousarray(J, dtype=float))
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+@njit(cache=True)
 def _gram_eigenvalues(Js):
     P, e, n = Js.shape
     out = np.empty((P, n))
@@ -280,7 +280,7 @@ def _hypot(a, b):
     return np.hypot(a, b)
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+@njit(cache=True)
 def _tridiagonal(a, d, e):
     """Householder reduction of the symmetric ``a`` (n, n; overwritten) to
     tridiagonal form: diagonal ``d``, subdiagonal ``e[1:]`` (``e[0]`` = 0)."""
@@ -429,7 +429,7 @@ def _lu_solve(A, b):
         b[k] = acc / A[k, k]
 
 
-@njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
+@njit(cache=True)
 def _normal_equations(J, r, G, step, damping):
     """The damped normal equations of a Newton step: G = JᵀJ + (δ tr(JᵀJ)
     + 1e-300) I and step = −Jᵀ r, row by row of J skipping its zeros."""
