@@ -185,6 +185,11 @@ def test_round_off_stiffness_does_not_scale_the_lagrange_system():
 
 
 KERNEL_FILES = FILES + sorted(p.name for p in ROBOTS.glob("*.urdf"))
+#: Kernel against NumPy reference, relative to the largest entry: summation
+#: orders differ, and the condensation amplifies round-off by the reduced
+#: system's conditioning (the reference's dense and block eliminations
+#: differ by 3e-12 on the Delta).
+ROUND_OFF = 1e-11
 
 
 @pytest.mark.parametrize("name", KERNEL_FILES)
@@ -209,10 +214,12 @@ def test_compiled_condensation_equals_the_numpy_reference(name):
     K_ref, good_ref = model.stiffness(geo, compiled=False)
     np.testing.assert_array_equal(good, good_ref)
     assert good.all()
-    assert _relative(K, K_ref) < 1e-12
+    # round-off: the reference's own two eliminations (dense for a few poses,
+    # block by block for many) differ by up to 3e-12 on the Delta
+    assert _relative(K, K_ref) < ROUND_OFF
     # one pose at a time (the real-time path) gives the same numbers
     one = type(geo)(geo.positions[:1], geo.beam_frames[:1], geo.relation_frames[:1], geo.spring_frames[:1])
-    assert _relative(model.stiffness(one)[0][0], K_ref[0]) < 1e-12
+    assert _relative(model.stiffness(one)[0][0], K_ref[0]) < ROUND_OFF
 
 
 def test_compiled_condensation_refuses_what_the_reference_refuses():
@@ -263,7 +270,7 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
     """The kernel's exp and log of rotations equal :mod:`pkmcli.fem.frames`
     at every angle, half turns (where the axis comes from the symmetric
     part) and tiny angles included."""
-    from pkmcli.fem.frames import exp_rotation, log_rotation
+    from pkmcli.fem.frames import NEAR_HALF_TURN, exp_rotation, log_rotation
     from pkmcli.model import kernel
 
     rng = np.random.default_rng(3)
@@ -276,7 +283,7 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
         kernel._exp_rotation(phi, E)
         np.testing.assert_allclose(E, exp_rotation(phi), rtol=0, atol=1e-15)
         R = exp_rotation(phi)
-        kernel._log_rotation(R, v)
+        kernel._log_rotation(R, v, NEAR_HALF_TURN)
         np.testing.assert_allclose(v, log_rotation(R), rtol=0, atol=1e-14)
 
 
@@ -388,3 +395,71 @@ def test_kernels_give_the_same_bits_compiled_or_cached(tmp_path):
         assert r.returncode == 0, r.stderr
     assert runs[0].stdout == runs[1].stdout
     assert any((tmp_path / "cache").rglob("*.nbi"))  # the second run did load from the cache
+
+
+def test_a_pose_the_kernel_cannot_condense_goes_to_the_exact_path(monkeypatch):
+    """The condensation kernel leaves NaN where it cannot certify a pose;
+    that pose alone goes to the exact path (the review found the whole
+    batch failing on the NaN instead)."""
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    compiled = robot.compiled()
+    original = type(compiled)._geometry
+
+    def broken(self, R, t):  # pose 1 of every batch: beams without frames, no stiffness
+        geo, placed = original(self, R, t)
+        if len(placed) > 1:
+            geo.beam_frames[1] = 0.0
+        return geo, placed
+
+    monkeypatch.setattr(type(compiled), "_geometry", broken)
+    kind, values = _poses(robot, 3, np.random.default_rng(1))
+    res = compiled.evaluate(kind, values, WRENCH)
+    assert res.status == ["ok"] * 3
+    assert list(res.batched) == [True, False, True]
+    plain = robot.solve(tcp=values[1], wrench=WRENCH, exact=True)
+    assert _relative(res.stiffness[1], plain.stiffness) < RTOL
+
+
+def test_kernels_read_the_reference_thresholds_when_called(monkeypatch):
+    """Thresholds shared with the NumPy reference are passed to the kernels
+    at each call (numba would freeze another module's constants in its
+    cache): an impossible pivot ratio refuses every pose."""
+    from pkmcli.fem import blocks
+
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    compiled = robot.compiled()
+    kin = compiled.kinematics
+    poses = kin.forward(kin.q_ref[None])
+    geo, _ = compiled._geometry(poses.R, poses.t)
+    assert compiled.model.stiffness(geo)[1].all()
+    monkeypatch.setattr(blocks, "PIVOT_RATIO", 2.0)
+    assert not compiled.model.stiffness(geo)[1].any()
+
+
+def test_newton_kernel_does_not_take_nan_for_converged():
+    """A NaN residual is not convergence, in the kernel as in NumPy (numba's
+    max skips NaN)."""
+    from pkmcli.model import kernel
+
+    assert np.isnan(kernel._max_abs(np.array([0.0, np.nan, 1.0])))
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    kin = robot.compiled().kinematics
+    target = np.tile(kin.task_ref, (2, 1))
+    target[0, 0] = np.nan
+    _, converged, _ = kin._newton(kin.tk.reference(2), kin._ik, target)
+    assert list(converged) == [False, True]
+
+
+def test_ctrl_c_inside_compiled_code_is_an_interruption():
+    """numba turns a Ctrl-C inside compiled code into a SystemError caused
+    by the KeyboardInterrupt: pkm treats it as the interruption it is."""
+    from pkmcli.cli.options import interrupted
+
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as inner:
+            raise SystemError("returned a result with an exception set") from inner
+    except SystemError as exc:
+        assert interrupted(exc)
+    assert interrupted(KeyboardInterrupt()) and not interrupted(SystemError("other"))

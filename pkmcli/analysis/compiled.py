@@ -234,8 +234,8 @@ class CompiledRobot:
             geo, placed = self._geometry(poses.R[idx], poses.t[idx])
             Kb, good = self.model.stiffness(geo)
             good &= placed
-            w_min = np.linalg.eigvalsh(unit_diagonal(Kb))[:, 0]
-            good &= w_min > DEFINITE
+            if good.any():  # only certified condensations have numbers (the kernel leaves NaN)
+                good[good] = np.linalg.eigvalsh(unit_diagonal(Kb[good]))[:, 0] > DEFINITE
             K[idx[good]] = Kb[good]
             ok[idx[~good]] = False
         return self._exact(kind, values, w, ok, poses, K)

@@ -16,6 +16,7 @@ import click
 from pkmcli.cli.options import compile_notice
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
+from pkmcli.cli.options import interrupted as _interrupted
 from pkmcli.cli.options import pose_options as _pose_options
 from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import json_text as _json_text
@@ -274,7 +275,9 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
         summary = run_map(robot, poses, out, wrench=wrench, point=point, matrix=matrix,
                           workers=workers, scheduler=scheduler, resume=resume,
                           progress=bar.update if bar else None)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as exc:
+        if not _interrupted(exc):
+            raise
         click.echo(f"interrupted: the rows computed so far are in {out}; --resume continues", err=True)
         sys.exit(1)
     finally:

@@ -53,6 +53,13 @@ def _located(line: str) -> bool:
     return head.count(":") >= 2 and head.rsplit(":", 2)[-1].isdigit()
 
 
+def interrupted(exc: BaseException) -> bool:
+    """Ctrl-C: a KeyboardInterrupt, or the SystemError numba raises when the
+    interrupt arrives inside compiled code."""
+    return isinstance(exc, KeyboardInterrupt) or (
+        isinstance(exc, SystemError) and isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt))
+
+
 def guard(fn):
     """Map pkmcli's errors to messages on stderr and exit codes (2 input,
     1 analysis); a bug prints one line (``PKM_DEBUG=1``: the traceback)."""
@@ -68,6 +75,8 @@ def guard(fn):
         except (click.exceptions.Exit, click.ClickException, SystemExit, KeyboardInterrupt):
             raise
         except Exception as exc:  # a bug: say so, without a traceback unless asked
+            if interrupted(exc):
+                raise KeyboardInterrupt from exc
             if os.environ.get("PKM_DEBUG"):
                 traceback.print_exc()
             click.echo(f"pkm: internal error ({type(exc).__name__}: {exc}); "

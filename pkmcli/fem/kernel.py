@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from pkmcli.fem.blocks import EMPTY_DIAGONAL, PIVOT_RATIO
+from pkmcli.fem import blocks
 
 #: Link kinds of :class:`Tables`.
 RIGID, JOINT = 0, 1
@@ -237,6 +237,8 @@ def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames)
         t.elem_kind, t.elem_index, t.elem_rows, t.elem_B, t.elem_v, t.elem_w, t.elem_same, t.elem_width,
         t.nz_start, t.nz_row, t.nz_col, t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start, t.step_neighbours,
         t.gram_width, t.pair_start, t.pair_src, t.pair_dst, t.pair_dst2, t.kept,
+        # the reference's thresholds, as arguments: numba would freeze them in its cache
+        blocks.PIVOT_RATIO, blocks.EMPTY_DIAGONAL,
     )
 
 
@@ -367,7 +369,7 @@ def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_ro
 
 @njit(cache=True)
 def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, n_elements,
-               pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G):
+               pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G, pivot_ratio, empty_diagonal):
     """The block elimination of the plan in ``buf``; False as soon as a
     pivot is not certainly positive definite (:func:`pkmcli.fem.blocks.cholesky`'s rule)."""
     for k in range(step_pivot.size):
@@ -380,7 +382,7 @@ def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neigh
             d = a
             for q in range(j):
                 d -= L[j, q] * L[j, q]
-            if not (d > PIVOT_RATIO * abs(a) and a > EMPTY_DIAGONAL * abs(original[k, j])):
+            if not (d > pivot_ratio * abs(a) and a > empty_diagonal * abs(original[k, j])):
                 return False
             lj = np.sqrt(d)
             L[j, j] = lj
@@ -420,7 +422,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
                link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
                elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, nz_start, nz_row,
                nz_col, block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
-               gram_width, pair_start, pair_src, pair_dst, pair_dst2, kept):
+               gram_width, pair_start, pair_src, pair_dst, pair_dst2, kept, pivot_ratio, empty_diagonal):
     P = pos.shape[0]
     K = np.full((P, 6, 6), np.nan)
     ok = np.zeros(P, dtype=np.bool_)
@@ -449,7 +451,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
             for j in range(s):
                 original[k, j] = buf[block_offset[b, b] + j * s + j]
         if not _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, elem_kind.size,
-                          pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G):
+                          pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G, pivot_ratio, empty_diagonal):
             continue
         for i in range(6):
             for j in range(6):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pkmcli.fem.frames import PARALLEL_TOL, UNIT_TOL
+from pkmcli.fem import frames
 
 
 def geometry(gm, R: np.ndarray, t: np.ndarray):
@@ -26,7 +26,9 @@ def geometry(gm, R: np.ndarray, t: np.ndarray):
     return _geometry(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(t, dtype=float),
                      gm.node_body, np.ascontiguousarray(gm.p0, dtype=float), gm.beam_body, gm.beam_d0, gm.beam_z0,
                      gm.n_rigid, np.ascontiguousarray(jf, dtype=float), j1, j2, ju,
-                     np.ascontiguousarray(sf, dtype=float), s1, s2, su)
+                     np.ascontiguousarray(sf, dtype=float), s1, s2, su,
+                     # read here: numba would freeze another module's constants in its cache
+                     frames.UNIT_TOL, frames.PARALLEL_TOL)
 
 
 @njit(cache=True)
@@ -35,7 +37,7 @@ def _norm(v):
 
 
 @njit(cache=True)
-def _unit(v, out):
+def _unit(v, out, unit_tol):
     """:func:`pkmcli.fem.frames.unit` of one vector into ``out``; False
     for a zero or non-finite one."""
     big = max(abs(v[0]), abs(v[1]), abs(v[2]))
@@ -45,7 +47,7 @@ def _unit(v, out):
     if big > 1e150:  # the norm would overflow: scale first
         a0, a1, a2 = a0 / big, a1 / big, a2 / big
     n = np.sqrt((a0 * a0 + a1 * a1) + a2 * a2)
-    if abs(n - 1.0) <= UNIT_TOL:
+    if abs(n - 1.0) <= unit_tol:
         out[0], out[1], out[2] = a0, a1, a2
     else:
         out[0], out[1], out[2] = a0 / n, a1 / n, a2 / n
@@ -53,11 +55,11 @@ def _unit(v, out):
 
 
 @njit(cache=True)
-def _frame_from_x(x, hint, has_hint, out, ez, h):
+def _frame_from_x(x, hint, has_hint, out, ez, h, unit_tol, parallel_tol):
     """:func:`pkmcli.fem.frames.frame_from_x` into ``out`` (rows x, y, z);
     False where it would raise."""
     ex = out[0]
-    if not _unit(x, ex):
+    if not _unit(x, ex, unit_tol):
         return False
     if has_hint:
         h[0], h[1], h[2] = hint[0], hint[1], hint[2]
@@ -77,10 +79,10 @@ def _frame_from_x(x, hint, has_hint, out, ez, h):
     d = (ex[0] * h[0] + ex[1] * h[1]) + ex[2] * h[2]
     for i in range(3):
         ez[i] = h[i] - ex[i] * d
-    if _norm(ez) <= PARALLEL_TOL * h_norm:
+    if _norm(ez) <= parallel_tol * h_norm:
         return False
     z = out[2]
-    if not _unit(ez, z):
+    if not _unit(ez, z, unit_tol):
         return False
     out[1, 0] = z[1] * ex[2] - z[2] * ex[1]
     out[1, 1] = z[2] * ex[0] - z[0] * ex[2]
@@ -89,11 +91,11 @@ def _frame_from_x(x, hint, has_hint, out, ez, h):
 
 
 @njit(cache=True)
-def _frame_from_xy(x, y, out, ey, yy):
+def _frame_from_xy(x, y, out, ey, yy, unit_tol, parallel_tol):
     """:func:`pkmcli.fem.frames.frame_from_xy` into ``out``; False where it
     would raise."""
     ex = out[0]
-    if not _unit(x, ex):
+    if not _unit(x, ex, unit_tol):
         return False
     big = max(abs(y[0]), abs(y[1]), abs(y[2]))
     s = big if (big > 1e150 and np.isfinite(big)) else 1.0
@@ -101,16 +103,16 @@ def _frame_from_xy(x, y, out, ey, yy):
         yy[i] = y[i] / s if s != 1.0 else y[i]
     along = (ex[0] * yy[0] + ex[1] * yy[1]) + ex[2] * yy[2]
     ny = _norm(yy)
-    if abs(along) <= UNIT_TOL * ny:
+    if abs(along) <= unit_tol * ny:
         for i in range(3):
             ey[i] = yy[i]
     else:
         for i in range(3):
             ey[i] = yy[i] - ex[i] * along
-    if _norm(ey) <= PARALLEL_TOL * ny:
+    if _norm(ey) <= parallel_tol * ny:
         return False
     e2 = out[1]
-    if not _unit(ey, e2):
+    if not _unit(ey, e2, unit_tol):
         return False
     out[2, 0] = ex[1] * e2[2] - ex[2] * e2[1]
     out[2, 1] = ex[2] * e2[0] - ex[0] * e2[2]
@@ -119,32 +121,34 @@ def _frame_from_xy(x, y, out, ey, yy):
 
 
 @njit(cache=True)
-def _joint_frames(out, frames, b1, b2, universal, Rp, nb, a, b, y):
+def _joint_frames(out, file_frames, b1, b2, universal, Rp, nb, a, b, y, unit_tol, parallel_tol):
     """joint_frames of :mod:`pkmcli.model.compile` for one pose into
     ``out`` (k, 3, 3); False where a universal joint's cross degenerates."""
-    for k in range(frames.shape[0]):
+    for k in range(file_frames.shape[0]):
         r1 = Rp[b1[k]] if b1[k] >= 0 else Rp[nb]
         for i in range(3):
             for j in range(3):
-                out[k, i, j] = frames[k, i, 0] * r1[j, 0] + frames[k, i, 1] * r1[j, 1] + frames[k, i, 2] * r1[j, 2]
+                out[k, i, j] = (file_frames[k, i, 0] * r1[j, 0] + file_frames[k, i, 1] * r1[j, 1]
+                                + file_frames[k, i, 2] * r1[j, 2])
         if universal[k]:
             r2 = Rp[b2[k]] if b2[k] >= 0 else Rp[nb]
             for i in range(3):
-                y[i] = r2[i, 0] * frames[k, 1, 0] + r2[i, 1] * frames[k, 1, 1] + r2[i, 2] * frames[k, 1, 2]
+                y[i] = r2[i, 0] * file_frames[k, 1, 0] + r2[i, 1] * file_frames[k, 1, 1] + r2[i, 2] * file_frames[k, 1, 2]
                 a[i] = out[k, 0, i]
-            if not _frame_from_xy(a, y, out[k], b, np.empty(3)):
+            if not _frame_from_xy(a, y, out[k], b, np.empty(3), unit_tol, parallel_tol):
                 return False
     return True
 
 
 @njit(cache=True)
-def _geometry(R, t, node_body, p0, beam_body, beam_d0, beam_z0, n_rigid, jf, j1, j2, ju, sf, s1, s2, su):
+def _geometry(R, t, node_body, p0, beam_body, beam_d0, beam_z0, n_rigid, jf, j1, j2, ju, sf, s1, s2, su,
+              unit_tol, parallel_tol):
     P, nb = R.shape[0], R.shape[1]
     n, nbeam, nj, ns = node_body.size, beam_body.size, jf.shape[0], sf.shape[0]
     pos = np.empty((P, n, 3))
-    beams = np.empty((P, nbeam, 3, 3))
+    beams = np.zeros((P, nbeam, 3, 3))  # zeros, not garbage, where a pose is not placed
     rel = np.zeros((P, n_rigid + nj, 3, 3))
-    springs = np.empty((P, ns, 3, 3))
+    springs = np.zeros((P, ns, 3, 3))
     ok = np.ones(P, dtype=np.bool_)
     Rp = np.empty((nb + 1, 3, 3))
     tp = np.empty((nb + 1, 3))
@@ -175,13 +179,13 @@ def _geometry(R, t, node_body, p0, beam_body, beam_d0, beam_z0, n_rigid, jf, j1,
             for i in range(3):
                 x[i] = Rp[k, i, 0] * beam_d0[e, 0] + Rp[k, i, 1] * beam_d0[e, 1] + Rp[k, i, 2] * beam_d0[e, 2]
                 z[i] = Rp[k, i, 0] * beam_z0[e, 0] + Rp[k, i, 1] * beam_z0[e, 1] + Rp[k, i, 2] * beam_z0[e, 2]
-            if not _frame_from_x(x, z, hint, beams[p, e], ez, h):
+            if not _frame_from_x(x, z, hint, beams[p, e], ez, h, unit_tol, parallel_tol):
                 ok[p] = False
         for r in range(n_rigid):
             for i in range(3):
                 rel[p, r, i, i] = 1.0
-        if not _joint_frames(rel[p, n_rigid:], jf, j1, j2, ju, Rp, nb, a, b, y):
+        if not _joint_frames(rel[p, n_rigid:], jf, j1, j2, ju, Rp, nb, a, b, y, unit_tol, parallel_tol):
             ok[p] = False
-        if not _joint_frames(springs[p], sf, s1, s2, su, Rp, nb, a, b, y):
+        if not _joint_frames(springs[p], sf, s1, s2, su, Rp, nb, a, b, y, unit_tol, parallel_tol):
             ok[p] = False
     return pos, beams, rel, springs, ok

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from pkmcli.fem.frames import NEAR_HALF_TURN
+from pkmcli.fem import frames
 from pkmcli.model.mechanism import GROUND
 
 
@@ -137,7 +137,8 @@ def _arrays(t: Tables) -> tuple:
     """The tables as the kernel's argument tuple (numba unpacks it)."""
     return (t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot,
             t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
-            t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point)
+            t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point,
+            frames.NEAR_HALF_TURN)  # read here: numba would freeze another module's constant in its cache
 
 
 def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
@@ -397,8 +398,12 @@ def _scale(res, jac, row_scale, col_scale):
 
 @njit(cache=True)
 def _max_abs(a):
+    """``np.abs(a).max(initial=0)``: NaN if any entry is NaN (numba's max
+    would skip it, and a NaN residual would pass for converged)."""
     m = 0.0
     for x in a.ravel():
+        if x != x:
+            return np.nan
         m = max(m, abs(x))
     return m
 
@@ -583,15 +588,16 @@ def _exp_rotation(phi, out):
 
 
 @njit(cache=True)
-def _log_rotation(R, out):
-    """:func:`pkmcli.fem.frames.log_rotation` of one rotation matrix."""
+def _log_rotation(R, out, near_half_turn):
+    """:func:`pkmcli.fem.frames.log_rotation` of one rotation matrix
+    (``near_half_turn``: its NEAR_HALF_TURN)."""
     c = (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0
     v0, v1, v2 = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
     s = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) / 2.0
     a = np.arctan2(s, c)
     f = 0.5 + a * a / 12.0 if a < 1e-8 else a / (2.0 * s)
     out[0], out[1], out[2] = f * v0, f * v1, f * v2
-    if np.pi - a < NEAR_HALF_TURN:
+    if np.pi - a < near_half_turn:
         i = 0
         for k in range(1, 3):
             if R[k, k] > R[i, i]:  # the largest diagonal of (R + Rᵀ)/2 − c I
@@ -655,7 +661,7 @@ def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
     own: one large function takes numba much longer to compile.)"""
     (nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans, j_trans, j_nrot, j_rot, j_ball,
      c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves,
-     k_a, k_b, k_pa, k_pb, k_frame, k_full, k_trans, k_rots, rows, tcp_body, tcp_point) = tb
+     k_a, k_b, k_pa, k_pb, k_frame, k_full, k_trans, k_rots, rows, tcp_body, tcp_point, near_half_turn) = tb
     Rr, R2, tmp, cvec, om, v0, xa, xb, d, u, w, va, vb, x_tcp, R_err, E, rv = work
     _placements(theta, balls, Rp_, tp_, Rr, R2, tmp, cvec, nb, j_parent, j_child, j_forward, j_o, j_first, j_ntrans,
                 j_trans, j_nrot, j_rot, j_ball)
@@ -663,7 +669,8 @@ def _eval_pose(theta, balls, with_tcp, target, Rp_, tp_, res, jac, work, tb):
     _closures(Rp_, tp_, om, v0, res, jac, xa, xb, d, u, w, va, vb, moves, k_a, k_b, k_pa, k_pb, k_frame, k_full,
               k_trans, k_rots)
     if with_tcp:
-        _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves, rows, tcp_body, tcp_point)
+        _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves, rows, tcp_body, tcp_point,
+                  near_half_turn)
 
 
 @njit(cache=True)
@@ -793,7 +800,8 @@ def _closures(Rp_, tp_, om, v0, res, jac, xa, xb, d, u, w, va, vb, moves, k_a, k
 
 
 @njit(cache=True)
-def _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves, rows, tcp_body, tcp_point):
+def _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves, rows, tcp_body, tcp_point,
+              near_half_turn):
     """The six inverse kinematic rows after the closures: TCP position and
     rotation errors against ``target`` and their Jacobian."""
     n = om.shape[0]
@@ -812,6 +820,6 @@ def _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves
     for i in range(3):
         for j in range(3):
             R_err[i, j] = Rp_[tcp_body, i, 0] * E[j, 0] + Rp_[tcp_body, i, 1] * E[j, 1] + Rp_[tcp_body, i, 2] * E[j, 2]
-    _log_rotation(R_err, rv)
+    _log_rotation(R_err, rv, near_half_turn)
     for i in range(3):
         res[rows + 3 + i] = rv[i]
