@@ -131,6 +131,14 @@ class CompiledRobot:
         self._last: BatchPose | None = None
 
     # -- poses -------------------------------------------------------------------
+    def _nearest(self, points: np.ndarray, among: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """Index of the nearest of ``among`` for each of ``points`` (scaled
+        maximum norm, first on ties): compiled where the kinematics are."""
+        if self.kinematics.compiled:
+            from pkmcli.model.kernel import nearest
+
+            return nearest(points, among, scale)
+        return np.argmin(np.abs((points[:, None, :] - among[None, :, :]) * scale).max(axis=2), axis=1)
     def _poses(self, kind, values: np.ndarray) -> BatchPose:
         """Kinematics of a batch, coarse to fine: every SEED_STRIDES[0]-th
         pose from the file's configuration, then at each finer stride the
@@ -153,8 +161,7 @@ class CompiledRobot:
                 continue
             good = np.flatnonzero(solved & out.ok) if out is not None else np.zeros(0, dtype=int)
             if good.size:
-                d = np.abs((values[level][:, None, :] - values[good][None, :, :]) * scale).max(axis=2)
-                res = solve(values[level], out.take(good[np.argmin(d, axis=1)]))
+                res = solve(values[level], out.take(good[self._nearest(values[level], values[good], scale)]))
             else:
                 res = solve(values[level], None)
             out = res.empty(P) if out is None else out

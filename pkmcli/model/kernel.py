@@ -388,6 +388,31 @@ def _ql_eigenvalues(d, e):
             e[m] = 0.0
 
 
+def nearest(points: np.ndarray, among: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """(n,) for each of ``points`` (n, k) the index of the nearest of
+    ``among`` (m, k) in the scaled maximum norm ``max |(a − b) · scale|``,
+    the first on ties (as ``np.argmin``): the start of each pose's
+    continuation."""
+    return _nearest(np.ascontiguousarray(points, dtype=float), np.ascontiguousarray(among, dtype=float),
+                    np.ascontiguousarray(scale, dtype=float))
+
+
+@njit(cache=True)
+def _nearest(points, among, scale):
+    n, k = points.shape
+    out = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        best = np.inf
+        for j in range(among.shape[0]):
+            d = 0.0
+            for c in range(k):
+                d = max(d, abs((points[i, c] - among[j, c]) * scale[c]))
+            if d < best:
+                best = d
+                out[i] = j
+    return out
+
+
 @njit(cache=True)
 def _scale(res, jac, row_scale, col_scale):
     for i in range(res.size):

@@ -140,12 +140,6 @@ class State:
         self.balls[index] = other.balls
 
 
-def rotation_angle(R: np.ndarray) -> np.ndarray:
-    """Angles (...) in [0, π] of rotation matrices (..., 3, 3), from the
-    trace (resolution ~1e-8 rad near 0: for thresholds, not for values)."""
-    return np.arccos(np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0))
-
-
 def rotation_error(R: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Rotation vectors (P, 3) of ``R · exp(target)ᵀ``: how far rotations
     (P, 3, 3) are from target rotation vectors (P, 3)."""
@@ -800,18 +794,27 @@ class BatchPoseSolver:
             first = None
             if k == 1 and warm is not None:
                 first = self._warm(warm.take(idx), target, system == self._ik)
-            sub, conv, ev = self._newton(state.take(idx), system, target, first=first)
-            if last is None:
-                last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
-            for full, part in zip(last, ev):
-                full[idx] = part
+            everyone = idx.size == P  # the usual first step: no copies in and out
+            sub, conv, ev = self._newton(state if everyone else state.take(idx), system, target, first=first)
+            if last is None and everyone:
+                last = tuple(ev)  # fresh arrays of the solver
+            else:
+                if last is None:
+                    last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
+                for full, part in zip(last, ev):
+                    full[idx] = part
             R = ev[0][:, :-1]
-            turn = rotation_angle(R @ np.swapaxes(R_prev[idx], 2, 3)).max(axis=1, initial=0.0)
+            # the largest body turn of the step, from tr(R R_prevᵀ)
+            cos = (np.einsum("pbij,pbij->pb", R, R_prev if everyone else R_prev[idx]) - 1.0) / 2.0
+            turn = np.arccos(np.clip(cos, -1.0, 1.0)).max(axis=1, initial=0.0)
             good = conv & (turn <= self.max_turn)
             ok[idx[~good]] = False
-            state.put(idx, sub)
-            R_prev = R_prev.copy()
-            R_prev[idx] = R
+            if everyone:
+                state, R_prev = sub, R.copy()
+            else:
+                state.put(idx, sub)
+                R_prev = R_prev.copy()
+                R_prev[idx] = R
         return state, ok, last
 
     def _finish(self, state: State, ok, q_near, last, ik: bool) -> BatchPose:
