@@ -155,18 +155,21 @@ def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray
                      _arrays(t))
 
 
-def newton(t: Tables, theta, balls, target, first, iterations: int, tolerance: float, length: float,
+def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: float, length: float,
            row_scale, col_scale, damping: float):
     """Newton's method on the inverse kinematic equations of each pose,
     exactly the steps of ``BatchPoseSolver._newton`` (damped normal
     equations, up to four halvings of the step, the same convergence test)
-    but pose by pose in machine code. ``first``: the scaled evaluation
-    (R, t, Js, rs) at the start, or None. Returns theta, balls, which poses
-    converged, and the last scaled evaluation (R, t, Js, rs)."""
+    but pose by pose in machine code. ``start``: the poses solved before
+    (a BatchPose of the inverse kinematics) whose placements, scaled
+    Jacobian and closure residuals are the first evaluation, the TCP rows
+    taken against the new target (``BatchPoseSolver._warm``), or None.
+    Returns theta, balls, which poses converged, and the last scaled
+    evaluation (R, t with the ground appended, Js, rs)."""
     P = theta.shape[0]
-    warm = first is not None
+    warm = start is not None
     if warm:
-        R0, t0, J0, r0 = (np.ascontiguousarray(a, dtype=float) for a in first)
+        R0, t0, J0, r0 = (np.ascontiguousarray(a, dtype=float) for a in (start.R, start.t, start.jacobian, start.closure))
     else:
         R0, t0, J0, r0 = np.zeros((P, 0, 3, 3)), np.zeros((P, 0, 3)), np.zeros((P, 0, 0)), np.zeros((P, 0))
     return _newton(np.array(theta, dtype=float), np.array(balls, dtype=float), np.ascontiguousarray(target, dtype=float),
@@ -484,6 +487,7 @@ def _normal_equations(J, r, G, step, damping):
 def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, row_scale, col_scale, damping,
             u_theta, u_coords, b_index, b_col, b_frame, tb):
     nb, rows, n = tb[0], tb[26], tb[12].shape[0]
+    tcp_body, tcp_point, near_half_turn = tb[27], tb[28], tb[29]
     P = theta.shape[0]
     e = rows + 6
     with_tcp = P >= 0  # True, typed as a plain bool: one compiled _eval_pose for both callers
@@ -493,6 +497,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     rs = np.zeros((P, e))
     converged = np.zeros(P, dtype=np.bool_)
     work = _work(n)
+    x_tcp, R_err, E_tcp, rv = np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     Rt, tt, Jt, rt = np.zeros((nb + 1, 3, 3)), np.zeros((nb + 1, 3)), np.zeros((e, n)), np.zeros(e)
     th = np.empty(theta.shape[1])
     bt = np.empty((balls.shape[1], 3, 3))
@@ -501,11 +506,19 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     phi = np.empty(3)
     E = np.empty((3, 3))
     for p in range(P):
-        if warm:
-            _copy(R[p], R0[p])
-            _copy(t[p], t0[p])
+        if warm:  # the start's placements (the ground appended), Jacobian and closures
+            for k in range(nb + 1):
+                for i in range(3):
+                    t[p, k, i] = t0[p, k, i] if k < nb else 0.0
+                    for j in range(3):
+                        R[p, k, i, j] = R0[p, k, i, j] if k < nb else (1.0 if i == j else 0.0)
             _copy(Js[p], J0[p])
-            _copy(rs[p], r0[p])
+            for i in range(rows):
+                rs[p, i] = r0[p, i]
+            _tcp_error(R[p], t[p], target[p], rs[p], rows, tcp_body, tcp_point, near_half_turn, x_tcp, R_err, E_tcp,
+                       rv)
+            for i in range(rows, e):
+                rs[p, i] *= row_scale[i]
         else:
             _eval_pose(theta[p], balls[p], with_tcp, target[p], R[p], t[p], rs[p], Js[p], work, tb)
             _scale(rs[p], Js[p], row_scale, col_scale)
@@ -830,17 +843,23 @@ def _tcp_rows(Rp_, tp_, om, v0, target, res, jac, x_tcp, R_err, E, rv, va, moves
     """The six inverse kinematic rows after the closures: TCP position and
     rotation errors against ``target`` and their Jacobian."""
     n = om.shape[0]
-    _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
+    _tcp_error(Rp_, tp_, target, res, rows, tcp_body, tcp_point, near_half_turn, x_tcp, R_err, E, rv)
     for c in range(n):
         _velocity(om, v0, moves, c, tcp_body, x_tcp, va)
         f = 1.0 if moves[c, tcp_body] else 0.0
         for i in range(3):
             jac[rows + i, c] = va[i]
             jac[rows + 3 + i, c] = f * om[c, i]
+
+
+@njit(cache=True)
+def _tcp_error(Rp_, tp_, target, res, rows, tcp_body, tcp_point, near_half_turn, x_tcp, R_err, E, rv):
+    """``res[rows:rows + 6]``: the TCP's position error and rotation error
+    log(R_b exp(target)ᵀ) against ``target``; ``x_tcp`` its position."""
+    _place(Rp_, tp_, tcp_body, tcp_point, x_tcp)
     for i in range(3):
         res[rows + i] = x_tcp[i] - target[i]
         rv[i] = target[3 + i]
-    # rotation error: log(R_b exp(target)ᵀ)
     _exp_rotation(rv, E)
     for i in range(3):
         for j in range(3):

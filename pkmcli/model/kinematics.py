@@ -692,11 +692,14 @@ class BatchPoseSolver:
         return ok & good & (1.0 / trace_inv > REGULAR_GAP * n)
 
     # -- Newton ---------------------------------------------------------------------
-    def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20, first=None):
+    def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20, first=None,
+                start: BatchPose | None = None):
         """Newton with a damped least-squares step and backtracking; returns
         the state, whether each pose converged, and its last evaluation:
         placements with the ground appended, the scaled Jacobian and
-        residuals. ``first``: that evaluation at ``state``, if known."""
+        residuals. ``first``: that evaluation at ``state``, if known; on the
+        compiled path instead ``start``, the poses ``state`` was solved at,
+        from which the kernel forms it (see :meth:`_warm`)."""
         P = state.theta.shape[0]
         L = self.L
         floor = self.tolerance
@@ -706,7 +709,7 @@ class BatchPoseSolver:
 
             cols = np.where(self.tk.is_translation, L, 1.0)
             theta, balls, converged, R, t, Js, rs = kernel.newton(
-                self._kernel, state.theta, state.balls, target, first, iterations, floor, L,
+                self._kernel, state.theta, state.balls, target, start, iterations, floor, L,
                 self._row_scale(ln), cols, _DAMPING)
             return State(theta, balls), converged, (R, t, Js, rs)
         if first is None:
@@ -791,11 +794,15 @@ class BatchPoseSolver:
                 break
             lam = (k / steps[idx])[:, None]
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
-            first = None
+            first = begin = None
             if k == 1 and warm is not None:
-                first = self._warm(warm.take(idx), target, system == self._ik)
+                if self._kernel is not None and system == self._ik:
+                    begin = warm.take(idx)  # the kernel takes the first evaluation from it
+                else:
+                    first = self._warm(warm.take(idx), target, system == self._ik)
             everyone = idx.size == P  # the usual first step: no copies in and out
-            sub, conv, ev = self._newton(state if everyone else state.take(idx), system, target, first=first)
+            sub, conv, ev = self._newton(state if everyone else state.take(idx), system, target, first=first,
+                                         start=begin)
             if last is None and everyone:
                 last = tuple(ev)  # fresh arrays of the solver
             else:
