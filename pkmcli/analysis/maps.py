@@ -156,8 +156,8 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
 
 
 def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list]:
-    """Rows ``start:stop`` of a map as columns (name → values, None where
-    undefined), computed as one batch by the compiled robot
+    """Rows ``start:stop`` of a map as columns (name → values, NaN or None
+    where undefined), computed as one batch by the compiled robot
     (:mod:`pkmcli.analysis.compiled`)."""
     task_names = _task_names(robot)
     cols = columns(robot, wrench is not None, matrix)
@@ -190,8 +190,9 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
         for i in range(6):
             for j in range(i, 6):
                 table[f"K_{DOF[i]}_{DOF[j]}"] = res.stiffness[:, i, j]
-    # columns of plain Python values, None where undefined: a failed pose
-    # keeps its coordinates and its reason only
+    # columns of plain Python values, NaN or None where undefined (both an
+    # empty CSV cell and a JSON null): a failed pose keeps its coordinates
+    # and its reason only
     n = len(given)
     out: dict[str, list] = {}
     keep = set(task_names) | set(poses.names)
@@ -204,7 +205,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
             v = np.asarray(table[c], dtype=float)
             if c not in keep:
                 v = np.where(ok, v, np.nan)
-            out[c] = [None if x != x else x for x in v.tolist()]
+            out[c] = v.tolist()
         else:
             out[c] = [None] * n
     return out

@@ -99,7 +99,7 @@ def completed_rows(path: str | Path, columns: list[str]) -> int:
 
 
 def format_rows(fmt: str, columns: list[str], table: dict[str, list]) -> str:
-    """Rows given as columns (name → values, None for empty) as the lines
+    """Rows given as columns (name → values, None or NaN for empty) as the lines
     of a ``fmt`` table (``csv``, or JSON lines for ``jsonl`` and the
     ``parquet`` journal), so that workers can format what they computed."""
     n = len(next(iter(table.values()), []))
