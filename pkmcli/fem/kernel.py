@@ -13,6 +13,8 @@ is the reference and handles the rest.
 
 Import this module only where numba may be imported (never on the path of
 ``pkm solve``); the compiled functions are cached on disk by numba.
+
+Self-contained, as every kernel module: see :mod:`pkmcli.model.kernel`.
 """
 
 from __future__ import annotations

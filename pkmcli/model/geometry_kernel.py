@@ -6,6 +6,8 @@ Frames follow :mod:`pkmcli.fem.frames` step for step (the same unit
 vectors, hints and orthogonalisation); where the NumPy code would raise
 (a zero or parallel direction), the pose is marked and left to the exact
 path. The NumPy map is the reference, tested equal to round-off.
+
+Self-contained, as every kernel module: see :mod:`pkmcli.model.kernel`.
 """
 
 from __future__ import annotations

@@ -5,11 +5,18 @@ and Jacobian of the loop-closing joints, and the TCP with its Jacobian.
 
 These are the numbers of ``TreeKinematics._placements``, ``twists``,
 ``closure`` and ``tcp`` (the NumPy reference, tested equal to round-off),
-for the evaluations that Newton's method repeats many times per pose. Mimic
-couplings are left to the reference (:func:`supports`).
+for the evaluations that Newton's method repeats many times per pose, and
+that method itself, its regularity certificate and the kinematic
+condition's eigenvalues. Mimic couplings are left to the reference
+(:func:`supports`).
 
 Imported only by the compiled robot (maps, benchmarks, the real-time API),
 never on the path of ``pkm solve``.
+
+Each kernel module is self-contained (its small helpers such as
+:func:`_fill` are its own): numba's cache of a function is invalidated when
+its own file changes, not when a compiled function it calls from another
+file does, nor a constant it imports (those are passed as arguments).
 """
 
 from __future__ import annotations
