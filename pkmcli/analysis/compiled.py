@@ -139,6 +139,7 @@ class CompiledRobot:
 
             return nearest(points, among, scale)
         return np.argmin(np.abs((points[:, None, :] - among[None, :, :]) * scale).max(axis=2), axis=1)
+
     def _poses(self, kind, values: np.ndarray) -> BatchPose:
         """Kinematics of a batch, coarse to fine: every SEED_STRIDES[0]-th
         pose from the file's configuration, then at each finer stride the
