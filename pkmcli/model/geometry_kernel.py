@@ -57,6 +57,25 @@ def _unit(v, out, unit_tol):
 
 
 @njit(cache=True)
+def _scaled_down(v, out):
+    """``v`` over its largest component where its norm would overflow
+    (as :mod:`pkmcli.fem.frames` scales hints), else ``v``; in place allowed."""
+    big = max(abs(v[0]), abs(v[1]), abs(v[2]))
+    if big > 1e150 and np.isfinite(big):
+        out[0], out[1], out[2] = v[0] / big, v[1] / big, v[2] / big
+    else:
+        out[0], out[1], out[2] = v[0], v[1], v[2]
+
+
+@njit(cache=True)
+def _cross(a, b, out):
+    """``out = a × b``."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(cache=True)
 def _frame_from_x(x, hint, has_hint, out, ez, h, unit_tol, parallel_tol):
     """:func:`pkmcli.fem.frames.frame_from_x` into ``out`` (rows x, y, z);
     False where it would raise."""
@@ -72,9 +91,7 @@ def _frame_from_x(x, hint, has_hint, out, ez, h, unit_tol, parallel_tol):
                 k = i
         h[0] = h[1] = h[2] = 0.0
         h[k] = 1.0
-    big = max(abs(h[0]), abs(h[1]), abs(h[2]))
-    if big > 1e150 and np.isfinite(big):
-        h[0], h[1], h[2] = h[0] / big, h[1] / big, h[2] / big
+    _scaled_down(h, h)
     h_norm = _norm(h)
     if h_norm == 0.0:
         return False
@@ -83,12 +100,9 @@ def _frame_from_x(x, hint, has_hint, out, ez, h, unit_tol, parallel_tol):
         ez[i] = h[i] - ex[i] * d
     if _norm(ez) <= parallel_tol * h_norm:
         return False
-    z = out[2]
-    if not _unit(ez, z, unit_tol):
+    if not _unit(ez, out[2], unit_tol):
         return False
-    out[1, 0] = z[1] * ex[2] - z[2] * ex[1]
-    out[1, 1] = z[2] * ex[0] - z[0] * ex[2]
-    out[1, 2] = z[0] * ex[1] - z[1] * ex[0]
+    _cross(out[2], ex, out[1])
     return True
 
 
@@ -99,10 +113,7 @@ def _frame_from_xy(x, y, out, ey, yy, unit_tol, parallel_tol):
     ex = out[0]
     if not _unit(x, ex, unit_tol):
         return False
-    big = max(abs(y[0]), abs(y[1]), abs(y[2]))
-    s = big if (big > 1e150 and np.isfinite(big)) else 1.0
-    for i in range(3):
-        yy[i] = y[i] / s if s != 1.0 else y[i]
+    _scaled_down(y, yy)
     along = (ex[0] * yy[0] + ex[1] * yy[1]) + ex[2] * yy[2]
     ny = _norm(yy)
     if abs(along) <= unit_tol * ny:
@@ -113,12 +124,9 @@ def _frame_from_xy(x, y, out, ey, yy, unit_tol, parallel_tol):
             ey[i] = yy[i] - ex[i] * along
     if _norm(ey) <= parallel_tol * ny:
         return False
-    e2 = out[1]
-    if not _unit(ey, e2, unit_tol):
+    if not _unit(ey, out[1], unit_tol):
         return False
-    out[2, 0] = ex[1] * e2[2] - ex[2] * e2[1]
-    out[2, 1] = ex[2] * e2[0] - ex[0] * e2[2]
-    out[2, 2] = ex[0] * e2[1] - ex[1] * e2[0]
+    _cross(ex, out[1], out[2])
     return True
 
 

@@ -596,10 +596,9 @@ def _copy(dst, src):
 
 
 @njit(cache=True)
-def _rodrigues(out, axis, angle):
-    """Rotation (3, 3) of ``angle`` about unit ``axis``: I + sin K + (1 − cos) K²."""
-    s, c = np.sin(angle), 1.0 - np.cos(angle)
-    x, y, z = axis[0], axis[1], axis[2]
+def _rotation_matrix(out, x, y, z, s, c):
+    """``I + s K + c K²`` into ``out``, K the cross-product matrix of
+    (x, y, z), K² = (x, y, z)(x, y, z)ᵀ − |(x, y, z)|² I."""
     out[0, 0] = 1.0 - c * (y * y + z * z)
     out[1, 1] = 1.0 - c * (x * x + z * z)
     out[2, 2] = 1.0 - c * (x * x + y * y)
@@ -612,6 +611,12 @@ def _rodrigues(out, axis, angle):
 
 
 @njit(cache=True)
+def _rodrigues(out, axis, angle):
+    """Rotation (3, 3) of ``angle`` about unit ``axis``: I + sin K + (1 − cos) K²."""
+    _rotation_matrix(out, axis[0], axis[1], axis[2], np.sin(angle), 1.0 - np.cos(angle))
+
+
+@njit(cache=True)
 def _exp_rotation(phi, out):
     """:func:`pkmcli.fem.frames.exp_rotation` of one rotation vector."""
     a = np.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
@@ -619,17 +624,7 @@ def _exp_rotation(phi, out):
         s, c = 1.0 - a * a / 6.0, 0.5 - a * a / 24.0
     else:
         s, c = np.sin(a) / a, (1.0 - np.cos(a)) / (a * a)
-    x, y, z = phi[0], phi[1], phi[2]
-    # I + s K + c K², K = skew(phi), K² = phi phiᵀ − a² I
-    out[0, 0] = 1.0 + c * (-y * y - z * z)
-    out[1, 1] = 1.0 + c * (-x * x - z * z)
-    out[2, 2] = 1.0 + c * (-x * x - y * y)
-    out[0, 1] = -s * z + c * x * y
-    out[1, 0] = s * z + c * x * y
-    out[0, 2] = s * y + c * x * z
-    out[2, 0] = -s * y + c * x * z
-    out[1, 2] = -s * x + c * y * z
-    out[2, 1] = s * x + c * y * z
+    _rotation_matrix(out, phi[0], phi[1], phi[2], s, c)
 
 
 @njit(cache=True)
