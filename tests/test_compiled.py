@@ -266,6 +266,47 @@ def test_compiled_kinematic_equations_equal_the_numpy_reference(path):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * max(1.0, tk.mech.length), err_msg=name)
 
 
+@pytest.mark.parametrize("limit", [None, 10.0])
+@pytest.mark.parametrize("path", KINEMATIC_FILES, ids=lambda p: p.name)
+def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
+    """The compiled end of the inverse kinematics (:func:`pkmcli.model.kernel.finish`:
+    actuated values, task, regularity of the FK and IK Jacobians and the
+    kinematic condition) equals the NumPy reference on the same Newton
+    result; with the Gram limit lowered to 10, every condition comes from
+    the reference's SVD instead (the path of near-singular poses)."""
+    from pkmcli.model import kinematics
+
+    robot = pkmcli.load(path)
+    if not robot.actuated or robot.structure.tcp is None:
+        return
+    if limit is not None:
+        monkeypatch.setattr(kinematics, "GRAM_CONDITION", limit)
+    kin = robot.batch_pose_solver
+    kin.compile()
+    assert kin.compiled
+    _, values = _poses(robot, 16, np.random.default_rng(8))
+    P = len(values)
+    target = np.tile(kin.task_ref, (P, 1))
+    target[:, list(robot.structure.task_coordinates)] = values
+    s0 = kin.tk.reference(P)
+    state, ok, last = kin._continue(s0, np.tile(kin.task_ref, (P, 1)), target, kin._ik, 0.1 * kin.L,
+                                    kin.tk.placements(s0)[0])
+    q_near = np.tile(kin.q_ref, (P, 1))
+    compiled = kin._finish(state, ok, q_near, last, ik=True)
+    saved, kin._kernel = kin._kernel, None
+    try:
+        reference = kin._finish(state, ok, q_near, last, ik=True)
+    finally:
+        kin._kernel = saved
+    np.testing.assert_array_equal(compiled.ok, reference.ok)
+    np.testing.assert_allclose(compiled.q, reference.q, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(compiled.task, reference.task, rtol=0, atol=1e-14 * max(1.0, kin.L))
+    # NaN where Newton did not converge, in both; the Gram eigenvalues of
+    # the kernel and LAPACK's agree to 1e-12 in these condition numbers
+    np.testing.assert_allclose(compiled.condition, reference.condition, rtol=1e-12)
+    assert np.isfinite(compiled.condition).sum() == ok.sum()
+
+
 def test_compiled_rotation_maps_equal_the_numpy_ones():
     """The kernel's exp and log of rotations equal :mod:`pkmcli.fem.frames`
     at every angle, half turns (where the axis comes from the symmetric

@@ -89,7 +89,7 @@ def kernels_cached(compiled: "CompiledRobot") -> bool:
     if compiled.kinematics is not None and compiled.kinematics.compiled:
         from pkmcli.model import geometry_kernel, kernel
 
-        entries += [kernel._newton, kernel._clearly_regular, kernel._gram_eigenvalues, geometry_kernel._geometry]
+        entries += [kernel._newton, kernel._finish, geometry_kernel._geometry]
     if compiled.model is not None and compiled.model.kernel_tables() is not None:
         from pkmcli.fem import kernel as condensation
 

@@ -30,6 +30,11 @@ from pkmcli.fem import blocks
 RIGID, JOINT = 0, 1
 #: Element kinds: which frames an element takes.
 BEAM, SPRING = 0, 1
+#: Rows of an element's local factor B, padded with zeros: a beam's and a
+#: spring's 12×12 matrix Bᵀ B has rank 6 at most.
+FACTOR_ROWS = 6
+#: Pivot blocks up to this size take the unrolled Gram update.
+UNROLLED = 8
 
 
 @dataclass(frozen=True)
@@ -40,7 +45,8 @@ class Tables:
     Node maps live in ``slots``: slot 0 is the ground's (zero columns, or
     the ground component's joint parameters), slot v + 1 graph node v's.
     Blocks (i, j), i <= j, are stored row-major in one buffer at
-    ``block_offset[i, j]`` (−1: never coupled).
+    ``block_offset[i, j]`` (−1: never coupled); of a diagonal block only
+    its lower triangle is kept up to date (the elimination reads no other).
     """
 
     node_slot: np.ndarray  # (n,) slot of each graph node's map
@@ -58,7 +64,7 @@ class Tables:
     elem_kind: np.ndarray  # (E,) BEAM or SPRING
     elem_index: np.ndarray  # its frame in the beam or spring frames
     elem_rows: np.ndarray  # rows of its factor
-    elem_B: np.ndarray  # (E, rows_max, 4, 3) local factor, Bᵀ B its 12×12
+    elem_B: np.ndarray  # (E, FACTOR_ROWS, 4, 3) local factor (zero rows after its own), Bᵀ B its 12×12
     elem_v: np.ndarray  # slots of its two nodes
     elem_w: np.ndarray
     elem_same: np.ndarray  # both nodes in one component: one set of columns
@@ -73,14 +79,10 @@ class Tables:
     step_start: np.ndarray  # (steps + 1,) into step_neighbours
     step_neighbours: np.ndarray
     gram_width: int  # columns of the largest Gram matrix (element or update)
-    # where each entry (i <= j) of a Gram matrix goes: per element, then per
-    # step, entries [start[k], start[k + 1]) of src (flat index into the
-    # gram_width² matrix), dst and dst2 (the mirrored entry of a diagonal
-    # block, or −1) in the block buffer
+    # where each entry (i <= j, row by row) of a Gram matrix goes in the
+    # block buffer: per element, then per step, pair_dst[pair_start[k]:pair_start[k + 1]]
     pair_start: np.ndarray
-    pair_src: np.ndarray
     pair_dst: np.ndarray
-    pair_dst2: np.ndarray
     kept: int
 
 
@@ -139,7 +141,9 @@ def tables(model) -> Tables:
     nz_row = np.concatenate([np.nonzero(nz[s_])[0] for s_ in range(n + 1)])
     nz_col = np.concatenate([np.nonzero(nz[s_])[1] for s_ in range(n + 1)])
     ekind, eindex, erows, eB, ev, ew, esame, ecols = ([] for _ in range(8))
-    rows_max = max([B.shape[0] for *_, B in model.elements], default=1)
+    rows_max = FACTOR_ROWS
+    if any(B.shape[0] > rows_max for *_, B in model.elements):
+        raise ValueError("an element factor has more rows than a 12×12 matrix of rank 6")
     for (v, w), k, index, B in model.elements:
         cv, cw = model.comp_of[v], model.comp_of[w]
         if not (model.components[cv].size or model.components[cw].size):
@@ -174,24 +178,19 @@ def tables(model) -> Tables:
         total += model.sizes[i] * model.sizes[j]
     starts = np.cumsum([0] + [len(nb_) for _, nb_ in model.plan.steps])
     gram_width = max([1] + [len(c) for c in ecols] + [b - a for a, b in zip(sstart[:-1], sstart[1:])])
-    src, dst, dst2, pstart = [], [], [], [0]
+    dst, pstart = [], [0]
 
-    def pairs(cols):  # see _scatter: the upper triangle into the stored blocks
+    def pairs(cols):  # see _gram_add: the upper triangle into the stored blocks
         for i, (bi, li) in enumerate(cols):
             for j in range(i, len(cols)):
                 bj, lj = cols[j]
-                src.append(i * gram_width + j)
                 if bi < bj:
                     dst.append(offset[bi, bj] + li * model.sizes[bj] + lj)
-                    dst2.append(-1)
                 elif bi > bj:
                     dst.append(offset[bj, bi] + lj * model.sizes[bi] + li)
-                    dst2.append(-1)
-                else:
-                    n_ = model.sizes[bi]
-                    dst.append(offset[bi, bi] + li * n_ + lj)
-                    dst2.append(offset[bi, bi] + lj * n_ + li if li != lj else -1)
-        pstart.append(len(src))
+                else:  # the lower triangle of a diagonal block
+                    dst.append(offset[bi, bi] + max(li, lj) * model.sizes[bi] + min(li, lj))
+        pstart.append(len(dst))
 
     for cols in ecols:
         pairs(cols)
@@ -212,8 +211,7 @@ def tables(model) -> Tables:
         block_size=np.array(model.sizes, dtype=np.int64), block_offset=offset, buffer=int(total),
         step_pivot=as_int([p for p, _ in model.plan.steps]), step_start=as_int(starts),
         step_neighbours=as_int([b for _, nb_ in model.plan.steps for b in nb_]),
-        gram_width=int(gram_width), pair_start=as_int(pstart), pair_src=as_int(src), pair_dst=as_int(dst),
-        pair_dst2=as_int(dst2), kept=int(model.kept),
+        gram_width=int(gram_width), pair_start=as_int(pstart), pair_dst=as_int(dst), kept=int(model.kept),
     )
 
 
@@ -238,7 +236,7 @@ def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames)
         t.link_relation, t.link_slave, t.link_master, t.link_free, t.link_column,
         t.elem_kind, t.elem_index, t.elem_rows, t.elem_B, t.elem_v, t.elem_w, t.elem_same, t.elem_width,
         t.nz_start, t.nz_row, t.nz_col, t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start, t.step_neighbours,
-        t.gram_width, t.pair_start, t.pair_src, t.pair_dst, t.pair_dst2, t.kept,
+        t.gram_width, t.pair_start, t.pair_dst, t.kept,
         # the reference's thresholds, as arguments: numba would freeze them in its cache
         blocks.PIVOT_RATIO, blocks.EMPTY_DIAGONAL,
     )
@@ -300,41 +298,47 @@ def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, li
 
 
 @njit(cache=True)
-def _gram(G, Z, rows, width):
-    """G[i, j] = Σ_r Z[r, i] Z[r, j] for i, j < width: the whole square,
-    whose fixed-length inner loop vectorises (faster than the upper
-    triangle alone). No fast-math anywhere in the kernels: the same bits
+def _gram_add(buf, Zt, width, depth, sign, k, pair_start, pair_dst):
+    """Add ``sign · Zᵀ Z`` to the stored blocks: each entry i <= j < width
+    of the Gram matrix of ``Zt`` (columns of Z as its rows, ``depth``
+    entries each), by the precomputed positions of Gram matrix ``k`` (an
+    element, or a step after the elements). Depths 6 (FACTOR_ROWS) and 8
+    (UNROLLED) have each entry as one unrolled sum, twice as fast as loops
+    at these sizes. No fast-math anywhere in the kernels: the same bits
     whether the code was just compiled or loaded from numba's cache."""
-    for i in range(width):
-        for j in range(width):
-            G[i, j] = 0.0
-    for r in range(rows):
+    q = pair_start[k]
+    if depth == FACTOR_ROWS:
         for i in range(width):
-            z = Z[r, i]
-            for j in range(width):
-                G[i, j] += z * Z[r, j]
-
-
-@njit(cache=True)
-def _scatter(buf, G, sign, k, pair_start, pair_src, pair_dst, pair_dst2):
-    """Add ``sign · G`` (its upper triangle; G is symmetric) to the stored
-    blocks, by the precomputed positions of Gram matrix ``k`` (an element,
-    or a step after the elements)."""
-    g = G.reshape(G.size)
-    for q in range(pair_start[k], pair_start[k + 1]):
-        v = sign * g[pair_src[q]]
-        buf[pair_dst[q]] += v
-        if pair_dst2[q] >= 0:
-            buf[pair_dst2[q]] += v
+            a0, a1, a2, a3, a4, a5 = Zt[i, 0], Zt[i, 1], Zt[i, 2], Zt[i, 3], Zt[i, 4], Zt[i, 5]
+            for j in range(i, width):
+                buf[pair_dst[q]] += sign * (a0 * Zt[j, 0] + a1 * Zt[j, 1] + a2 * Zt[j, 2] + a3 * Zt[j, 3]
+                                            + a4 * Zt[j, 4] + a5 * Zt[j, 5])
+                q += 1
+    elif depth == UNROLLED:
+        for i in range(width):
+            a0, a1, a2, a3 = Zt[i, 0], Zt[i, 1], Zt[i, 2], Zt[i, 3]
+            a4, a5, a6, a7 = Zt[i, 4], Zt[i, 5], Zt[i, 6], Zt[i, 7]
+            for j in range(i, width):
+                buf[pair_dst[q]] += sign * ((a0 * Zt[j, 0] + a1 * Zt[j, 1] + a2 * Zt[j, 2] + a3 * Zt[j, 3])
+                                            + (a4 * Zt[j, 4] + a5 * Zt[j, 5] + a6 * Zt[j, 6] + a7 * Zt[j, 7]))
+                q += 1
+    else:
+        for i in range(width):
+            for j in range(i, width):
+                acc = 0.0
+                for r in range(depth):
+                    acc += Zt[i, r] * Zt[j, r]
+                buf[pair_dst[q]] += sign * acc
+                q += 1
 
 
 @njit(cache=True)
 def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w,
-              elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_src, pair_dst, pair_dst2,
-              Z, G, BF):
+              elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_dst, Zt, BF):
     """The reduced stiffness into ``buf``: each element the Gram matrix of
     ``Z = B·blockdiag(F, F, F, F)·[M_v; M_w]`` (one set of columns when
-    both nodes are in one component) over its components' blocks."""
+    both nodes are in one component) over its components' blocks; Z is
+    kept transposed, ``Zt`` (columns, FACTOR_ROWS)."""
     _fill(buf, 0.0)
     for e in range(elem_kind.size):
         F = beam_frames[elem_index[e]] if elem_kind[e] == BEAM else spring_frames[elem_index[e]]
@@ -347,31 +351,30 @@ def _assemble(buf, M, beam_frames, spring_frames, elem_kind, elem_index, elem_ro
                         acc += elem_B[e, r, q, j] * F[j, l]
                     BF[r, 3 * q + l] = acc
         v, w = elem_v[e], elem_w[e]
-        mv, mw = slot_size[v], slot_size[w]
+        mv = slot_size[v]
         shift = 0 if elem_same[e] else mv
         width = elem_width[e]
-        for r in range(rows):
-            for c in range(width):
-                Z[r, c] = 0.0
+        for c in range(width):
+            for r in range(FACTOR_ROWS):
+                Zt[c, r] = 0.0
         # Z = BF_v M_v + BF_w M_w over the maps' nonzero pattern (a few
         # entries per column: an identity and the joints' axes)
         for q in range(nz_start[v], nz_start[v + 1]):
             i, c = nz_row[q], nz_col[q]
             m = M[v, i, c]
             for r in range(rows):
-                Z[r, c] += BF[r, i] * m
+                Zt[c, r] += BF[r, i] * m
         for q in range(nz_start[w], nz_start[w + 1]):
             i, c = nz_row[q], nz_col[q]
             m = M[w, i, c]
             for r in range(rows):
-                Z[r, shift + c] += BF[r, 6 + i] * m
-        _gram(G, Z, rows, width)
-        _scatter(buf, G, 1.0, e, pair_start, pair_src, pair_dst, pair_dst2)
+                Zt[shift + c, r] += BF[r, 6 + i] * m
+        _gram_add(buf, Zt, width, FACTOR_ROWS, 1.0, e, pair_start, pair_dst)
 
 
 @njit(cache=True)
 def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, n_elements,
-               pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G, pivot_ratio, empty_diagonal):
+               pair_start, pair_dst, original, L, W, Wt, pivot_ratio, empty_diagonal):
     """The block elimination of the plan in ``buf``; False as soon as a
     pivot is not certainly positive definite (:func:`pkmcli.fem.blocks.cholesky`'s rule)."""
     for k in range(step_pivot.size):
@@ -413,9 +416,14 @@ def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neigh
             f = 1.0 / L[i, i]
             for c in range(col):
                 W[i, c] *= f
-        # K_NN −= Wᵀ W over the neighbours
-        _gram(G, W, s, col)
-        _scatter(buf, G, -1.0, n_elements + k, pair_start, pair_src, pair_dst, pair_dst2)
+        # K_NN −= Wᵀ W over the neighbours (W transposed, zero-padded to UNROLLED)
+        depth = max(s, UNROLLED)
+        for c in range(col):
+            for i in range(s):
+                Wt[c, i] = W[i, c]
+            for i in range(s, depth):
+                Wt[c, i] = 0.0
+        _gram_add(buf, Wt, col, depth, -1.0, n_elements + k, pair_start, pair_dst)
     return True
 
 
@@ -424,7 +432,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
                link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
                elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, nz_start, nz_row,
                nz_col, block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
-               gram_width, pair_start, pair_src, pair_dst, pair_dst2, kept, pivot_ratio, empty_diagonal):
+               gram_width, pair_start, pair_dst, kept, pivot_ratio, empty_diagonal):
     P = pos.shape[0]
     K = np.full((P, 6, 6), np.nan)
     ok = np.zeros(P, dtype=np.bool_)
@@ -432,11 +440,11 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
     M = np.zeros((slot_size.size, 6, size_max))
     rows_max = elem_B.shape[1]
     width = gram_width
-    Z = np.zeros((rows_max, width))
-    G = np.zeros((width, width))
+    bmax = block_size.max()
+    Zt = np.zeros((width, FACTOR_ROWS))
+    Wt = np.zeros((width, max(bmax, UNROLLED)))
     BF = np.zeros((rows_max, 12))
     buf = np.zeros(buffer)
-    bmax = block_size.max()
     L = np.zeros((bmax, bmax))
     W = np.zeros((bmax, width))
     original = np.zeros((step_pivot.size, bmax))
@@ -445,18 +453,17 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
         _node_maps(M, pos[p], rel_frames[p], slot_size, roots, link_child, link_parent, link_kind, link_sign,
                    link_relation, link_slave, link_master, link_free, link_column)
         _assemble(buf, M, beam_frames[p], spring_frames[p], elem_kind, elem_index, elem_rows, elem_B, elem_v,
-                  elem_w, elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_src, pair_dst,
-                  pair_dst2, Z, G, BF)
+                  elem_w, elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_dst, Zt, BF)
         for k in range(step_pivot.size):
             b = step_pivot[k]
             s = block_size[b]
             for j in range(s):
                 original[k, j] = buf[block_offset[b, b] + j * s + j]
         if not _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neighbours, elem_kind.size,
-                          pair_start, pair_src, pair_dst, pair_dst2, original, L, W, G, pivot_ratio, empty_diagonal):
+                          pair_start, pair_dst, original, L, W, Wt, pivot_ratio, empty_diagonal):
             continue
-        for i in range(6):
+        for i in range(6):  # from the lower triangle
             for j in range(6):
-                K[p, i, j] = 0.5 * (buf[ko + i * 6 + j] + buf[ko + j * 6 + i])
+                K[p, i, j] = buf[ko + max(i, j) * 6 + min(i, j)]
         ok[p] = True
     return K, ok

@@ -28,6 +28,7 @@ from numba import njit
 
 from pkmcli.fem import frames
 from pkmcli.model.mechanism import GROUND
+from pkmcli.model.structure import JointType
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,13 @@ class Tables:
     b_index: np.ndarray  # per ball joint: its rotation, first coordinate, frame
     b_col: np.ndarray
     b_frame: np.ndarray
+    q_revolute: np.ndarray  # (na,) per actuated joint: revolute (else prismatic),
+    q_a: np.ndarray  # its bodies, points, frame and reference value
+    q_b: np.ndarray
+    q_pa: np.ndarray
+    q_pb: np.ndarray
+    q_frame: np.ndarray  # (na, 3, 3)
+    q_ref: np.ndarray
 
 
 def supports(tk) -> bool:
@@ -116,6 +124,7 @@ def tables(tk) -> Tables:
             for r_i, (i, j) in enumerate(g.rots):
                 r[r_i] = (rot_rows[r_i] + jj, i, j)
             krots.append(r)
+    act = tk.mech.actuated
     tcp_body, tcp_point = (nb, np.zeros(3)) if tk.mech.tcp is None else (body(tk.mech.tcp[0]), np.asarray(tk.mech.tcp[1], float))
     i64 = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
     v3 = lambda x: np.array(x, dtype=float).reshape(-1, 3)  # noqa: E731
@@ -137,6 +146,11 @@ def tables(tk) -> Tables:
         u_theta=i64(tk._scalar_theta), u_coords=i64(tk._scalar_coords),
         b_index=i64([tj.ball for tj, _ in tk._ball_joints]), b_col=i64([col for _, col in tk._ball_joints]),
         b_frame=np.array([tj.frame for tj, _ in tk._ball_joints], dtype=float).reshape(-1, 3, 3),
+        q_revolute=np.array([je.type is JointType.REVOLUTE for je in act], dtype=np.bool_),
+        q_a=i64([body(je.a) for je in act]), q_b=i64([body(je.b) for je in act]),
+        q_pa=v3([je.pa for je in act]), q_pb=v3([je.pb for je in act]),
+        q_frame=np.array([je.frame for je in act], dtype=float).reshape(-1, 3, 3),
+        q_ref=np.array([je.reference for je in act], dtype=float),
     )
 
 
@@ -197,57 +211,55 @@ def clearly_regular(Js: np.ndarray, gap: float) -> np.ndarray:
 def _clearly_regular(Js, gap):
     P, e, n = Js.shape
     out = np.zeros(P, dtype=np.bool_)
-    G = np.empty((n, n))
-    Li = np.empty((n, n))
-    s = np.empty(n)
+    G, Li, s = np.empty((n, n)), np.empty((n, n)), np.empty(n)
     for p in range(P):
-        J = Js[p]
-        _fill(G, 0.0)
-        for k in range(e):
-            for i in range(n):
-                f = J[k, i]
-                if f != 0.0:
-                    for j in range(i, n):
-                        G[i, j] += f * J[k, j]
-        good = True
-        for i in range(n):
-            if not G[i, i] > 0.0:
-                good = False
-                break
-            s[i] = 1.0 / np.sqrt(G[i, i])
-        if not good:
-            continue
-        # Cholesky of the unit-diagonal G, in place in its lower triangle
-        for j in range(n):
-            d = G[j, j] * s[j] * s[j]
-            for q in range(j):
-                d -= G[j, q] * G[j, q]
-            if not d > 0.0:
-                good = False
-                break
-            lj = np.sqrt(d)
-            G[j, j] = lj
-            for i in range(j + 1, n):
-                acc = G[j, i] * s[i] * s[j]
-                for q in range(j):
-                    acc -= G[i, q] * G[j, q]
-                G[i, j] = acc / lj
-        if not good:
-            continue
-        # trace(G⁻¹) = ‖L⁻¹‖²_F, column by column of L⁻¹
-        trace = 0.0
-        for c in range(n):
-            for i in range(n):
-                if i < c:
-                    Li[i, c] = 0.0
-                    continue
-                acc = 1.0 if i == c else 0.0
-                for q in range(c, i):
-                    acc -= G[i, q] * Li[q, c]
-                Li[i, c] = acc / G[i, i]
-                trace += Li[i, c] * Li[i, c]
-        out[p] = 1.0 / trace > gap * n
+        out[p] = _regular(Js[p], e, gap, G, Li, s)
     return out
+
+
+@njit(cache=True)
+def _regular(J, e, gap, G, Li, s):
+    """Whether the first ``e`` rows of J (·, n) are certainly of full
+    column rank (see :func:`clearly_regular`); G, Li (n, n), s (n,) scratch."""
+    n = J.shape[1]
+    _fill(G, 0.0)
+    for k in range(e):
+        for i in range(n):
+            f = J[k, i]
+            if f != 0.0:
+                for j in range(i, n):
+                    G[i, j] += f * J[k, j]
+    for i in range(n):
+        if not G[i, i] > 0.0:
+            return False
+        s[i] = 1.0 / np.sqrt(G[i, i])
+    # Cholesky of the unit-diagonal G, in place in its lower triangle
+    for j in range(n):
+        d = G[j, j] * s[j] * s[j]
+        for q in range(j):
+            d -= G[j, q] * G[j, q]
+        if not d > 0.0:
+            return False
+        lj = np.sqrt(d)
+        G[j, j] = lj
+        for i in range(j + 1, n):
+            acc = G[j, i] * s[i] * s[j]
+            for q in range(j):
+                acc -= G[i, q] * G[j, q]
+            G[i, j] = acc / lj
+    # trace(G⁻¹) = ‖L⁻¹‖²_F, column by column of L⁻¹
+    trace = 0.0
+    for c in range(n):
+        for i in range(n):
+            if i < c:
+                Li[i, c] = 0.0
+                continue
+            acc = 1.0 if i == c else 0.0
+            for q in range(c, i):
+                acc -= G[i, q] * Li[q, c]
+            Li[i, c] = acc / G[i, i]
+            trace += Li[i, c] * Li[i, c]
+    return 1.0 / trace > gap * n
 
 
 def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
@@ -261,24 +273,147 @@ def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
 def _gram_eigenvalues(Js):
     P, e, n = Js.shape
     out = np.empty((P, n))
-    A = np.empty((n, n))
-    d = np.empty(n)
-    off = np.empty(n)
+    A, d, off = np.empty((n, n)), np.empty(n), np.empty(n)
     for p in range(P):
-        J = Js[p]
-        _fill(A, 0.0)
-        for k in range(e):
-            for i in range(n):
-                f = J[k, i]
-                if f != 0.0:
-                    for j in range(n):
-                        A[i, j] += f * J[k, j]
-        _tridiagonal(A, d, off)
-        _ql_eigenvalues(d, off)
-        d.sort()
+        _gram_eig(Js[p], e, A, d, off)
         for i in range(n):
             out[p, i] = d[i]
     return out
+
+
+@njit(cache=True)
+def _gram_eig(J, e, A, d, off):
+    """Ascending eigenvalues into ``d`` (n,) of the Gram matrix of the first
+    ``e`` rows of J (·, n); A (n, n), off (n,) scratch."""
+    n = J.shape[1]
+    _fill(A, 0.0)
+    for k in range(e):
+        for i in range(n):
+            f = J[k, i]
+            if f != 0.0:
+                for j in range(n):
+                    A[i, j] += f * J[k, j]
+    _tridiagonal(A, d, off)
+    _ql_eigenvalues(d, off)
+    d.sort()
+
+
+@njit(cache=True)
+def _gram_condition(J, e, null, limit, A, d, off):
+    """The condition number of the first ``e`` rows of J (·, n) without its
+    ``null`` smallest singular values, from the Gram matrix's eigenvalues
+    (``BatchPoseSolver._condition``): 0 when nothing is left, NaN where
+    it is not below ``limit`` (the Gram matrix would lose digits there: the
+    caller takes an SVD)."""
+    n = J.shape[1]
+    if n - null < 1:
+        return 0.0
+    _gram_eig(J, e, A, d, off)
+    c = np.sqrt(d[n - 1] / d[null])
+    return c if c < limit else np.nan  # (not c < limit: NaN too)
+
+
+def finish(t: Tables, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nulls: tuple[int, int], gap: float,
+           limit: float):
+    """``BatchPoseSolver._finish`` of inverse kinematic poses, pose by pose:
+    from the last Newton evaluation (placements ``R``, ``t_`` with the
+    ground appended, the scaled Jacobian ``Js`` (P, e, n)) the actuated
+    values (P, na), unwrapped next to ``q_near``, the task (P, 6: TCP
+    position and rotation vector of its body), whether the FK and IK
+    Jacobians are both clearly regular (P,), and the kinematic condition
+    (P,) of the ``ok`` poses, NaN elsewhere and where it needs an SVD
+    (``exact``, (P,)). ``row_scale`` (na,) scales the actuated rows,
+    ``col_scale`` (n,) the coordinates; ``task_rows`` are the rows of Js of
+    the task coordinates; ``nulls`` the FK and IK null counts; ``gap``
+    REGULAR_GAP, ``limit`` GRAM_CONDITION."""
+    act = (t.q_revolute, t.q_a, t.q_b, t.q_pa, t.q_pb, t.q_frame, t.q_ref)
+    return _finish(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(t_, dtype=float),
+                   np.ascontiguousarray(Js, dtype=float), np.ascontiguousarray(ok, dtype=np.bool_),
+                   np.ascontiguousarray(q_near, dtype=float), np.asarray(row_scale, dtype=float),
+                   np.asarray(col_scale, dtype=float), np.asarray(task_rows, dtype=np.int64), nulls[0], nulls[1],
+                   gap, limit, _arrays(t), act)
+
+
+@njit(cache=True)
+def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, null_task, gap, limit, tb, act):
+    rows, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves = tb[26], tb[11], tb[12], tb[13], tb[14], tb[15], \
+        tb[16], tb[17]
+    tcp_body, tcp_point, near_half_turn = tb[27], tb[28], tb[29]
+    q_revolute, q_a, q_b, q_pa, q_pb, q_frame, q_ref = act
+    P, n = R.shape[0], c_axis.shape[0]
+    na = q_ref.size
+    e_ik = Js.shape[1]
+    q = np.empty((P, na))
+    task = np.empty((P, 6))
+    regular = np.zeros(P, dtype=np.bool_)
+    condition = np.full(P, np.nan)
+    exact = np.zeros(P, dtype=np.bool_)
+    Jf = np.empty((rows + na, n))
+    Jt = np.empty((task_rows.size, n))
+    om, v0 = np.empty((n, 3)), np.empty((n, 3))
+    va, vb, xa, xb, d, x, rv = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    u0, u1, u2, w1 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    G, Li, s = np.empty((n, n)), np.empty((n, n)), np.empty(n)
+    off = np.empty(n)
+    two_pi = 2.0 * np.pi
+    for p in range(P):
+        Rp, tp, J = R[p], tt[p], Js[p]
+        _twists(Rp, tp, om, v0, va, vb, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot)
+        # the FK Jacobian: the closure rows, then the actuated values' (scaled)
+        for i in range(rows):
+            for c in range(n):
+                Jf[i, c] = J[i, c]
+        for k in range(na):
+            a_, b_ = q_a[k], q_b[k]
+            for i in range(3):  # the joint's axes carried by body a, world
+                u0[i] = Rp[a_, i, 0] * q_frame[k, 0, 0] + Rp[a_, i, 1] * q_frame[k, 0, 1] + Rp[a_, i, 2] * q_frame[k, 0, 2]
+            if q_revolute[k]:
+                for i in range(3):
+                    u1[i] = Rp[a_, i, 0] * q_frame[k, 1, 0] + Rp[a_, i, 1] * q_frame[k, 1, 1] + Rp[a_, i, 2] * q_frame[k, 1, 2]
+                    u2[i] = Rp[a_, i, 0] * q_frame[k, 2, 0] + Rp[a_, i, 1] * q_frame[k, 2, 1] + Rp[a_, i, 2] * q_frame[k, 2, 2]
+                    w1[i] = Rp[b_, i, 0] * q_frame[k, 1, 0] + Rp[b_, i, 1] * q_frame[k, 1, 1] + Rp[b_, i, 2] * q_frame[k, 1, 2]
+                v = np.arctan2(u2[0] * w1[0] + u2[1] * w1[1] + u2[2] * w1[2],
+                               u1[0] * w1[0] + u1[1] * w1[1] + u1[2] * w1[2]) + q_ref[k]
+                v = v + two_pi * np.round((q_near[p, k] - v) / two_pi)
+                for c in range(n):
+                    f = (1.0 if moves[c, b_] else 0.0) - (1.0 if moves[c, a_] else 0.0)
+                    Jf[rows + k, c] = (om[c, 0] * u0[0] + om[c, 1] * u0[1] + om[c, 2] * u0[2]) * f
+            else:
+                _place(Rp, tp, a_, q_pa[k], xa)
+                _place(Rp, tp, b_, q_pb[k], xb)
+                for i in range(3):
+                    d[i] = xb[i] - xa[i]
+                v = u0[0] * d[0] + u0[1] * d[1] + u0[2] * d[2] + q_ref[k]
+                for c in range(n):
+                    _velocity(om, v0, moves, c, a_, xa, va)
+                    _velocity(om, v0, moves, c, b_, xb, vb)
+                    acc = 0.0
+                    for i in range(3):
+                        acc += u0[i] * (vb[i] - va[i])
+                    if moves[c, a_]:  # d · (ω × u)
+                        acc += d[0] * (om[c, 1] * u0[2] - om[c, 2] * u0[1]) \
+                            + d[1] * (om[c, 2] * u0[0] - om[c, 0] * u0[2]) + d[2] * (om[c, 0] * u0[1] - om[c, 1] * u0[0])
+                    Jf[rows + k, c] = acc
+            q[p, k] = v
+            for c in range(n):
+                Jf[rows + k, c] *= row_scale[k] * col_scale[c]
+        _place(Rp, tp, tcp_body, tcp_point, x)
+        _log_rotation(Rp[tcp_body], rv, near_half_turn)
+        for i in range(3):
+            task[p, i] = x[i]
+            task[p, 3 + i] = rv[i]
+        regular[p] = _regular(Jf, rows + na, gap, G, Li, s) and _regular(J, e_ik, gap, G, Li, s)
+        if ok[p]:
+            for i in range(task_rows.size):
+                for c in range(n):
+                    Jt[i, c] = J[task_rows[i], c]
+            c1 = _gram_condition(Jf, rows + na, null_fk, limit, G, s, off)
+            c2 = _gram_condition(Jt, task_rows.size, null_task, limit, G, s, off)
+            if c1 != c1 or c2 != c2:
+                exact[p] = True
+            else:
+                condition[p] = max(c1, c2)
+    return q, task, regular, condition, exact
 
 
 @njit(cache=True)

@@ -794,13 +794,13 @@ class BatchPoseSolver:
                 break
             lam = (k / steps[idx])[:, None]
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
+            everyone = idx.size == P  # the usual first step: no copies in and out
             first = begin = None
             if k == 1 and warm is not None:
                 if self._kernel is not None and system == self._ik:
-                    begin = warm.take(idx)  # the kernel takes the first evaluation from it
+                    begin = warm if everyone else warm.take(idx)  # the kernel takes the first evaluation from it
                 else:
-                    first = self._warm(warm.take(idx), target, system == self._ik)
-            everyone = idx.size == P  # the usual first step: no copies in and out
+                    first = self._warm(warm if everyone else warm.take(idx), target, system == self._ik)
             sub, conv, ev = self._newton(state if everyone else state.take(idx), system, target, first=first,
                                          start=begin)
             if last is None and everyone:
@@ -827,27 +827,46 @@ class BatchPoseSolver:
     def _finish(self, state: State, ok, q_near, last, ik: bool) -> BatchPose:
         """The solved poses, certified regular: the Jacobians of the FK and
         IK systems at the final state come from the last Newton evaluation
-        (its own system) and the rows of the other system."""
+        (its own system) and the rows of the other system; on the compiled
+        path pose by pose in machine code (:func:`pkmcli.model.kernel.finish`)."""
         R, t, Js, rs = last
+        e = len(self._closure_lengths)
+        if ik and self._kernel is not None:
+            from pkmcli.model import kernel
+
+            cols = np.where(self.tk.is_translation, self.L, 1.0)
+            q, task, regular, condition, exact = kernel.finish(
+                self._kernel, R, t, Js, ok, q_near, self._row_scale(self.prismatic), cols, self._task_rows,
+                (int(self._null_ref[0]), self._null_task), REGULAR_GAP, GRAM_CONDITION)
+            if exact.any():  # near a singularity: the SVD of the NumPy reference
+                sub = np.flatnonzero(exact)
+                _, _, J_fk, J_ik = self._systems(R[sub], t[sub], Js[sub], q_near[sub], ik)
+                condition[sub] = self._condition(J_fk, J_ik[:, self._task_rows])
+        else:
+            q, task, J_fk, J_ik = self._systems(R, t, Js, q_near, ik)
+            regular = np.ones(len(q), dtype=bool)
+            for J in [J_fk] + ([J_ik] if J_ik is not None else []):
+                regular &= self._clearly_regular(J, self._kernel is not None)
+            condition = np.full(len(q), np.nan)
+            if ok.any():
+                condition[ok] = self._condition(J_fk[ok], None if J_ik is None else J_ik[ok][:, self._task_rows])
+        return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies,
+                         Js, rs[:, :e], ik, condition)
+
+    def _systems(self, R, t, Js, q_near, ik: bool):
+        """Actuated values (P, na), task (P, 6) or None, and the scaled FK
+        and IK Jacobians (the latter None without a TCP) at placements R, t
+        (ground appended) whose system ``ik`` has the scaled Jacobian Js."""
         om, v0 = self.tk.twists(R, t)
         e = len(self._closure_lengths)
         q, Jq = self.tk.joint_values(R, t, om, v0, self.actuated, q_near)
-        task = None
-        J_ik = None
+        task = J_ik = None
         if self.mech.tcp is not None:
             x, Rb, Jt = self.tk.tcp(R, t, om, v0)
             task = np.concatenate([x, log_rotation(Rb)], axis=1)
             J_ik = Js if ik else np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_lengths)[1]], axis=1)
         J_fk = np.concatenate([Js[:, :e], self._scaled(None, Jq, self.prismatic)[1]], axis=1) if ik else Js
-        systems = [J_fk] + ([J_ik] if J_ik is not None else [])
-        regular = np.ones(len(q), dtype=bool)
-        for J in systems:
-            regular &= self._clearly_regular(J, self._kernel is not None)
-        condition = np.full(len(q), np.nan)
-        if ok.any():
-            condition[ok] = self._condition(J_fk[ok], None if J_ik is None else J_ik[ok][:, self._task_rows])
-        return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies,
-                         Js, rs[:, :e], ik, condition)
+        return q, task, J_fk, J_ik
 
     def _condition(self, J_fk: np.ndarray, J_task: np.ndarray | None) -> np.ndarray:
         """(P,) the kinematic condition: the larger condition number of the
