@@ -328,6 +328,25 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
         np.testing.assert_allclose(v, log_rotation(R), rtol=0, atol=1e-14)
 
 
+def test_newton_step_solve_equals_lapacks():
+    """The kernel's Newton step solves its normal equations by Cholesky
+    (from their upper triangle), and by Gaussian elimination where a pivot
+    is not positive: both equal ``np.linalg.solve`` to round-off."""
+    from pkmcli.model import kernel
+
+    rng = np.random.default_rng(4)
+    for definite in (True, False):
+        for _ in range(50):
+            J = rng.normal(size=(20, 8))
+            G = J.T @ J + 1e-3 * np.eye(8) if definite else J[:8].T @ np.diag(np.arange(8) - 3.5) @ J[:8]
+            b = rng.normal(size=8)
+            upper = np.triu(G) + np.tril(rng.normal(size=(8, 8)), -1)  # the lower triangle is scratch
+            x = b.copy()
+            kernel._spd_solve(upper, x, np.empty(8))
+            np.testing.assert_allclose(G @ x, b, rtol=0, atol=1e-9 * np.abs(G).max() * np.abs(x).max())
+            np.testing.assert_allclose(x, np.linalg.solve(G, b), rtol=1e-8, atol=0)
+
+
 def test_compiled_regularity_certificate_equals_the_numpy_one():
     """The kernel's regularity certificate (Cholesky bound on the scaled
     Gram matrix) accepts and refuses the same Jacobians as the NumPy one:
@@ -391,15 +410,18 @@ def test_compiled_geometry_marks_a_degenerate_beam():
 
 
 def test_compiled_gram_eigenvalues_equal_lapacks():
-    """The kernel's eigenvalues of JᵀJ (Householder and implicit QL) equal
-    LAPACK's to ε·λ_max, and the condition numbers they give (below 1e4,
-    where the Gram matrix is used) to 1e-12, graded and rank-deficient
-    Jacobians included."""
+    """The kernel's eigenvalues of JᵀJ (Householder and root-free implicit
+    QL) equal LAPACK's to ε·λ_max, and the condition numbers they give
+    (below 1e4, where the Gram matrix is used) to 1e-12, graded and
+    rank-deficient Jacobians included, and Jacobians scaled far from 1
+    (the QL squares the off-diagonals: they must neither overflow nor
+    underflow)."""
     from pkmcli.model import kernel
 
     rng = np.random.default_rng(0)
-    for shape in ((100, 31, 16), (100, 28, 16), (100, 6, 3), (50, 40, 21)):
-        J = rng.normal(size=shape)
+    for shape, scale in (((100, 31, 16), 1.0), ((100, 28, 16), 1.0), ((100, 6, 3), 1.0), ((50, 40, 21), 1.0),
+                         ((50, 28, 16), 1e100), ((50, 28, 16), 1e-140)):
+        J = rng.normal(size=shape) * scale
         J[::3] *= np.logspace(0, -6, shape[2])  # condition numbers up to 1e6
         J[::7, :, 0] = 0.0
         ours = kernel.gram_eigenvalues(J)

@@ -179,9 +179,10 @@ def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray
 def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: float, length: float,
            row_scale, col_scale, damping: float):
     """Newton's method on the inverse kinematic equations of each pose,
-    exactly the steps of ``BatchPoseSolver._newton`` (damped normal
-    equations, up to four halvings of the step, the same convergence test)
-    but pose by pose in machine code. ``start``: the poses solved before
+    the steps of ``BatchPoseSolver._newton`` (damped normal equations, up
+    to four halvings of the step, the same convergence test; the step
+    solved by Cholesky rather than LU, equal to round-off) but pose by pose
+    in machine code. ``start``: the poses solved before
     (a BatchPose of the inverse kinematics) whose placements, scaled
     Jacobian and closure residuals are the first evaluation, the TCP rows
     taken against the new target (``BatchPoseSolver._warm``), or None.
@@ -221,14 +222,31 @@ def _clearly_regular(Js, gap):
 def _regular(J, e, gap, G, Li, s):
     """Whether the first ``e`` rows of J (·, n) are certainly of full
     column rank (see :func:`clearly_regular`); G, Li (n, n), s (n,) scratch."""
-    n = J.shape[1]
     _fill(G, 0.0)
-    for k in range(e):
+    _add_rows(G, J, 0, e)
+    return _certify(G, gap, Li, s)
+
+
+@njit(cache=True)
+def _add_rows(G, J, start, stop):
+    """G (n, n) += J[k]ᵀ J[k] for rows k in [start, stop), in order (one
+    accumulation order wherever the same rows are added), skipping zeros:
+    the whole square, whose fixed-length inner loop vectorises (twice as
+    fast as the upper triangle alone)."""
+    n = J.shape[1]
+    for k in range(start, stop):
         for i in range(n):
             f = J[k, i]
             if f != 0.0:
-                for j in range(i, n):
+                for j in range(n):
                     G[i, j] += f * J[k, j]
+
+
+@njit(cache=True)
+def _certify(G, gap, Li, s):
+    """:func:`clearly_regular` of the Gram matrix G, read from its upper
+    triangle (its diagonal and lower triangle are overwritten)."""
+    n = G.shape[0]
     for i in range(n):
         if not G[i, i] > 0.0:
             return False
@@ -285,31 +303,26 @@ def _gram_eigenvalues(Js):
 def _gram_eig(J, e, A, d, off):
     """Ascending eigenvalues into ``d`` (n,) of the Gram matrix of the first
     ``e`` rows of J (·, n); A (n, n), off (n,) scratch."""
-    n = J.shape[1]
     _fill(A, 0.0)
-    for k in range(e):
-        for i in range(n):
-            f = J[k, i]
-            if f != 0.0:
-                for j in range(n):
-                    A[i, j] += f * J[k, j]
+    _add_rows(A, J, 0, e)
+    _eig(A, d, off)
+
+
+@njit(cache=True)
+def _eig(A, d, off):
+    """Ascending eigenvalues into ``d`` of the symmetric A (overwritten)."""
     _tridiagonal(A, d, off)
     _ql_eigenvalues(d, off)
     d.sort()
 
 
 @njit(cache=True)
-def _gram_condition(J, e, null, limit, A, d, off):
-    """The condition number of the first ``e`` rows of J (·, n) without its
-    ``null`` smallest singular values, from the Gram matrix's eigenvalues
-    (``BatchPoseSolver._condition``): 0 when nothing is left, NaN where
-    it is not below ``limit`` (the Gram matrix would lose digits there: the
+def _condition_of(d, null, limit):
+    """The condition number from ascending Gram eigenvalues ``d`` without
+    the ``null`` smallest (``BatchPoseSolver._condition``): NaN where it
+    is not below ``limit`` (the Gram matrix would lose digits there: the
     caller takes an SVD)."""
-    n = J.shape[1]
-    if n - null < 1:
-        return 0.0
-    _gram_eig(J, e, A, d, off)
-    c = np.sqrt(d[n - 1] / d[null])
+    c = np.sqrt(d[d.size - 1] / d[null])
     return c if c < limit else np.nan  # (not c < limit: NaN too)
 
 
@@ -349,12 +362,11 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
     condition = np.full(P, np.nan)
     exact = np.zeros(P, dtype=np.bool_)
     Jf = np.empty((rows + na, n))
-    Jt = np.empty((task_rows.size, n))
     om, v0 = np.empty((n, 3)), np.empty((n, 3))
     va, vb, xa, xb, d, x, rv = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     u0, u1, u2, w1 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    G, Li, s = np.empty((n, n)), np.empty((n, n)), np.empty(n)
-    off = np.empty(n)
+    Gc, G, A, Li = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    s, lam, off = np.empty(n), np.empty(n), np.empty(n)
     two_pi = 2.0 * np.pi
     for p in range(P):
         Rp, tp, J = R[p], tt[p], Js[p]
@@ -402,17 +414,33 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
         for i in range(3):
             task[p, i] = x[i]
             task[p, 3 + i] = rv[i]
-        regular[p] = _regular(Jf, rows + na, gap, G, Li, s) and _regular(J, e_ik, gap, G, Li, s)
+        # the Gram matrices of the three systems share the closure rows
+        # (added first, in order: the sums of each system's own rows)
+        _fill(Gc, 0.0)
+        _add_rows(Gc, J, 0, rows)
+        _copy(G, Gc)
+        _add_rows(G, Jf, rows, rows + na)  # FK
+        kc = 0.0
+        if ok[p] and n - null_fk >= 1:
+            _copy(A, G)
+            _eig(A, lam, off)
+            kc = _condition_of(lam, null_fk, limit)
+        regular[p] = _certify(G, gap, Li, s)
+        _copy(G, Gc)
+        _add_rows(G, J, rows, e_ik)  # IK, all six TCP rows
+        regular[p] = _certify(G, gap, Li, s) and regular[p]
         if ok[p]:
-            for i in range(task_rows.size):
-                for c in range(n):
-                    Jt[i, c] = J[task_rows[i], c]
-            c1 = _gram_condition(Jf, rows + na, null_fk, limit, G, s, off)
-            c2 = _gram_condition(Jt, task_rows.size, null_task, limit, G, s, off)
-            if c1 != c1 or c2 != c2:
+            if n - null_task >= 1:  # IK restricted to the task coordinates
+                _copy(A, Gc)
+                for i in range(rows, task_rows.size):
+                    _add_rows(A, J, task_rows[i], task_rows[i] + 1)
+                _eig(A, lam, off)
+                c2 = _condition_of(lam, null_task, limit)
+                kc = c2 if c2 != c2 or c2 > kc else kc  # NaN stays NaN (numba's max would drop it)
+            if kc != kc:
                 exact[p] = True
             else:
-                condition[p] = max(c1, c2)
+                condition[p] = kc
     return q, task, regular, condition, exact
 
 
@@ -476,61 +504,99 @@ def _tridiagonal(a, d, e):
 @njit(cache=True)
 def _ql_eigenvalues(d, e):
     """Eigenvalues (into ``d``, unordered) of the symmetric tridiagonal
-    matrix of :func:`_tridiagonal` by the implicit QL method with Wilkinson
-    shifts; a matrix that does not converge in 60 sweeps per eigenvalue
+    matrix of :func:`_tridiagonal` by the root-free implicit QL method of
+    Pal, Walker and Kahan on the squared off-diagonals (LAPACK's dsterf,
+    which ``numpy.linalg.eigvalsh`` runs: no square root per rotation),
+    after scaling by a power of two (exact) so that the squares neither
+    overflow nor underflow; a matrix that does not converge in 30n sweeps
     gets NaN (the caller then falls back to an SVD)."""
     n = d.size
+    norm = 0.0
+    for i in range(n):
+        norm = max(norm, abs(d[i]), abs(e[i]))
+    if norm == 0.0 or norm != norm or norm > 1e300:
+        if norm != 0.0:
+            for i in range(n):
+                d[i] = np.nan
+        return
+    scale = 2.0 ** -np.floor(np.log2(norm))
+    for i in range(n):
+        d[i] *= scale
     for i in range(1, n):
-        e[i - 1] = e[i]
+        e[i - 1] = (e[i] * scale) ** 2
     e[n - 1] = 0.0
     eps = np.finfo(np.float64).eps
-    for l in range(n):
-        it = 0
-        while True:
-            m = l
-            while m < n - 1:
-                dd = abs(d[m]) + abs(d[m + 1])
-                if abs(e[m]) <= eps * dd:
-                    break
-                m += 1
-            if m == l:
+    eps2 = eps * eps
+    sweeps = 0
+    l = 0
+    while l < n:
+        m = l
+        while m < n - 1:
+            if abs(e[m]) <= eps2 * abs(d[m] * d[m + 1]):
                 break
-            it += 1
-            if it > 60:
-                for i in range(n):
-                    d[i] = np.nan
-                return
-            g = (d[l + 1] - d[l]) / (2.0 * e[l])
-            r = _hypot(g, 1.0)
-            g = d[m] - d[l] + e[l] / (g + (r if g >= 0.0 else -r))
-            s = 1.0
-            c = 1.0
-            p = 0.0
-            i = m - 1
-            early = False
-            while i >= l:
-                f = s * e[i]
-                b = c * e[i]
-                r = _hypot(f, g)
-                e[i + 1] = r
-                if r == 0.0:
-                    d[i + 1] -= p
-                    e[m] = 0.0
-                    early = True
-                    break
-                s = f / r
-                c = g / r
-                g = d[i + 1] - p
-                r = (d[i] - g) * s + 2.0 * c * b
-                p = s * r
-                d[i + 1] = g + p
-                g = c * r - b
-                i -= 1
-            if early:
-                continue
-            d[l] -= p
-            e[l] = g
+            m += 1
+        if m < n - 1:
             e[m] = 0.0
+        if m == l:  # d[l] is an eigenvalue
+            l += 1
+            continue
+        if m == l + 1:  # a 2 × 2 block
+            d[l], d[l + 1] = _eig2(d[l], np.sqrt(e[l]), d[l + 1])
+            e[l] = 0.0
+            l += 2
+            continue
+        sweeps += 1
+        if sweeps > 30 * n:
+            for i in range(n):
+                d[i] = np.nan
+            return
+        # the shift, from the leading 2 × 2 block
+        p = d[l]
+        rte = np.sqrt(e[l])
+        sigma = (d[l + 1] - p) / (2.0 * rte)
+        r = _hypot(sigma, 1.0)
+        sigma = p - rte / (sigma + (r if sigma >= 0.0 else -r))
+        c = 1.0
+        s = 0.0
+        gamma = d[m] - sigma
+        p = gamma * gamma
+        for i in range(m - 1, l - 1, -1):
+            bb = e[i]
+            r = p + bb
+            if i != m - 1:
+                e[i + 1] = s * r
+            oldc = c
+            c = p / r
+            s = bb / r
+            oldgam = gamma
+            alpha = d[i]
+            gamma = c * (alpha - sigma) - s * oldgam
+            d[i + 1] = oldgam + (alpha - gamma)
+            p = gamma * gamma / c if c != 0.0 else oldc * bb
+        e[l] = s * p
+        d[l] = sigma + gamma
+    for i in range(n):
+        d[i] /= scale
+
+
+@njit(cache=True)
+def _eig2(a, b, c):
+    """The eigenvalues of [[a, b], [b, c]], larger in magnitude first
+    (LAPACK's dlae2)."""
+    sm = a + c
+    adf = abs(a - c)
+    ab = abs(b + b)
+    acmx, acmn = (a, c) if abs(a) > abs(c) else (c, a)
+    if adf > ab:
+        rt = adf * np.sqrt(1.0 + (ab / adf) ** 2)
+    elif adf < ab:
+        rt = ab * np.sqrt(1.0 + (adf / ab) ** 2)
+    else:
+        rt = ab * np.sqrt(2.0)
+    if sm == 0.0:
+        return 0.5 * rt, -0.5 * rt
+    rt1 = 0.5 * (sm - rt) if sm < 0.0 else 0.5 * (sm + rt)
+    return rt1, (acmx / rt1) * acmn - (b / rt1) * b
 
 
 def nearest(points: np.ndarray, among: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -607,7 +673,8 @@ def _lu_solve(A, b):
 @njit(cache=True)
 def _normal_equations(J, r, G, step, damping):
     """The damped normal equations of a Newton step: G = JᵀJ + (δ tr(JᵀJ)
-    + 1e-300) I and step = −Jᵀ r, row by row of J skipping its zeros."""
+    + 1e-300) I and step = −Jᵀ r, row by row of J skipping its zeros (the
+    whole square: see :func:`_add_rows`)."""
     e, n = J.shape
     _fill(G, 0.0)
     _fill(step, 0.0)
@@ -623,6 +690,46 @@ def _normal_equations(J, r, G, step, damping):
         trace += G[i, i]
     for i in range(n):
         G[i, i] += damping * trace + 1e-300
+
+
+@njit(cache=True)
+def _spd_solve(G, b, diagonal):
+    """Solve G x = b in place (b becomes x) for the symmetric G of
+    :func:`_normal_equations`, read from its upper triangle, by Cholesky:
+    half the work of Gaussian elimination; should a pivot not be positive
+    (G numerically singular), by :func:`_lu_solve` of the whole matrix.
+    ``diagonal`` (n,) scratch."""
+    n = b.size
+    for i in range(n):
+        diagonal[i] = G[i, i]
+    for j in range(n):  # L in the lower triangle and the diagonal
+        d = G[j, j]
+        for q in range(j):
+            d -= G[j, q] * G[j, q]
+        if not d > 0.0:
+            for i in range(n):  # back to the whole matrix
+                G[i, i] = diagonal[i]
+                for k in range(i):
+                    G[i, k] = G[k, i]
+            _lu_solve(G, b)
+            return
+        lj = np.sqrt(d)
+        G[j, j] = lj
+        for i in range(j + 1, n):
+            acc = G[j, i]
+            for q in range(j):
+                acc -= G[i, q] * G[j, q]
+            G[i, j] = acc / lj
+    for i in range(n):  # L y = b
+        acc = b[i]
+        for q in range(i):
+            acc -= G[i, q] * b[q]
+        b[i] = acc / G[i, i]
+    for i in range(n - 1, -1, -1):  # Lᵀ x = y
+        acc = b[i]
+        for q in range(i + 1, n):
+            acc -= G[q, i] * b[q]
+        b[i] = acc / G[i, i]
 
 
 @njit(cache=True)
@@ -644,7 +751,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     th = np.empty(theta.shape[1])
     bt = np.empty((balls.shape[1], 3, 3))
     G = np.empty((n, n))
-    step = np.empty(n)
+    step, diagonal = np.empty(n), np.empty(n)
     phi = np.empty(3)
     E = np.empty((3, 3))
     for p in range(P):
@@ -671,7 +778,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
             if done:
                 break
             _normal_equations(Js[p], rs[p], G, step, damping)
-            _lu_solve(G, step)
+            _spd_solve(G, step, diagonal)
             for i in range(n):  # back to coordinates: translations · L
                 step[i] *= col_scale[i]
             alpha = 1.0
