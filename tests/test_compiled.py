@@ -347,6 +347,28 @@ def test_newton_step_solve_equals_lapacks():
             np.testing.assert_allclose(x, np.linalg.solve(G, b), rtol=1e-8, atol=0)
 
 
+def test_definiteness_of_the_batch_stiffness_is_decided_as_by_eigenvalues():
+    """The batch path keeps a stiffness whose unit-diagonal form has its
+    smallest eigenvalue above DEFINITE: the compiled bound accepts only
+    such matrices (never one below), and with the eigenvalues of the
+    others the decision is exactly the eigenvalue test."""
+    from pkmcli.analysis.compiled import DEFINITE, CompiledRobot, unit_diagonal
+    from pkmcli.model import kernel
+
+    rng = np.random.default_rng(9)
+    Q = np.linalg.qr(rng.normal(size=(400, 6, 6)))[0]
+    w = np.sort(rng.uniform(0.5, 2.0, (400, 6)), axis=1)
+    w[:, 0] = np.logspace(-12, 0, 400)  # through DEFINITE = 1e-8
+    D = np.logspace(0, 4, 6)  # units: N/m against N·m/rad
+    K = D[:, None] * ((Q * w[:, None, :]) @ np.swapaxes(Q, 1, 2)) * D[None, :]
+    K = 0.5 * (K + np.swapaxes(K, 1, 2))
+    exact = np.linalg.eigvalsh(unit_diagonal(K))[:, 0] > DEFINITE
+    sure = kernel.clearly_definite(K, DEFINITE)
+    assert not (sure & ~exact).any()
+    assert sure.sum() > 0.5 * exact.sum()
+    np.testing.assert_array_equal(CompiledRobot._definite(K), exact)
+
+
 def test_compiled_regularity_certificate_equals_the_numpy_one():
     """The kernel's regularity certificate (Cholesky bound on the scaled
     Gram matrix) accepts and refuses the same Jacobians as the NumPy one:

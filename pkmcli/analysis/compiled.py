@@ -89,7 +89,7 @@ def kernels_cached(compiled: "CompiledRobot") -> bool:
     if compiled.kinematics is not None and compiled.kinematics.compiled:
         from pkmcli.model import geometry_kernel, kernel
 
-        entries += [kernel._newton, kernel._finish, geometry_kernel._geometry]
+        entries += [kernel._newton, kernel._finish, kernel._clearly_definite, geometry_kernel._geometry]
     if compiled.model is not None and compiled.model.kernel_tables() is not None:
         from pkmcli.fem import kernel as condensation
 
@@ -173,14 +173,16 @@ class CompiledRobot:
     def warm_up(self) -> None:
         """Load (the first time after installation: compile) the machine
         code of the kernels in this process, by solving the file's
-        configuration; worker processes forked afterwards inherit it."""
+        configuration twice, the second time continued from the first (the
+        nearest-neighbour search and the warm start); worker processes
+        forked afterwards inherit it."""
         kin = self.kinematics
         if kin is None or self.model is None or not kin.certifies:
             return
         if kin.mech.tcp is not None:
-            self.evaluate(PoseKind.TASK, self.robot.task_values(kin.task_ref)[None])
+            self.evaluate(PoseKind.TASK, np.repeat(self.robot.task_values(kin.task_ref)[None], 2, axis=0))
         else:
-            self.evaluate(PoseKind.JOINTS, kin.q_ref[None])
+            self.evaluate(PoseKind.JOINTS, np.repeat(kin.q_ref[None], 2, axis=0))
 
     # -- public ------------------------------------------------------------------------
     def evaluate(self, kind, values: np.ndarray | None, wrench: np.ndarray | None = None) -> BatchResult:
@@ -232,6 +234,19 @@ class CompiledRobot:
         pos, beams, rel, springs, placed = geometry(self.geometry, R, t)
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed
 
+    @staticmethod
+    def _definite(K: np.ndarray) -> np.ndarray:
+        """(P,) the smallest eigenvalue of each stiffness (P, 6, 6) scaled
+        to unit diagonal exceeds DEFINITE: certain for most by a compiled
+        bound, the others by their eigenvalues."""
+        from pkmcli.model.kernel import clearly_definite
+
+        out = clearly_definite(K, DEFINITE)
+        unsure = np.flatnonzero(~out)
+        if unsure.size:
+            out[unsure] = np.linalg.eigvalsh(unit_diagonal(K[unsure]))[:, 0] > DEFINITE
+        return out
+
     def _stiffness(self, kind, values, w, poses: BatchPose) -> BatchResult:
         """Stiffness of solved poses; the uncertain ones by the exact path."""
         P = values.shape[0]
@@ -243,7 +258,7 @@ class CompiledRobot:
             Kb, good = self.model.stiffness(geo)
             good &= placed
             if good.any():  # only certified condensations have numbers (the kernel leaves NaN)
-                good[good] = np.linalg.eigvalsh(unit_diagonal(Kb[good]))[:, 0] > DEFINITE
+                good[good] = self._definite(Kb[good])
             K[idx[good]] = Kb[good]
             ok[idx[~good]] = False
         return self._exact(kind, values, w, ok, poses, K)

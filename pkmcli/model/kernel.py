@@ -280,6 +280,25 @@ def _certify(G, gap, Li, s):
     return 1.0 / trace > gap * n
 
 
+def clearly_definite(K: np.ndarray, threshold: float) -> np.ndarray:
+    """(P,) the symmetric matrices K (P, m, m) scaled to unit diagonal
+    certainly have their smallest eigenvalue above ``threshold``: by the
+    bound ``λ_min ≥ 1 / trace(K⁻¹)`` of :func:`clearly_regular` (False
+    says only "not certain")."""
+    return _clearly_definite(np.ascontiguousarray(K, dtype=float), threshold)
+
+
+@njit(cache=True)
+def _clearly_definite(K, threshold):
+    P, m = K.shape[0], K.shape[1]
+    out = np.zeros(P, dtype=np.bool_)
+    G, Li, s = np.empty((m, m)), np.empty((m, m)), np.empty(m)
+    for p in range(P):
+        _copy(G, K[p])
+        out[p] = _certify(G, threshold / m, Li, s)
+    return out
+
+
 def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
     """(P, n) ascending eigenvalues of the Gram matrices JᵀJ of a batch of
     Jacobians (P, e, n): Householder tridiagonalisation and the implicit QL
