@@ -162,3 +162,35 @@ def test_csv_rows_are_the_csv_modules_rows():
                   for v in table[c]] for c in table]
         csv.writer(expected, lineterminator="\n").writerows(zip(*cells))
         assert format_rows("csv", list(table), table) == expected.getvalue()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or os.confstr("CS_GNU_LIBC_VERSION") is None,
+                    reason="glibc's mallopt")
+def test_batch_commands_keep_freed_memory_for_the_next_batch():
+    """After ``keep_heap`` (called by ``pkm map`` and ``pkm bench``) the
+    memory of one batch's arrays, freed, serves the next batch instead of
+    being returned to the system and faulted in again (each fault is dear
+    on a virtual machine): a batch of twenty 2 MiB arrays faults its
+    10,240 pages of 4 KiB in each time without it, none after the first
+    with it."""
+    code = (
+        "import resource, sys, numpy as np\n"
+        "if sys.argv[1] == 'keep':\n"
+        "    from pkmcli.cli.options import keep_heap; keep_heap()\n"
+        "def faults():\n"
+        "    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt\n"
+        "out = []\n"
+        "for batch in range(4):\n"
+        "    before = faults()\n"
+        "    arrays = [np.ones(1 << 18) for _ in range(20)]\n"
+        "    del arrays\n"
+        "    out.append(faults() - before)\n"
+        "print(*out)\n"
+    )
+
+    def later_faults(mode):
+        out = subprocess.run([sys.executable, "-c", code, mode], capture_output=True, text=True, check=True).stdout
+        return [int(x) for x in out.split()][1:]
+
+    assert min(later_faults("plain")) > 5000
+    assert max(later_faults("keep")) < 100

@@ -13,7 +13,7 @@ import click
 
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import compile_notice, format_option, json_text, set_option
+from pkmcli.cli.options import compile_notice, format_option, json_text, keep_heap, set_option
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
 _DEFAULT_POSES = 20000
@@ -106,6 +106,7 @@ def bench(file, n, wrench, point, with_scaling, fmt, overrides) -> None:
 
     robot = load(file, overrides)
     compile_notice(robot, point)
+    keep_heap()
     result = b.run(robot, n=n, wrench=wrench, point=point, with_scaling=with_scaling)
     if fmt == "json":
         click.echo(json_text(bench_json(result, file)))

@@ -20,6 +20,7 @@ from pkmcli.cli.options import interrupted as _interrupted
 from pkmcli.cli.options import pose_options as _pose_options
 from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import json_text as _json_text
+from pkmcli.cli.options import keep_heap as _keep_heap
 from pkmcli.cli.options import set_option as _set_option
 from pkmcli.errors import InputError, Problem
 
@@ -266,6 +267,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
         poses = maps.from_csv(robot, poses_file)
 
     compile_notice(robot, point)
+    _keep_heap()
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm

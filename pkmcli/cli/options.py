@@ -123,6 +123,27 @@ def json_text(obj) -> str:
     return json.dumps(clean(obj), allow_nan=False)
 
 
+def keep_heap() -> None:
+    """For commands that evaluate batch after batch: keep the memory the
+    batches free in the process instead of returning it to the system and
+    faulting it in again for the next batch (glibc's ``mallopt``: blocks
+    up to 32 MiB from the heap, no trimming). Worker processes forked
+    afterwards inherit it; a map runs some 5 % faster on a virtual machine,
+    whose page faults are dear. Elsewhere (another C library) nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_THRESHOLD = -1, -2, -3  # malloc.h
+        libc.mallopt(M_MMAP_THRESHOLD, 32 << 20)
+        libc.mallopt(M_TRIM_THRESHOLD, 1 << 30)
+        libc.mallopt(M_TOP_PAD, 64 << 20)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
 def compile_notice(robot, point: str | None = None) -> None:
     """Say on stderr when this run will first compile the numerical kernels
     of the compiled ``robot`` (once per installation), so that a slow first

@@ -21,6 +21,7 @@ file does, nor a constant it imports (those are passed as arguments).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -332,7 +333,20 @@ def _eig(A, d, off):
     """Ascending eigenvalues into ``d`` of the symmetric A (overwritten)."""
     _tridiagonal(A, d, off)
     _ql_eigenvalues(d, off)
-    d.sort()
+    _sort(d)
+
+
+@njit(cache=True)
+def _sort(d):
+    """Sort the few entries of ``d`` in place, ascending, NaN last (insertion
+    sort: numba's sort costs more than a small eigenvalue problem)."""
+    for i in range(1, d.size):
+        x = d[i]
+        j = i - 1
+        while j >= 0 and (d[j] > x or (d[j] != d[j] and x == x)):
+            d[j + 1] = d[j]
+            j -= 1
+        d[j + 1] = x
 
 
 @njit(cache=True)
@@ -538,7 +552,7 @@ def _ql_eigenvalues(d, e):
             for i in range(n):
                 d[i] = np.nan
         return
-    scale = 2.0 ** -np.floor(np.log2(norm))
+    scale = math.ldexp(1.0, -math.frexp(norm)[1])  # norm · scale in [1/2, 1)
     for i in range(n):
         d[i] *= scale
     for i in range(1, n):
