@@ -363,10 +363,18 @@ def test_definiteness_of_the_batch_stiffness_is_decided_as_by_eigenvalues():
     K = D[:, None] * ((Q * w[:, None, :]) @ np.swapaxes(Q, 1, 2)) * D[None, :]
     K = 0.5 * (K + np.swapaxes(K, 1, 2))
     exact = np.linalg.eigvalsh(unit_diagonal(K))[:, 0] > DEFINITE
-    sure = kernel.clearly_definite(K, DEFINITE)
+    sure, inverse = kernel.clearly_definite(K, DEFINITE)
     assert not (sure & ~exact).any()
     assert sure.sum() > 0.5 * exact.sum()
-    np.testing.assert_array_equal(CompiledRobot._definite(K), exact)
+    np.testing.assert_array_equal(CompiledRobot._definite(K)[0], exact)
+    # where certain, the inverse from the same factor (the compliance),
+    # equal to LAPACK's to round-off times the condition number
+    lapack = np.linalg.inv(K[sure])
+    w_unit = np.linalg.eigvalsh(unit_diagonal(K[sure]))
+    error = np.abs(inverse[sure] - lapack).max(axis=(1, 2)) / np.abs(lapack).max(axis=(1, 2))
+    assert np.all(error < 1e-14 * w_unit[:, -1] / w_unit[:, 0])
+    np.testing.assert_array_equal(inverse[sure], np.swapaxes(inverse[sure], 1, 2))
+    assert np.isnan(inverse[~sure]).all()
 
 
 def test_compiled_regularity_certificate_equals_the_numpy_one():

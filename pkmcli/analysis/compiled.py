@@ -235,43 +235,52 @@ class CompiledRobot:
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed
 
     @staticmethod
-    def _definite(K: np.ndarray) -> np.ndarray:
+    def _definite(K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(P,) the smallest eigenvalue of each stiffness (P, 6, 6) scaled
         to unit diagonal exceeds DEFINITE: certain for most by a compiled
-        bound, the others by their eigenvalues."""
+        bound, the others by their eigenvalues; and the compliances
+        (P, 6, 6) the bound's Cholesky factor gives (NaN where it was not
+        certain)."""
         from pkmcli.model.kernel import clearly_definite
 
-        out = clearly_definite(K, DEFINITE)
+        out, C = clearly_definite(K, DEFINITE)
         unsure = np.flatnonzero(~out)
         if unsure.size:
             out[unsure] = np.linalg.eigvalsh(unit_diagonal(K[unsure]))[:, 0] > DEFINITE
-        return out
+        return out, C
 
     def _stiffness(self, kind, values, w, poses: BatchPose) -> BatchResult:
         """Stiffness of solved poses; the uncertain ones by the exact path."""
         P = values.shape[0]
         K = np.full((P, 6, 6), np.nan)
+        C = np.full((P, 6, 6), np.nan)
         ok = poses.ok.copy()
         if ok.any():
             idx = np.flatnonzero(ok)
-            geo, placed = self._geometry(poses.R[idx], poses.t[idx])
+            everyone = idx.size == P
+            geo, placed = self._geometry(poses.R if everyone else poses.R[idx], poses.t if everyone else poses.t[idx])
             Kb, good = self.model.stiffness(geo)
             good &= placed
             if good.any():  # only certified condensations have numbers (the kernel leaves NaN)
-                good[good] = self._definite(Kb[good])
+                sure, Cb = self._definite(Kb[good])
+                C[idx[good]] = Cb
+                good[good] = sure
             K[idx[good]] = Kb[good]
             ok[idx[~good]] = False
-        return self._exact(kind, values, w, ok, poses, K)
+        return self._exact(kind, values, w, ok, poses, K, C)
 
-    def _exact(self, kind, values, w, ok, poses: BatchPose | None, K=None) -> BatchResult:
-        """Fill the rows not ``ok`` by the exact per-pose path."""
+    def _exact(self, kind, values, w, ok, poses: BatchPose | None, K=None, C=None) -> BatchResult:
+        """Fill the rows not ``ok`` by the exact per-pose path; the ``ok``
+        rows' compliances are ``C``'s where given, else K⁻¹."""
         robot = self.robot
         P = values.shape[0]
         K = np.full((P, 6, 6), np.nan) if K is None else K
-        C = np.full((P, 6, 6), np.nan)
-        if ok.any():
-            C[ok] = np.linalg.inv(K[ok])
-            C[ok] = 0.5 * (C[ok] + np.swapaxes(C[ok], 1, 2))
+        C = np.full((P, 6, 6), np.nan) if C is None else C
+        C[~ok] = np.nan
+        invert = np.flatnonzero(ok & ~np.isfinite(C).all(axis=(1, 2)))
+        if invert.size:
+            C[invert] = np.linalg.inv(K[invert])
+            C[invert] = 0.5 * (C[invert] + np.swapaxes(C[invert], 1, 2))
         disp = None if w is None else np.full((P, 6), np.nan)
         if w is not None and ok.any():
             disp[ok] = C[ok] @ w

@@ -281,11 +281,13 @@ def _certify(G, gap, Li, s):
     return 1.0 / trace > gap * n
 
 
-def clearly_definite(K: np.ndarray, threshold: float) -> np.ndarray:
+def clearly_definite(K: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
     """(P,) the symmetric matrices K (P, m, m) scaled to unit diagonal
     certainly have their smallest eigenvalue above ``threshold``: by the
     bound ``λ_min ≥ 1 / trace(K⁻¹)`` of :func:`clearly_regular` (False
-    says only "not certain")."""
+    says only "not certain"); and, where certain, their inverses
+    (P, m, m) from the same Cholesky factor (exactly symmetric; NaN
+    elsewhere)."""
     return _clearly_definite(np.ascontiguousarray(K, dtype=float), threshold)
 
 
@@ -293,11 +295,19 @@ def clearly_definite(K: np.ndarray, threshold: float) -> np.ndarray:
 def _clearly_definite(K, threshold):
     P, m = K.shape[0], K.shape[1]
     out = np.zeros(P, dtype=np.bool_)
+    inverse = np.full((P, m, m), np.nan)
     G, Li, s = np.empty((m, m)), np.empty((m, m)), np.empty(m)
     for p in range(P):
         _copy(G, K[p])
         out[p] = _certify(G, threshold / m, Li, s)
-    return out
+        if out[p]:  # K⁻¹ = S L⁻ᵀ L⁻¹ S, S = diag(s), L⁻¹ lower triangular
+            for i in range(m):
+                for j in range(i, m):
+                    acc = 0.0
+                    for k in range(j, m):
+                        acc += Li[k, i] * Li[k, j]
+                    inverse[p, i, j] = inverse[p, j, i] = s[i] * s[j] * acc
+    return out, inverse
 
 
 def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
