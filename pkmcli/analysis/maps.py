@@ -1,11 +1,11 @@
 """Workspace maps: many poses, one row each.
 
 The poses are cut into fixed chunks, the unit of work and of writing; a
-chunk is one batch of the compiled robot (:mod:`pkmcli.analysis.compiled`),
+chunk is two batches of the compiled robot (:mod:`pkmcli.analysis.compiled`),
 whose rows equal ``pkm solve`` at the same pose (stiffness to ~1e-12 of its
 largest entry) and depend only on the chunk, not on where it runs: a serial
 run, local worker processes and a Dask cluster write identical files. Poses
-continue from neighbours in their chunk, so near the workspace boundary a
+continue from neighbours in their batch, so near the workspace boundary a
 map can reach a pose that ``pkm solve`` (a straight path from the file's
 configuration) calls unreachable.
 """
@@ -21,8 +21,8 @@ import numpy as np
 from pkmcli.analysis.compiled import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
 
-#: Poses per chunk: the unit of work and of writing, one batch.
-CHUNK = BATCH
+#: Poses per chunk: the unit of work and of writing, two batches.
+CHUNK = 2 * BATCH
 DOF = ("x", "y", "z", "rx", "ry", "rz")
 DISPLACEMENT_COLUMNS = ["disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z"]
 INDEX_COLUMNS = [
@@ -157,7 +157,7 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
 
 def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list]:
     """Rows ``start:stop`` of a map as columns (name → values, NaN or None
-    where undefined), computed as one batch by the compiled robot
+    where undefined), computed by the compiled robot in its batches
     (:mod:`pkmcli.analysis.compiled`)."""
     task_names = _task_names(robot)
     cols = columns(robot, wrench is not None, matrix)
