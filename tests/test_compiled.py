@@ -285,19 +285,9 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     kin.compile()
     assert kin.compiled
     _, values = _poses(robot, 16, np.random.default_rng(8))
-    P = len(values)
-    target = np.tile(kin.task_ref, (P, 1))
-    target[:, list(robot.structure.task_coordinates)] = values
-    s0 = kin.tk.reference(P)
-    state, ok, last = kin._continue(s0, np.tile(kin.task_ref, (P, 1)), target, kin._ik, 0.1 * kin.L,
-                                    kin.tk.placements(s0)[0])
-    q_near = np.tile(kin.q_ref, (P, 1))
-    compiled = kin._finish(state, ok, q_near, last, ik=True)
-    saved, kin._kernel = kin._kernel, None
-    try:
-        reference = kin._finish(state, ok, q_near, last, ik=True)
-    finally:
-        kin._kernel = saved
+    values = np.vstack([robot.task_values(kin.task_ref), values])  # the file's configuration first: it converges
+    compiled, reference, ok = _finish_both(kin, robot, values)
+    assert ok[0]
     np.testing.assert_array_equal(compiled.ok, reference.ok)
     np.testing.assert_allclose(compiled.q, reference.q, rtol=0, atol=1e-14)
     np.testing.assert_allclose(compiled.task, reference.task, rtol=0, atol=1e-14 * max(1.0, kin.L))
@@ -305,6 +295,51 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     # the kernel and LAPACK's agree to 1e-12 in these condition numbers
     np.testing.assert_allclose(compiled.condition, reference.condition, rtol=1e-12)
     assert np.isfinite(compiled.condition).sum() == ok.sum()
+
+
+def _finish_both(kin, robot, values, spoil=None):
+    """The compiled and the NumPy ``_finish`` of the same Newton result at
+    task ``values``; ``spoil(last)`` may change that result first."""
+    P = len(values)
+    target = np.tile(kin.task_ref, (P, 1))
+    target[:, list(robot.structure.task_coordinates)] = values
+    s0 = kin.tk.reference(P)
+    state, ok, last = kin._continue(s0, np.tile(kin.task_ref, (P, 1)), target, kin._ik, 0.1 * kin.L,
+                                    kin.tk.placements(s0)[0])
+    if spoil is not None:
+        spoil(last)
+    q_near = np.tile(kin.q_ref, (P, 1))
+    compiled = kin._finish(state, ok, q_near, last, ik=True)
+    saved, kin._kernel = kin._kernel, None
+    try:
+        reference = kin._finish(state, ok, q_near, last, ik=True)
+    finally:
+        kin._kernel = saved
+    return compiled, reference, ok
+
+
+def test_compiled_finish_of_a_singular_jacobian_is_the_references():
+    """A converged pose whose Jacobian lost a column (singular: a Gram
+    eigenvalue of zero, exactly for the first and last column) is not
+    regular and has the NumPy reference's (SVD) kinematic condition on the
+    compiled path too: the kernel hands it over instead of dividing by
+    zero."""
+    robot = pkmcli.load(ROBOTS / "delta.yaml")
+    kin = robot.batch_pose_solver
+    kin.compile()
+    _, values = _poses(robot, 4, np.random.default_rng(1))
+
+    def spoil(last):  # poses 0, 1, 2 lose their first, a middle and their last column
+        for pose, column in enumerate((0, 7, kin.tk.n - 1)):
+            last[2][pose, :, column] = 0.0
+
+    compiled, reference, ok = _finish_both(kin, robot, values, spoil)
+    assert ok.all()
+    assert not compiled.ok[:3].any() and not reference.ok[:3].any()
+    # singular to round-off (σ_min is 0 or ε σ_max), by the same SVD
+    assert np.all(reference.condition[:3] > 1e15)
+    np.testing.assert_array_equal(compiled.condition[:3], reference.condition[:3])
+    np.testing.assert_allclose(compiled.condition[3], reference.condition[3], rtol=1e-12)
 
 
 def test_compiled_rotation_maps_equal_the_numpy_ones():
@@ -326,6 +361,11 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
         R = exp_rotation(phi)
         kernel._log_rotation(R, v, NEAR_HALF_TURN)
         np.testing.assert_allclose(v, log_rotation(R), rtol=0, atol=1e-14)
+    # exact half turns, whose antisymmetric part is zero (no division by it)
+    for R in (np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])):
+        kernel._log_rotation(R, v, NEAR_HALF_TURN)
+        np.testing.assert_allclose(np.abs(v), np.abs(log_rotation(R)), rtol=0, atol=1e-15)
+        assert np.isclose(np.linalg.norm(v), np.pi)
 
 
 def test_newton_step_solve_equals_lapacks():
@@ -479,7 +519,8 @@ def test_kernels_give_the_same_bits_compiled_or_cached(tmp_path):
         "g = np.array([(x, y, -1.1) for x in xs for y in xs])\n"
         "r = c.evaluate(PoseKind.TASK, g, np.array([100, 50, 200, 3, 5, 9.0]))\n"
         "assert r.batched.all()\n"
-        "print(hashlib.sha256(r.stiffness.tobytes() + r.q.tobytes() + r.kinematic_condition.tobytes()).hexdigest())\n"
+        "parts = (r.stiffness, r.compliance, r.displacement, r.q, r.task, r.kinematic_condition)\n"
+        "print(hashlib.sha256(b''.join(a.tobytes() for a in parts)).hexdigest())\n"
     )
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     runs = [subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)

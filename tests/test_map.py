@@ -164,8 +164,21 @@ def test_csv_rows_are_the_csv_modules_rows():
         assert format_rows("csv", list(table), table) == expected.getvalue()
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux") or os.confstr("CS_GNU_LIBC_VERSION") is None,
-                    reason="glibc's mallopt")
+def _plain_glibc_heap() -> bool:
+    """glibc's malloc with small pages: no tunables, transparent huge pages
+    not on for every mapping (they would hide the faults counted below)."""
+    if not sys.platform.startswith("linux") or os.confstr("CS_GNU_LIBC_VERSION") is None:
+        return False
+    if os.environ.get("GLIBC_TUNABLES") or any(k.startswith("MALLOC_") for k in os.environ):
+        return False
+    try:
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as f:
+            return "[always]" not in f.read()
+    except OSError:
+        return True
+
+
+@pytest.mark.skipif(not _plain_glibc_heap(), reason="glibc's mallopt, with small pages")
 def test_batch_commands_keep_freed_memory_for_the_next_batch():
     """After ``keep_heap`` (called by ``pkm map`` and ``pkm bench``) the
     memory of one batch's arrays, freed, serves the next batch instead of

@@ -68,7 +68,7 @@ def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
              scheduler: str | None) -> Iterator[tuple[list[str], str]]:
     compiled = robot.compiled(point)  # compiled once, here: workers receive it ready
     if workers > 1 and not scheduler:
-        compiled.warm_up()  # the kernels' machine code too (forked workers inherit it)
+        compiled.warm_up(poses.kind)  # the kernels' machine code too (forked workers inherit it)
     if scheduler:
         try:
             from dask.distributed import Client

@@ -92,7 +92,8 @@ def kernels_cached(compiled: "CompiledRobot") -> bool:
     if compiled.kinematics is not None and compiled.kinematics.compiled:
         from pkmcli.model import geometry_kernel, kernel
 
-        entries += [kernel._newton, kernel._finish, kernel._clearly_definite, geometry_kernel._geometry]
+        entries += [kernel._newton, kernel._finish, kernel._clearly_definite, kernel._clearly_regular,
+                    kernel._gram_eigenvalues, geometry_kernel._geometry]  # the last two: forward kinematics
     if compiled.model is not None and compiled.model.kernel_tables() is not None:
         from pkmcli.fem import kernel as condensation
 
@@ -173,16 +174,16 @@ class CompiledRobot:
             solved[level] = True
         return out
 
-    def warm_up(self) -> None:
+    def warm_up(self, kind: PoseKind = PoseKind.TASK) -> None:
         """Load (the first time after installation: compile) the machine
-        code of the kernels in this process, by solving the file's
-        configuration twice, the second time continued from the first (the
-        nearest-neighbour search and the warm start); worker processes
-        forked afterwards inherit it."""
+        code of the kernels that poses of ``kind`` use in this process, by
+        solving the file's configuration twice, the second time continued
+        from the first (the nearest-neighbour search and the warm start);
+        worker processes forked afterwards inherit it."""
         kin = self.kinematics
         if kin is None or self.model is None or not kin.certifies:
             return
-        if kin.mech.tcp is not None:
+        if kind is PoseKind.TASK and kin.mech.tcp is not None:
             self.evaluate(PoseKind.TASK, np.repeat(self.robot.task_values(kin.task_ref)[None], 2, axis=0))
         else:
             self.evaluate(PoseKind.JOINTS, np.repeat(kin.q_ref[None], 2, axis=0))
@@ -260,8 +261,7 @@ class CompiledRobot:
         ok = poses.ok.copy()
         if ok.any():
             idx = np.flatnonzero(ok)
-            everyone = idx.size == P
-            geo, placed = self._geometry(poses.R if everyone else poses.R[idx], poses.t if everyone else poses.t[idx])
+            geo, placed = self._geometry(poses.R[idx], poses.t[idx])
             Kb, good = self.model.stiffness(geo)
             good &= placed
             if good.any():  # only certified condensations have numbers (the kernel leaves NaN)

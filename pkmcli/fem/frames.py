@@ -124,7 +124,8 @@ def log_rotation(R: np.ndarray) -> np.ndarray:
     s = np.linalg.norm(v, axis=-1) / 2.0
     a = np.arctan2(s, c)
     small = a < 1e-8
-    f = np.where(small, 0.5 + a**2 / 12.0, a / (2.0 * np.where(small, 1.0, s)))
+    # (s = 0 away from a = 0 only at an exact half turn, whose vector comes below)
+    f = np.where(small, 0.5 + a**2 / 12.0, a / (2.0 * np.where(small | (s == 0.0), 1.0, s)))
     out = f[..., None] * v
     half = np.pi - a < NEAR_HALF_TURN
     if np.any(half):

@@ -364,7 +364,10 @@ def _condition_of(d, null, limit):
     """The condition number from ascending Gram eigenvalues ``d`` without
     the ``null`` smallest (``BatchPoseSolver._condition``): NaN where it
     is not below ``limit`` (the Gram matrix would lose digits there: the
-    caller takes an SVD)."""
+    caller takes an SVD, which also tells a singular Jacobian: infinite).
+    (numba raises on a division by zero: a zero eigenvalue is checked.)"""
+    if not d[null] > 0.0:
+        return np.nan
     c = np.sqrt(d[d.size - 1] / d[null])
     return c if c < limit else np.nan  # (not c < limit: NaN too)
 
@@ -404,7 +407,7 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
     regular = np.zeros(P, dtype=np.bool_)
     condition = np.full(P, np.nan)
     exact = np.zeros(P, dtype=np.bool_)
-    Jf = np.empty((rows + na, n))
+    Jq = np.empty((na, n))
     om, v0 = np.empty((n, 3)), np.empty((n, 3))
     va, vb, xa, xb, d, x, rv = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     u0, u1, u2, w1 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
@@ -414,10 +417,7 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
     for p in range(P):
         Rp, tp, J = R[p], tt[p], Js[p]
         _twists(Rp, tp, om, v0, va, vb, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot)
-        # the FK Jacobian: the closure rows, then the actuated values' (scaled)
-        for i in range(rows):
-            for c in range(n):
-                Jf[i, c] = J[i, c]
+        # the FK Jacobian's actuated rows (scaled); its closure rows are J's
         for k in range(na):
             a_, b_ = q_a[k], q_b[k]
             for i in range(3):  # the joint's axes carried by body a, world
@@ -432,7 +432,7 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
                 v = v + two_pi * np.round((q_near[p, k] - v) / two_pi)
                 for c in range(n):
                     f = (1.0 if moves[c, b_] else 0.0) - (1.0 if moves[c, a_] else 0.0)
-                    Jf[rows + k, c] = (om[c, 0] * u0[0] + om[c, 1] * u0[1] + om[c, 2] * u0[2]) * f
+                    Jq[k, c] = (om[c, 0] * u0[0] + om[c, 1] * u0[1] + om[c, 2] * u0[2]) * f
             else:
                 _place(Rp, tp, a_, q_pa[k], xa)
                 _place(Rp, tp, b_, q_pb[k], xb)
@@ -448,10 +448,10 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
                     if moves[c, a_]:  # d · (ω × u)
                         acc += d[0] * (om[c, 1] * u0[2] - om[c, 2] * u0[1]) \
                             + d[1] * (om[c, 2] * u0[0] - om[c, 0] * u0[2]) + d[2] * (om[c, 0] * u0[1] - om[c, 1] * u0[0])
-                    Jf[rows + k, c] = acc
+                    Jq[k, c] = acc
             q[p, k] = v
             for c in range(n):
-                Jf[rows + k, c] *= row_scale[k] * col_scale[c]
+                Jq[k, c] *= row_scale[k] * col_scale[c]
         _place(Rp, tp, tcp_body, tcp_point, x)
         _log_rotation(Rp[tcp_body], rv, near_half_turn)
         for i in range(3):
@@ -462,7 +462,7 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
         _fill(Gc, 0.0)
         _add_rows(Gc, J, 0, rows)
         _copy(G, Gc)
-        _add_rows(G, Jf, rows, rows + na)  # FK
+        _add_rows(G, Jq, 0, na)  # FK
         kc = 0.0
         if ok[p] and n - null_fk >= 1:
             _copy(A, G)
@@ -690,13 +690,18 @@ def _max_abs(a):
 @njit(cache=True)
 def _lu_solve(A, b):
     """Solve A x = b in place (b becomes x) by Gaussian elimination with
-    partial pivoting (LAPACK's gesv, as ``np.linalg.solve``)."""
+    partial pivoting (LAPACK's gesv, as ``np.linalg.solve``); an exactly
+    singular A gives NaN (numba would raise on the division by zero)."""
     n = b.size
     for k in range(n):
         piv = k
         for i in range(k + 1, n):
             if abs(A[i, k]) > abs(A[piv, k]):
                 piv = i
+        if A[piv, k] == 0.0:
+            for i in range(n):
+                b[i] = np.nan
+            return
         if piv != k:
             for j in range(n):
                 A[k, j], A[piv, j] = A[piv, j], A[k, j]
@@ -920,7 +925,8 @@ def _log_rotation(R, out, near_half_turn):
     v0, v1, v2 = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
     s = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) / 2.0
     a = np.arctan2(s, c)
-    f = 0.5 + a * a / 12.0 if a < 1e-8 else a / (2.0 * s)
+    # (s = 0 at a = π exactly: the half-turn branch below gives the vector)
+    f = 0.5 + a * a / 12.0 if a < 1e-8 else (a / (2.0 * s) if s > 0.0 else 0.0)
     out[0], out[1], out[2] = f * v0, f * v1, f * v2
     if np.pi - a < near_half_turn:
         i = 0
