@@ -207,3 +207,26 @@ def test_batch_commands_keep_freed_memory_for_the_next_batch():
 
     assert min(later_faults("plain")) > 5000
     assert max(later_faults("keep")) < 100
+
+
+def test_compile_notice_only_while_the_kernels_are_not_cached(tmp_path):
+    """``pkm map`` says it compiles the kernels exactly when numba's cache
+    lacks the ones that its poses need: the first task-coordinate map and
+    the first joint-space map on an empty cache, not the runs after them."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    joints = tmp_path / "q.csv"
+    joints.write_text("c1.motor,c2.motor,c3.motor\n0.3,0.6,0.9\n")
+    notice = "compiling the numerical kernels"
+
+    def stderr(*args):
+        r = subprocess.run([sys.executable, "-m", "pkmcli", "map", str(DELTA), *args, "-o", str(tmp_path / "m.csv")],
+                           env=env, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+        return r.stderr
+
+    task = ["--grid", "x=0:0.01:2"]
+    assert notice in stderr(*task)
+    assert notice not in stderr(*task)
+    assert notice in stderr("--poses", str(joints))
+    assert notice not in stderr("--poses", str(joints))
+    assert notice not in stderr(*task)

@@ -84,16 +84,21 @@ class BatchResult:
                            cat("batched"), cat("kinematic_condition"))
 
 
-def kernels_cached(compiled: "CompiledRobot") -> bool:
+def kernels_cached(compiled: "CompiledRobot", kind: PoseKind) -> bool:
     """Whether numba's cache holds the machine code of the kernels that
-    ``compiled`` uses (else its first use compiles them: about 20 s on two
-    cores, once per installation)."""
+    ``compiled`` uses for poses of ``kind`` (else their first use compiles
+    them: about 20 s on two cores, once per installation)."""
     entries = []
-    if compiled.kinematics is not None and compiled.kinematics.compiled:
+    if compiled.kinematics is not None:
         from pkmcli.model import geometry_kernel, kernel
 
-        entries += [kernel._newton, kernel._finish, kernel._clearly_definite, kernel._clearly_regular,
-                    kernel._gram_eigenvalues, geometry_kernel._geometry]  # the last two: forward kinematics
+        entries += [kernel._clearly_definite, geometry_kernel._geometry]
+        if compiled.kinematics.compiled:
+            entries.append(kernel._nearest)
+            if kind is PoseKind.TASK:
+                entries += [kernel._newton, kernel._finish]
+            else:  # forward kinematics: NumPy Newton, compiled certificate and eigenvalues
+                entries += [kernel._clearly_regular, kernel._gram_eigenvalues]
     if compiled.model is not None and compiled.model.kernel_tables() is not None:
         from pkmcli.fem import kernel as condensation
 

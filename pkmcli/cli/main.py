@@ -266,7 +266,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     else:
         poses = maps.from_csv(robot, poses_file)
 
-    compile_notice(robot, point)
+    compile_notice(robot, point, poses.kind)
     _keep_heap()
     bar = None
     if sys.stderr.isatty():

@@ -144,12 +144,15 @@ def keep_heap() -> None:
         pass
 
 
-def compile_notice(robot, point: str | None = None) -> None:
+def compile_notice(robot, point: str | None = None, kind=None) -> None:
     """Say on stderr when this run will first compile the numerical kernels
-    of the compiled ``robot`` (once per installation), so that a slow first
-    run is not a mystery."""
-    from pkmcli.analysis.compiled import kernels_cached
+    of the compiled ``robot`` for poses of ``kind`` (a PoseKind; by default
+    task coordinates if the robot has a TCP, else actuated values), once
+    per installation, so that a slow first run is not a mystery."""
+    from pkmcli.analysis.compiled import PoseKind, kernels_cached
 
-    if not kernels_cached(robot.compiled(point)):
+    if kind is None:
+        kind = PoseKind.TASK if robot.structure.tcp is not None else PoseKind.JOINTS
+    if not kernels_cached(robot.compiled(point), kind):
         click.echo("pkm: compiling the numerical kernels for this machine (once per installation, "
                    "about 20 s); later runs load them in a fraction of a second", err=True)
