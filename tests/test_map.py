@@ -224,7 +224,7 @@ def test_compile_notice_only_while_the_kernels_are_not_cached(tmp_path):
         assert r.returncode == 0, r.stderr
         return r.stderr
 
-    task = ["--grid", "x=0:0.01:2"]
+    task = ["--grid", "x=0:0:1"]  # one pose: the warm-up still loads every kernel a map uses
     assert notice in stderr(*task)
     assert notice not in stderr(*task)
     assert notice in stderr("--poses", str(joints))

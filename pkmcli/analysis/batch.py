@@ -67,8 +67,8 @@ def _run_local(bounds):
 def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
              scheduler: str | None) -> Iterator[tuple[list[str], str]]:
     compiled = robot.compiled(point)  # compiled once, here: workers receive it ready
-    if workers > 1 and not scheduler:
-        compiled.warm_up(poses.kind)  # the kernels' machine code too (forked workers inherit it)
+    if not scheduler:  # the kernels' machine code too, all of it (forked workers inherit it)
+        compiled.warm_up(poses.kind)
     if scheduler:
         try:
             from dask.distributed import Client
