@@ -284,7 +284,6 @@ class CompiledRobot:
         P = values.shape[0]
         K = np.full((P, 6, 6), np.nan) if K is None else K
         C = np.full((P, 6, 6), np.nan) if C is None else C
-        C[~ok] = np.nan
         invert = np.flatnonzero(ok & ~np.isfinite(C).all(axis=(1, 2)))
         if invert.size:
             C[invert] = np.linalg.inv(K[invert])

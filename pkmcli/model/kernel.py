@@ -420,13 +420,11 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
         # the FK Jacobian's actuated rows (scaled); its closure rows are J's
         for k in range(na):
             a_, b_ = q_a[k], q_b[k]
-            for i in range(3):  # the joint's axes carried by body a, world
-                u0[i] = Rp[a_, i, 0] * q_frame[k, 0, 0] + Rp[a_, i, 1] * q_frame[k, 0, 1] + Rp[a_, i, 2] * q_frame[k, 0, 2]
+            _carried(Rp, a_, q_frame[k, 0], u0)  # the joint's axes carried by body a, world
             if q_revolute[k]:
-                for i in range(3):
-                    u1[i] = Rp[a_, i, 0] * q_frame[k, 1, 0] + Rp[a_, i, 1] * q_frame[k, 1, 1] + Rp[a_, i, 2] * q_frame[k, 1, 2]
-                    u2[i] = Rp[a_, i, 0] * q_frame[k, 2, 0] + Rp[a_, i, 1] * q_frame[k, 2, 1] + Rp[a_, i, 2] * q_frame[k, 2, 2]
-                    w1[i] = Rp[b_, i, 0] * q_frame[k, 1, 0] + Rp[b_, i, 1] * q_frame[k, 1, 1] + Rp[b_, i, 2] * q_frame[k, 1, 2]
+                _carried(Rp, a_, q_frame[k, 1], u1)
+                _carried(Rp, a_, q_frame[k, 2], u2)
+                _carried(Rp, b_, q_frame[k, 1], w1)
                 v = np.arctan2(u2[0] * w1[0] + u2[1] * w1[1] + u2[2] * w1[2],
                                u1[0] * w1[0] + u1[1] * w1[1] + u1[2] * w1[2]) + q_ref[k]
                 v = v + two_pi * np.round((q_near[p, k] - v) / two_pi)
@@ -439,16 +437,7 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
                 for i in range(3):
                     d[i] = xb[i] - xa[i]
                 v = u0[0] * d[0] + u0[1] * d[1] + u0[2] * d[2] + q_ref[k]
-                for c in range(n):
-                    _velocity(om, v0, moves, c, a_, xa, va)
-                    _velocity(om, v0, moves, c, b_, xb, vb)
-                    acc = 0.0
-                    for i in range(3):
-                        acc += u0[i] * (vb[i] - va[i])
-                    if moves[c, a_]:  # d · (ω × u)
-                        acc += d[0] * (om[c, 1] * u0[2] - om[c, 2] * u0[1]) \
-                            + d[1] * (om[c, 2] * u0[0] - om[c, 0] * u0[2]) + d[2] * (om[c, 0] * u0[1] - om[c, 1] * u0[0])
-                    Jq[k, c] = acc
+                _projection_row(om, v0, moves, a_, b_, xa, xb, d, u0, va, vb, Jq[k])
             q[p, k] = v
             for c in range(n):
                 Jq[k, c] *= row_scale[k] * col_scale[c]
@@ -963,6 +952,30 @@ def _velocity(om, v0, moves, c, body, x, out):
 
 
 @njit(cache=True)
+def _carried(Rp_, body, axis, out):
+    """``out = R_body · axis``: a body-fixed direction in world axes."""
+    for i in range(3):
+        out[i] = Rp_[body, i, 0] * axis[0] + Rp_[body, i, 1] * axis[1] + Rp_[body, i, 2] * axis[2]
+
+
+@njit(cache=True)
+def _projection_row(om, v0, moves, a_, b_, xa, xb, d, u, va, vb, out):
+    """The Jacobian row (n,) into ``out`` of ``u · d``, d = xb − xa from
+    point xa of body a to point xb of body b, u carried by body a: the
+    projection of a held translation or a prismatic joint's value."""
+    for c in range(om.shape[0]):
+        _velocity(om, v0, moves, c, a_, xa, va)
+        _velocity(om, v0, moves, c, b_, xb, vb)
+        acc = 0.0
+        for i in range(3):
+            acc += u[i] * (vb[i] - va[i])
+        if moves[c, a_]:  # d · (ω × u)
+            acc += d[0] * (om[c, 1] * u[2] - om[c, 2] * u[1]) + d[1] * (om[c, 2] * u[0] - om[c, 0] * u[2]) \
+                + d[2] * (om[c, 0] * u[1] - om[c, 1] * u[0])
+        out[c] = acc
+
+
+@njit(cache=True)
 def _work(n):
     """Scratch arrays of :func:`_eval_pose`."""
     return (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty((n, 3)), np.empty((n, 3)),
@@ -1100,26 +1113,15 @@ def _closures(Rp_, tp_, om, v0, res, jac, xa, xb, d, u, w, va, vb, moves, k_a, k
             row, m = k_trans[q, mi, 0], k_trans[q, mi, 1]
             if row < 0:
                 break
-            for i in range(3):  # axis m carried by body a
-                u[i] = Rp_[a_, i, 0] * k_frame[q, m, 0] + Rp_[a_, i, 1] * k_frame[q, m, 1] + Rp_[a_, i, 2] * k_frame[q, m, 2]
+            _carried(Rp_, a_, k_frame[q, m], u)  # axis m carried by body a
             res[row] = u[0] * d[0] + u[1] * d[1] + u[2] * d[2]
-            for c in range(n):
-                _velocity(om, v0, moves, c, a_, xa, va)
-                _velocity(om, v0, moves, c, b_, xb, vb)
-                acc = 0.0
-                for i in range(3):
-                    acc += u[i] * (vb[i] - va[i])
-                if moves[c, a_]:  # d · (ω × u)
-                    acc += d[0] * (om[c, 1] * u[2] - om[c, 2] * u[1]) + d[1] * (om[c, 2] * u[0] - om[c, 0] * u[2]) \
-                        + d[2] * (om[c, 0] * u[1] - om[c, 1] * u[0])
-                jac[row, c] = acc
+            _projection_row(om, v0, moves, a_, b_, xa, xb, d, u, va, vb, jac[row])
         for ri in range(3):
             row, ia, jb = k_rots[q, ri, 0], k_rots[q, ri, 1], k_rots[q, ri, 2]
             if row < 0:
                 break
-            for i in range(3):
-                u[i] = Rp_[a_, i, 0] * k_frame[q, ia, 0] + Rp_[a_, i, 1] * k_frame[q, ia, 1] + Rp_[a_, i, 2] * k_frame[q, ia, 2]
-                w[i] = Rp_[b_, i, 0] * k_frame[q, jb, 0] + Rp_[b_, i, 1] * k_frame[q, jb, 1] + Rp_[b_, i, 2] * k_frame[q, jb, 2]
+            _carried(Rp_, a_, k_frame[q, ia], u)
+            _carried(Rp_, b_, k_frame[q, jb], w)
             res[row] = u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
             xa[0] = u[1] * w[2] - u[2] * w[1]  # u × w (xa is free again)
             xa[1] = u[2] * w[0] - u[0] * w[2]
