@@ -209,6 +209,44 @@ def test_batch_commands_keep_freed_memory_for_the_next_batch():
     assert max(later_faults("keep")) < 100
 
 
+def test_forked_workers_start_no_blas_threads(tmp_path):
+    """A local worker computes with one BLAS thread and never starts
+    OpenBLAS's pool: changing the thread count in a forked child starts it
+    anew, and its threads spin for about 0.1 s, which made each worker's
+    first chunk twice as slow. Run from the Python API, where the caller's
+    BLAS keeps its default pool, which is restored after the map."""
+    code = (
+        "import os, sys, numpy as np, scipy.linalg  # both OpenBLAS libraries loaded\n"
+        "from threadpoolctl import threadpool_info\n"
+        "import pkmcli.analysis.batch as batch\n"
+        "from pkmcli.analysis import maps\n"
+        "from pkmcli.analysis.robot import load\n"
+        "out = sys.argv[2]\n"
+        "run_local = batch._run_local\n"
+        "def counted(bounds):\n"
+        "    rows = run_local(bounds)\n"
+        "    with open(os.path.join(out, str(bounds[0])), 'w') as f:\n"
+        "        f.write(str(len(os.listdir('/proc/self/task'))))\n"
+        "    return rows\n"
+        "batch._run_local = counted\n"
+        "def blas():\n"
+        "    return [lib['num_threads'] for lib in threadpool_info() if lib['user_api'] == 'blas']\n"
+        "before = blas()\n"
+        "robot = load(sys.argv[1])\n"
+        "poses = maps.grid(robot, [('x', np.linspace(-0.1, 0.1, 40)), ('y', np.linspace(-0.1, 0.1, 40)),\n"
+        "                          ('z', np.array([-1.1]))])\n"
+        "batch.run_map(robot, poses, os.path.join(out, 'map.csv'), workers=2)\n"
+        "print(before, blas())\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code, str(DELTA), str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    before, after = r.stdout.strip().split("] [")
+    assert before + "]" == "[" + after, "the caller's BLAS threads are restored after the map"
+    counts = {f.name: int(f.read_text()) for f in tmp_path.iterdir() if f.name.isdigit()}
+    assert sorted(counts) == ["0", "1024"]  # 1,600 poses: two chunks
+    assert set(counts.values()) == {1}, counts
+
+
 def test_compile_notice_only_while_the_kernels_are_not_cached(tmp_path):
     """``pkm map`` says it compiles the kernels exactly when numba's cache
     lacks the ones that its poses need: the first task-coordinate map and

@@ -3,6 +3,7 @@ Dask cluster, rows written as they complete, resumable."""
 
 from __future__ import annotations
 
+import contextlib
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -41,12 +42,35 @@ def _chunks(n: int, first: int) -> list[tuple[int, int]]:
 def _run_chunk(args) -> tuple[list[str], str]:
     """One chunk: its statuses and its rows formatted for the output (the
     worker formats, the writer only appends)."""
+    robot, poses, start, stop, wrench, point, matrix, fmt = args
+    table = evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
+    return table["status"], format_rows(fmt, columns(robot, wrench is not None, matrix), table)
+
+
+def _run_remote(args) -> tuple[list[str], str]:
+    """:func:`_run_chunk` on a Dask worker, with one BLAS thread (small
+    matrices; the worker's other tasks share its cores)."""
     from threadpoolctl import threadpool_limits
 
-    robot, poses, start, stop, wrench, point, matrix, fmt = args
-    with threadpool_limits(1, user_api="blas"):  # small matrices; workers share the cores
-        table = evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
-    return table["status"], format_rows(fmt, columns(robot, wrench is not None, matrix), table)
+    with threadpool_limits(1, user_api="blas"):
+        return _run_chunk(args)
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """One BLAS thread in this process and in the workers it forks, set
+    here, before the fork, and never in a worker: OpenBLAS starts its thread
+    pool anew in a forked child at any change of its thread count, and the
+    new threads spin for about 0.1 s, which made each worker's first chunk
+    twice as slow. ``pkm`` has set it already at start (nothing to do)."""
+    from threadpoolctl import ThreadpoolController
+
+    blas = ThreadpoolController().select(user_api="blas")
+    if all(lib["num_threads"] == 1 for lib in blas.info()):
+        yield
+        return
+    with blas.limit(limits=1):
+        yield
 
 
 _WORK: tuple = ()
@@ -81,19 +105,20 @@ def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
         try:
             [robot_f, poses_f] = client.scatter([robot, poses], broadcast=True)
             jobs = [(robot_f, poses_f, a, b, wrench, point, matrix, fmt) for a, b in chunks]
-            futures = client.map(_run_chunk, jobs, pure=False)
+            futures = client.map(_run_remote, jobs, pure=False)
             for fut in futures:  # in order: rows stay in the order of the poses
                 yield fut.result()
         finally:
             client.close()
         return
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
-                                 initargs=(robot, poses, wrench, point, matrix, fmt)) as pool:
-            yield from pool.map(_run_local, chunks)
-        return
-    for a, b in chunks:
-        yield _run_chunk((robot, poses, a, b, wrench, point, matrix, fmt))
+    with _one_blas_thread():
+        if workers > 1:
+            with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                                     initargs=(robot, poses, wrench, point, matrix, fmt)) as pool:
+                yield from pool.map(_run_local, chunks)
+            return
+        for a, b in chunks:
+            yield _run_chunk((robot, poses, a, b, wrench, point, matrix, fmt))
 
 
 def run_map(
