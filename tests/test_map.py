@@ -145,23 +145,27 @@ def test_killed_run_resumes_to_the_same_file(tmp_path):
 
 
 def test_csv_rows_are_the_csv_modules_rows():
-    """Map rows are formatted without the csv module when no cell needs
-    quoting; either way the text is the csv module's, byte for byte
-    (floats by repr, empty for None and non-finite values, quoted
-    messages)."""
+    """Map rows are formatted without the csv module: by Python when the
+    columns are lists, by the compiled writer when they are float arrays (a
+    map's); either way the text is the csv module's, byte for byte (floats
+    by repr, empty for None and non-finite values, quoted messages)."""
     import csv
     import io
 
     from pkmcli.io.tables import format_rows
 
-    floats = [0.1, -2.5e-300, 1e300, float("nan"), float("inf"), None, 3.0, -0.0]
-    for message in ("", "plain words", 'a, "quoted"\nline', "-dash, comma"):
-        table = {"x": floats, "status": ["ok"] * len(floats), "message": [message] * len(floats)}
+    floats = [0.1, -2.5e-300, 1e300, float("nan"), float("inf"), None, 3.0, -0.0, 1e-5, 1e16, 123.456]
+    for message in ("", "plain words", 'a, "quoted"\nline', "-dash, comma", "a\rb", "ünïcode ≥ 1e-3"):
+        table = {"x": floats, "status": ["ok"] * len(floats), "message": [message] * len(floats),
+                 "y": [-v if isinstance(v, float) else v for v in floats]}
         expected = io.StringIO()
         cells = [["" if v is None or (isinstance(v, float) and v - v != 0.0) else repr(v) if isinstance(v, float) else str(v)
                   for v in table[c]] for c in table]
         csv.writer(expected, lineterminator="\n").writerows(zip(*cells))
         assert format_rows("csv", list(table), table) == expected.getvalue()
+        arrays = {c: np.array([np.nan if v is None else v for v in col]) if c in "xy" else col for c, col in table.items()}
+        assert format_rows("csv", list(arrays), arrays) == expected.getvalue()
+        assert format_rows("jsonl", list(arrays), arrays) == format_rows("jsonl", list(table), table)
 
 
 def _plain_glibc_heap() -> bool:
@@ -249,21 +253,24 @@ def test_forked_workers_start_no_blas_threads(tmp_path):
 
 def test_compile_notice_only_while_the_kernels_are_not_cached(tmp_path):
     """``pkm map`` says it compiles the kernels exactly when numba's cache
-    lacks the ones that its poses need: the first task-coordinate map and
-    the first joint-space map on an empty cache, not the runs after them."""
+    lacks the ones that its poses and its output need: the first
+    task-coordinate map, the first CSV and the first joint-space map on an
+    empty cache, not the runs after them."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     joints = tmp_path / "q.csv"
     joints.write_text("c1.motor,c2.motor,c3.motor\n0.3,0.6,0.9\n")
     notice = "compiling the numerical kernels"
 
-    def stderr(*args):
-        r = subprocess.run([sys.executable, "-m", "pkmcli", "map", str(DELTA), *args, "-o", str(tmp_path / "m.csv")],
+    def stderr(*args, out="m.csv"):
+        r = subprocess.run([sys.executable, "-m", "pkmcli", "map", str(DELTA), *args, "-o", str(tmp_path / out)],
                            env=env, capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
         return r.stderr
 
     task = ["--grid", "x=0:0:1"]  # one pose: the warm-up still loads every kernel a map uses
-    assert notice in stderr(*task)
+    assert notice in stderr(*task, out="m.jsonl")
+    assert notice not in stderr(*task, out="m.jsonl")
+    assert notice in stderr(*task)  # the CSV writer
     assert notice not in stderr(*task)
     assert notice in stderr("--poses", str(joints))
     assert notice not in stderr("--poses", str(joints))

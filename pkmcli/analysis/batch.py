@@ -11,7 +11,7 @@ from typing import Callable, Iterator
 
 from pkmcli.analysis.maps import CHUNK, Poses, columns, evaluate_chunk
 from pkmcli.errors import InputError, Problem
-from pkmcli.io.tables import TableWriter, completed_rows, format_rows, keep_rows
+from pkmcli.io.tables import TableWriter, completed_rows, format_rows, keep_rows, warm_up
 
 
 @dataclass(frozen=True)
@@ -93,6 +93,7 @@ def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
     compiled = robot.compiled(point)  # compiled once, here: workers receive it ready
     if not scheduler:  # the kernels' machine code too, all of it (forked workers inherit it)
         compiled.warm_up(poses.kind)
+        warm_up(fmt)
     if scheduler:
         try:
             from dask.distributed import Client

@@ -84,11 +84,16 @@ class BatchResult:
                            cat("batched"), cat("kinematic_condition"))
 
 
-def kernels_cached(compiled: "CompiledRobot", kind: PoseKind) -> bool:
+def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, csv: bool = False) -> bool:
     """Whether numba's cache holds the machine code of the kernels that
-    ``compiled`` uses for poses of ``kind`` (else their first use compiles
-    them: about 20 s on two cores, once per installation)."""
+    ``compiled`` uses for poses of ``kind``, and of the CSV writer if
+    ``csv`` (else their first use compiles them: about 20 s on two cores,
+    once per installation)."""
     entries = []
+    if csv:
+        from pkmcli.io import csv_kernel
+
+        entries.append(csv_kernel._rows)
     if compiled.kinematics is not None:
         from pkmcli.model import geometry_kernel, kernel
 

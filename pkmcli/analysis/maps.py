@@ -155,10 +155,10 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
     return out
 
 
-def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list]:
-    """Rows ``start:stop`` of a map as columns (name → values, NaN or None
-    where undefined), computed by the compiled robot in its batches
-    (:mod:`pkmcli.analysis.compiled`)."""
+def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list | np.ndarray]:
+    """Rows ``start:stop`` of a map as columns (name → a float array, NaN
+    where undefined; status and message: lists of str), computed by the
+    compiled robot in its batches (:mod:`pkmcli.analysis.compiled`)."""
     task_names = _task_names(robot)
     cols = columns(robot, wrench is not None, matrix)
     given = poses.values[start:stop]
@@ -190,11 +190,11 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
         for i in range(6):
             for j in range(i, 6):
                 table[f"K_{DOF[i]}_{DOF[j]}"] = res.stiffness[:, i, j]
-    # columns of plain Python values, NaN or None where undefined (both an
-    # empty CSV cell and a JSON null): a failed pose keeps its coordinates
-    # and its reason only
+    # float arrays, NaN where undefined (an empty CSV cell, a JSON null),
+    # and the lists of statuses and messages: a failed pose keeps its
+    # coordinates and its reason only
     n = len(given)
-    out: dict[str, list] = {}
+    out: dict[str, list | np.ndarray] = {}
     keep = set(task_names) | set(poses.names)
     for c in cols:
         if c == "status":
@@ -203,9 +203,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
             out[c] = list(res.message)
         elif c in table:
             v = np.asarray(table[c], dtype=float)
-            if c not in keep:
-                v = np.where(ok, v, np.nan)
-            out[c] = v.tolist()
+            out[c] = v if c in keep else np.where(ok, v, np.nan)
         else:
-            out[c] = [None] * n
+            out[c] = np.full(n, np.nan)
     return out

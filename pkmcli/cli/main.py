@@ -249,7 +249,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     given = [bool(grids), line is not None, poses_file is not None]
     if sum(given) != 1:
         raise InputError(Problem("map", "give exactly one of --grid, --line (with --count) or --poses"))
-    table_format(out)
+    fmt = table_format(out)
     robot = load(file, overrides)
     if grids:
         axes = []
@@ -266,7 +266,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     else:
         poses = maps.from_csv(robot, poses_file)
 
-    compile_notice(robot, point, poses.kind)
+    compile_notice(robot, point, poses.kind, csv=fmt == "csv")
     _keep_heap()
     bar = None
     if sys.stderr.isatty():

@@ -144,15 +144,16 @@ def keep_heap() -> None:
         pass
 
 
-def compile_notice(robot, point: str | None = None, kind=None) -> None:
+def compile_notice(robot, point: str | None = None, kind=None, csv: bool = False) -> None:
     """Say on stderr when this run will first compile the numerical kernels
     of the compiled ``robot`` for poses of ``kind`` (a PoseKind; by default
-    task coordinates if the robot has a TCP, else actuated values), once
-    per installation, so that a slow first run is not a mystery."""
+    task coordinates if the robot has a TCP, else actuated values), and the
+    CSV writer if ``csv``, once per installation, so that a slow first run
+    is not a mystery."""
     from pkmcli.analysis.compiled import PoseKind, kernels_cached
 
     if kind is None:
         kind = PoseKind.TASK if robot.structure.tcp is not None else PoseKind.JOINTS
-    if not kernels_cached(robot.compiled(point), kind):
+    if not kernels_cached(robot.compiled(point), kind, csv):
         click.echo("pkm: compiling the numerical kernels for this machine (once per installation, "
                    "about 20 s); later runs load them in a fraction of a second", err=True)

@@ -16,6 +16,8 @@ import math
 import os
 from pathlib import Path
 
+import numpy as np
+
 from pkmcli.errors import InputError, Problem
 
 FORMATS = {".csv": "csv", ".jsonl": "jsonl", ".parquet": "parquet"}
@@ -99,19 +101,57 @@ def completed_rows(path: str | Path, columns: list[str]) -> int:
 
 
 def format_rows(fmt: str, columns: list[str], table: dict[str, list]) -> str:
-    """Rows given as columns (name → values, None or NaN for empty) as the lines
-    of a ``fmt`` table (``csv``, or JSON lines for ``jsonl`` and the
-    ``parquet`` journal), so that workers can format what they computed."""
+    """Rows given as columns as the lines of a ``fmt`` table (``csv``, or
+    JSON lines for ``jsonl`` and the ``parquet`` journal), so that workers
+    can format what they computed. A column is a float array (NaN for
+    empty) or a list of values (None or NaN for empty); a map's rows, with
+    float arrays, are written by the compiled writer
+    (:mod:`pkmcli.io.csv_kernel`), whose text is ``repr``'s and the csv
+    module's to the byte."""
     n = len(next(iter(table.values()), []))
-    cols = [table.get(c) or [None] * n for c in columns]
+    cols = [table[c] if c in table else [None] * n for c in columns]
     if fmt == "csv":
+        if len(cols) > 1 and any(isinstance(c, np.ndarray) for c in cols):
+            return _compiled_csv(cols)
         cells = [_cells(c) for c in cols]
         if len(cells) > 1 and all(_plain(c) for c in cells):  # nothing to quote: the csv module's output, faster
             return "".join(",".join(row) + "\n" for row in zip(*cells))
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerows(zip(*cells))
         return buf.getvalue()
+    cols = [c.tolist() if isinstance(c, np.ndarray) else c for c in cols]
     return "".join(json.dumps(dict(zip(columns, map(_clean, row)))) + "\n" for row in zip(*cols))
+
+
+def _quoted(cell: str) -> str:
+    """A cell of a row of several as the csv module writes it."""
+    if not any(ch in cell for ch in ',"\r\n'):
+        return cell
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([cell, ""])
+    return buf.getvalue()[:-2]
+
+
+def _compiled_csv(cols: list) -> str:
+    """CSV rows of several columns, float arrays among them."""
+    from pkmcli.io.csv_kernel import csv_rows
+
+    arrays, texts, layout = [], [], []
+    for c in cols:
+        if isinstance(c, np.ndarray):
+            layout.append(len(arrays))
+            arrays.append(c)
+        else:
+            layout.append(-1 - len(texts))
+            texts.append([_quoted(cell) for cell in _cells(c)])
+    return csv_rows(np.stack(arrays, axis=1), layout, texts)
+
+
+def warm_up(fmt: str) -> None:
+    """Load (the first time after installation: compile) the machine code of
+    the writer of ``fmt`` tables in this process; forked workers inherit it."""
+    if fmt == "csv":
+        format_rows(fmt, ["x", "status"], {"x": np.zeros(1), "status": ["ok"]})
 
 
 class TableWriter:
