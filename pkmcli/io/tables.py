@@ -143,7 +143,8 @@ def _compiled_csv(cols: list) -> str:
             arrays.append(c)
         else:
             layout.append(-1 - len(texts))
-            texts.append([_quoted(cell) for cell in _cells(c)])
+            cells = _cells(c)
+            texts.append(cells if _plain(cells) else [_quoted(cell) for cell in cells])
     return csv_rows(np.stack(arrays, axis=1), layout, texts)
 
 
