@@ -73,6 +73,30 @@ def test_structure_without_actuated_joints_is_one_pose():
         assert _positive(out["opensees_ms_per_pose"]) and out["opensees_poses"] == 1
 
 
+def test_map_is_timed_end_to_end_over_the_same_poses():
+    """``--map`` runs ``pkm map`` in a fresh process over the benchmark's
+    poses; its ratio uses the OpenSees time of the same run."""
+    out = bench_json(ROBOTS / "delta.yaml", "--poses", "300", "--map", "--workers", "2")
+    assert out["map_poses"] == 300 and out["map_workers"] == 2 and out["map_note"] is None
+    assert _positive(out["map_seconds"])
+    assert out["map_poses_per_second"] == pytest.approx(300 / out["map_seconds"])
+    if _has_opensees():
+        per_pose_ms = 1e3 * out["map_seconds"] / 300
+        assert out["map_ratio_vs_opensees"] == pytest.approx(out["opensees_ms_per_pose"] / per_pose_ms)
+    else:
+        assert out["map_ratio_vs_opensees"] is None
+    r = run("bench", ROBOTS / "delta.yaml", "--poses", "8", "--map", "--workers", "1")
+    assert r.exit_code == 0, r.output + r.stderr
+    assert [line.split("  ")[0] for line in r.stdout.splitlines()][-1] == "pkm map"
+    assert "8 poses, --workers 1" in r.stdout
+
+
+def test_map_of_a_structure_without_poses_says_why():
+    out = bench_json(ROBOTS / "logan-5-8.yaml", "--map")
+    assert out["map_seconds"] is None and out["map_poses_per_second"] is None
+    assert "no poses to map" in out["map_note"]
+
+
 def test_table_lists_the_same_numbers():
     r = run("bench", ROBOTS / "logan-5-8.yaml")
     assert r.exit_code == 0, r.output + r.stderr
@@ -94,7 +118,7 @@ def test_missing_file_exits_2(tmp_path):
     assert "nope.yaml" in r.stderr and "Traceback" not in r.output + r.stderr
 
 
-@pytest.mark.parametrize("args", [("--poses", "0"), ("--wrench", "1,2,3")])
+@pytest.mark.parametrize("args", [("--poses", "0"), ("--wrench", "1,2,3"), ("--map", "--workers", "0")])
 def test_bad_options_exit_2(args):
     assert run("bench", ROBOTS / "delta.yaml", *args).exit_code == 2
 

@@ -1,13 +1,22 @@
-"""``pkm bench FILE [--poses N] [--format table|json] [--scaling]``: how fast
-the compiled robot evaluates poses, in batches and one by one, against the
-same model in OpenSees, measured in one process
+"""``pkm bench FILE [--poses N] [--format table|json] [--scaling] [--map]``:
+how fast the compiled robot evaluates poses, in batches and one by one,
+against the same model in OpenSees, measured in one process
 (:func:`pkmcli.analysis.bench.run` does the work; this module parses and
-renders). Exit 0; invalid input raises :class:`~pkmcli.errors.InputError`
-(exit 2) for the caller's guard to map.
+renders); with ``--map``, also ``pkm map`` itself, end to end, in a fresh
+process over the same poses (:func:`time_map`). Exit 0; invalid input
+raises :class:`~pkmcli.errors.InputError` (exit 2) for the caller's guard
+to map.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
 
 import click
 
@@ -24,7 +33,58 @@ def _num(v: float | None, fmt: str) -> str:
     return "n/a" if v is None else format(v, fmt)
 
 
-def bench_json(result, file: str) -> dict:
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+@dataclass(frozen=True)
+class MapTiming:
+    """``pkm map`` over ``poses`` poses with ``workers`` workers: ``seconds``
+    of wall time, start-up, forking and CSV writing included; None with the
+    ``reason`` when the map could not run."""
+
+    seconds: float | None
+    poses: int
+    workers: int
+    reason: str = ""
+
+    def ratio(self, opensees_ms: float | None) -> float | None:
+        """OpenSees' ms per pose over the map's."""
+        if self.seconds is None or opensees_ms is None:
+            return None
+        return opensees_ms / (1e3 * self.seconds / self.poses)
+
+
+def time_map(file: str, poses, wrench, point: str | None, overrides, workers: int) -> MapTiming:
+    """Wall time of ``pkm map FILE --poses P.csv --wrench ... --workers N -o
+    OUT.csv`` in a fresh Python process, as a user runs it: ``poses`` (a
+    :class:`~pkmcli.analysis.maps.Poses`, written exactly) in a temporary
+    directory, the same ``point`` and ``--set`` overrides."""
+    if poses is None:
+        return MapTiming(None, 0, workers, "a structure without actuated joints has no poses to map")
+    with tempfile.TemporaryDirectory(prefix="pkm-bench-") as tmp:
+        given = Path(tmp) / "poses.csv"
+        given.write_text(",".join(poses.names) + "\n"
+                         + "".join(",".join(map(repr, row)) + "\n" for row in poses.values.tolist()))
+        args = [sys.executable, "-m", "pkmcli", "map", str(file), "--poses", str(given),
+                "--wrench", ",".join(map(repr, wrench)), "--workers", str(workers), "-o", str(Path(tmp) / "map.csv")]
+        if point is not None:
+            args += ["--point", point]
+        for o in overrides:
+            args += ["--set", o.text]
+        t0 = time.perf_counter()
+        r = subprocess.run(args, capture_output=True, text=True)
+        seconds = time.perf_counter() - t0
+    if r.returncode not in (0, 1):  # 1: some poses failed, their rows are written too
+        last = (r.stderr.strip().splitlines() or [f"exit {r.returncode}"])[-1]
+        return MapTiming(None, len(poses), workers, f"pkm map failed: {last}")
+    return MapTiming(seconds, len(poses), workers)
+
+
+def bench_json(result, file: str, map_timing: MapTiming | None = None) -> dict:
     """The JSON object of a run (times in ms, rates per second)."""
     os_ = result.opensees
     out = {
@@ -52,10 +112,20 @@ def bench_json(result, file: str) -> dict:
         out["scaling"] = [{"elements": p.elements, "dof": p.dof, "ms_per_pose": p.ms_per_pose,
                            "poses": p.poses, "batched": p.batched} for p in result.scaling]
         out["scaling_exponent"] = result.scaling_exponent
+    if map_timing is not None:
+        m = map_timing
+        out.update({
+            "map_seconds": m.seconds,
+            "map_poses": m.poses,
+            "map_workers": m.workers,
+            "map_poses_per_second": None if m.seconds is None else m.poses / m.seconds,
+            "map_ratio_vs_opensees": m.ratio(os_.ms_per_pose),
+            "map_note": m.reason or None,
+        })
     return out
 
 
-def bench_table(result, file: str) -> str:
+def bench_table(result, file: str, map_timing: MapTiming | None = None) -> str:
     """A few aligned lines with the numbers of :func:`bench_json`."""
     what = (f"{result.poses} {'task coordinate' if result.kind.value == 'task' else 'actuated joint'} "
             f"poses ({', '.join(result.coordinates)})" if result.kind is not None
@@ -74,6 +144,13 @@ def bench_table(result, file: str) -> str:
         ("ratio vs OpenSees", "n/a" if result.ratio_vs_opensees is None
                               else f"{result.ratio_vs_opensees:.3g}× (OpenSees ms/pose ÷ batch ms/pose)"),
     ]
+    if map_timing is not None:
+        m = map_timing
+        ratio = m.ratio(os_.ms_per_pose)
+        rows.append(("pkm map", f"n/a: {m.reason}" if m.seconds is None else
+                     f"{m.poses / m.seconds:,.0f} poses/s ({m.seconds:.3g} s for {m.poses} poses, --workers "
+                     f"{m.workers}, start-up and CSV included)"
+                     + ("" if ratio is None else f"; {ratio:.3g}× OpenSees")))
     width = max(len(k) for k, _ in rows)
     lines = [f"{k:<{width}}  {v}" for k, v in rows]
     if result.scaling is not None:
@@ -95,12 +172,18 @@ def bench_table(result, file: str) -> str:
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--scaling", "with_scaling", is_flag=True,
               help="Also time the batch path with every beam split into 1, 4, 16, 64 elements.")
+@click.option("--map", "with_map", is_flag=True,
+              help="Also time `pkm map` end to end over the same poses, in a fresh process (start-up and CSV "
+                   "included).")
+@click.option("--workers", type=click.IntRange(1, 512), default=None,
+              help="Workers of the --map run.  [default: the CPUs this process may use]")
 @format_option
 @set_option
 @_guard
-def bench(file, n, wrench, point, with_scaling, fmt, overrides) -> None:
+def bench(file, n, wrench, point, with_scaling, with_map, workers, fmt, overrides) -> None:
     """Poses per second of the batch path, ms of a single pose, and the
-    same model in OpenSees, measured in one process."""
+    same model in OpenSees, measured in one process (and with --map,
+    `pkm map` itself)."""
     from pkmcli.analysis import bench as b
     from pkmcli.analysis.robot import load
 
@@ -108,10 +191,13 @@ def bench(file, n, wrench, point, with_scaling, fmt, overrides) -> None:
     compile_notice(robot, point)
     keep_heap()
     result = b.run(robot, n=n, wrench=wrench, point=point, with_scaling=with_scaling)
+    map_timing = None
+    if with_map:
+        map_timing = time_map(file, b.bench_poses(robot, n), wrench, point, overrides, workers or _cpus())
     if fmt == "json":
-        click.echo(json_text(bench_json(result, file)))
+        click.echo(json_text(bench_json(result, file, map_timing)))
     else:
-        click.echo(bench_table(result, file))
+        click.echo(bench_table(result, file, map_timing))
     if result.failed == result.poses:
         # nothing was computed: the times measure failures (exit 1, as an analysis that could not be done)
         click.echo(f"pkm bench: all {result.poses} poses failed: the times measure nothing", err=True)
