@@ -86,18 +86,20 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
 
 def from_csv(robot, path: str | Path, option: str = "--poses") -> Poses:
     """Poses from a CSV whose columns are task coordinates or actuated
-    joints (SI: m, rad); other columns are ignored. ``option`` names the
-    source in messages."""
+    joints (SI: m, rad); other columns are ignored, and blank lines. ``option``
+    names the source in messages, which give the line of a bad cell."""
     try:
         with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
+            reader = csv.reader(f)
+            header = next(reader, [])
+            rows = [(reader.line_num, row) for row in reader if row]
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise InputError(Problem(option, f"cannot read {path}: {exc}")) from None
     if not rows:
         raise InputError(Problem(option, f"{path} has no rows"))
-    header = list(rows[0])
-    joints = [n for n in robot.actuated if n in header]
-    task = [n for n in _task_names(robot) if n in header]
+    column = {name: k for k, name in enumerate(header)}  # a repeated name: its last column
+    joints = [n for n in robot.actuated if n in column]
+    task = [n for n in _task_names(robot) if n in column]
     if joints and len(joints) == len(robot.actuated):
         kind, names = PoseKind.JOINTS, tuple(robot.actuated)
     elif task:
@@ -107,12 +109,17 @@ def from_csv(robot, path: str | Path, option: str = "--poses") -> Poses:
         raise InputError(Problem(option, f"{path}: no columns named after the task coordinates "
                                  f"({', '.join(_task_names(robot))}) or all actuated joints ({', '.join(robot.actuated)})"))
     values = np.empty((len(rows), len(names)))
-    for i, row in enumerate(rows):
-        for j, n in enumerate(names):
-            try:
-                values[i, j] = float(row[n])
-            except (TypeError, ValueError):
-                raise InputError(Problem(option, f"{path}:{i + 2}: column {n!r}: {row[n]!r} is not a number")) from None
+    for j, n in enumerate(names):
+        k = column[n]
+        try:
+            values[:, j] = [float(row[k]) for _, row in rows]
+        except (IndexError, ValueError):
+            for line, row in rows:  # the first bad cell, for the message
+                cell = row[k] if k < len(row) else None
+                try:
+                    float(cell)
+                except (TypeError, ValueError):
+                    raise InputError(Problem(option, f"{path}:{line}: column {n!r}: {cell!r} is not a number")) from None
     if not np.isfinite(values).all():
         raise InputError(Problem(option, f"{path}: values must be finite"))
     return Poses(kind, names, values)
