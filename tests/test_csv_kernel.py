@@ -68,3 +68,13 @@ def test_rows_interleave_doubles_and_text():
     values = np.array([[1.0, np.nan], [-2.5e-7, 3.0]])
     text = csv_rows(values, [1, -1, 0, -2], [["ok", "failed"], ["", "ünï ≥ 2"]])
     assert text == ",ok,1.0,\n3.0,failed,-2.5e-07,ünï ≥ 2\n"
+
+
+def test_a_layout_outside_its_columns_is_refused():
+    """The writer has no bounds checks: a layout naming a column that is not
+    there is refused before it runs; a column named twice is written twice."""
+    values = np.full((3, 1), -2.2250738585072014e-308)
+    assert csv_rows(values, [0, 0, 0], []) == "-2.2250738585072014e-308,-2.2250738585072014e-308,-2.2250738585072014e-308\n" * 3
+    for layout, texts in (([1], []), ([0, -1], []), ([0, -2], [["a"] * 3]), ([0, -1], [["a"] * 2])):
+        with pytest.raises(ValueError):
+            csv_rows(values, layout, texts)

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -178,6 +179,12 @@ def test_csv_rows_are_the_csv_modules_rows():
         arrays = {c: np.array([np.nan if v is None else v for v in col]) if c in "xy" else col for c, col in table.items()}
         assert format_rows("csv", list(arrays), arrays) == expected.getvalue()
         assert format_rows("jsonl", list(arrays), arrays) == format_rows("jsonl", list(table), table)
+    # one column, and arrays that are not float64: as the lists of their values
+    single = io.StringIO()
+    csv.writer(single, lineterminator="\n").writerows([[""], ["0.1"], ["-0.0"]])
+    assert format_rows("csv", ["x"], {"x": np.array([np.nan, 0.1, -0.0])}) == single.getvalue() == '""\n0.1\n-0.0\n'
+    ints = {"n": np.array([1, 2]), "x": np.array([0.5, 1.0])}
+    assert format_rows("csv", ["n", "x"], ints) == "1,0.5\n2,1.0\n"
 
 
 def _plain_glibc_heap() -> bool:
@@ -225,42 +232,70 @@ def test_batch_commands_keep_freed_memory_for_the_next_batch():
     assert max(later_faults("keep")) < 100
 
 
-def test_forked_workers_start_no_blas_threads(tmp_path):
-    """A local worker computes with one BLAS thread and never starts
-    OpenBLAS's pool: changing the thread count in a forked child starts it
-    anew, and its threads spin for about 0.1 s, which made each worker's
-    first chunk twice as slow. Run from the Python API, where the caller's
-    BLAS keeps its default pool, which is restored after the map."""
-    code = (
-        "import os, sys, numpy as np, scipy.linalg  # both OpenBLAS libraries loaded\n"
-        "from threadpoolctl import threadpool_info\n"
-        "import pkmcli.analysis.batch as batch\n"
-        "from pkmcli.analysis import maps\n"
-        "from pkmcli.analysis.robot import load\n"
-        "out = sys.argv[2]\n"
-        "run_local = batch._run_local\n"
-        "def counted(bounds):\n"
-        "    rows = run_local(bounds)\n"
-        "    with open(os.path.join(out, str(bounds[0])), 'w') as f:\n"
-        "        f.write(str(len(os.listdir('/proc/self/task'))))\n"
-        "    return rows\n"
-        "batch._run_local = counted\n"
-        "def blas():\n"
-        "    return [lib['num_threads'] for lib in threadpool_info() if lib['user_api'] == 'blas']\n"
-        "before = blas()\n"
-        "robot = load(sys.argv[1])\n"
-        "poses = maps.grid(robot, [('x', np.linspace(-0.1, 0.1, 40)), ('y', np.linspace(-0.1, 0.1, 40)),\n"
-        "                          ('z', np.array([-1.1]))])\n"
-        "batch.run_map(robot, poses, os.path.join(out, 'map.csv'), workers=2)\n"
-        "print(before, blas())\n"
-    )
-    r = subprocess.run([sys.executable, "-c", code, str(DELTA), str(tmp_path)], capture_output=True, text=True)
+_BLAS_SCRIPT = """
+import json, multiprocessing, os, sys
+import numpy as np, scipy.linalg  # both OpenBLAS libraries loaded in the caller
+from threadpoolctl import threadpool_info
+import pkmcli.analysis.batch as batch
+from pkmcli.analysis import maps
+from pkmcli.analysis.robot import load
+
+def blas():
+    return sorted((lib["filepath"], lib["num_threads"]) for lib in threadpool_info() if lib["user_api"] == "blas")
+
+run_local = batch._run_local
+
+def counted(bounds):  # in the worker: its threads and BLAS after the chunk
+    rows = run_local(bounds)
+    with open(os.path.join(sys.argv[2], str(bounds[0])), "w") as f:
+        json.dump({"pid": os.getpid(), "threads": len(os.listdir("/proc/self/task")),
+                   "blas": [n for _, n in blas()]}, f)
+    return rows
+
+batch._run_local = counted  # a worker started afresh runs this module too
+
+if __name__ == "__main__":
+    multiprocessing.set_start_method(sys.argv[3])
+    before = blas()
+    robot = load(sys.argv[1])
+    poses = maps.grid(robot, [("x", np.linspace(-0.1, 0.1, 40)), ("y", np.linspace(-0.1, 0.1, 102)),
+                              ("z", np.array([-1.1]))])
+    batch.run_map(robot, poses, os.path.join(os.path.dirname(sys.argv[2]), "map.csv"), workers=2)
+    print(json.dumps([before == blas(), len(before)]))
+"""
+
+
+@pytest.mark.parametrize("method", ["fork", "forkserver"])
+def test_local_workers_run_with_one_blas_thread(tmp_path, method):
+    """Local workers compute with one BLAS thread; a forked one never
+    starts OpenBLAS's pool (changing the thread count in a forked child
+    starts it anew, and its threads spin for about 0.1 s, which made each
+    worker's first chunk twice as slow); one started by the forkserver sets
+    its own, by its second chunk at the latest (SciPy's library is loaded
+    in its first). Run from the Python API, where the caller's BLAS keeps
+    its default pool, which is restored after the map."""
+    script = tmp_path / "blas.py"
+    script.write_text(_BLAS_SCRIPT)
+    out = tmp_path / "chunks"
+    out.mkdir()
+    repo = str(Path(__file__).resolve().parent.parent)  # this checkout's pkmcli, not an installed one
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([repo, os.environ.get("PYTHONPATH", "")]))
+    r = subprocess.run([sys.executable, str(script), str(DELTA), str(out), method],
+                       capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
-    before, after = r.stdout.strip().split("] [")
-    assert before + "]" == "[" + after, "the caller's BLAS threads are restored after the map"
-    counts = {f.name: int(f.read_text()) for f in tmp_path.iterdir() if f.name.isdigit()}
-    assert sorted(counts) == ["0", "1024"]  # 1,600 poses: two chunks
-    assert set(counts.values()) == {1}, counts
+    restored, libraries = json.loads(r.stdout)
+    assert restored, "the caller's BLAS threads are restored after the map"
+    chunks = {int(f.name): json.loads(f.read_text()) for f in out.iterdir()}
+    assert sorted(chunks) == [0, 1024, 2048, 3072]  # 4,080 poses
+    first = {}
+    for start in sorted(chunks):
+        first.setdefault(chunks[start]["pid"], start)
+    for start, c in chunks.items():
+        assert len(c["blas"]) == libraries
+        if method == "fork":
+            assert c["threads"] == 1 and set(c["blas"]) == {1}, (start, c)
+        elif start != first[c["pid"]]:
+            assert set(c["blas"]) == {1}, (start, c)
 
 
 def test_compile_notice_only_while_the_kernels_are_not_cached(tmp_path):

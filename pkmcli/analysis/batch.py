@@ -56,24 +56,36 @@ def _run_remote(args) -> tuple[list[str], str]:
         return _run_chunk(args)
 
 
-@contextlib.contextmanager
-def _one_blas_thread() -> Iterator[None]:
-    """One BLAS thread in this process and in the workers it forks, set
-    here, before the fork, and never in a worker: OpenBLAS starts its thread
-    pool anew in a forked child at any change of its thread count, and the
-    new threads spin for about 0.1 s, which made each worker's first chunk
-    twice as slow. ``pkm`` has set it already at start (nothing to do)."""
+def _blas_above_one():
+    """threadpoolctl's controller of the BLAS libraries loaded in this
+    process that use more than one thread, or None (reading the counts
+    starts no thread)."""
     from threadpoolctl import ThreadpoolController
 
     blas = ThreadpoolController().select(user_api="blas")
-    if all(lib["num_threads"] == 1 for lib in blas.info()):
+    many = [lib["filepath"] for lib in blas.info() if lib["num_threads"] != 1]
+    return blas.select(filepath=many) if many else None
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """One BLAS thread in this process while it runs a map (restored
+    after), and so in the workers it forks: set before the fork and never
+    in a forked worker, because OpenBLAS starts its thread pool anew in a
+    forked child at any change of its thread count, and the new threads
+    spin for about 0.1 s (each worker's first chunk took twice as long).
+    Libraries at one thread already are left alone (``pkm`` sets those
+    loaded at its start; SciPy's, loaded later by numba, is set here)."""
+    many = _blas_above_one()
+    if many is None:
         yield
         return
-    with blas.limit(limits=1):
+    with many.limit(limits=1):
         yield
 
 
 _WORK: tuple = ()
+_LIMITS: list = []  # a worker's own BLAS limits (see _run_local), kept for its life
 
 
 def _init_worker(robot, poses, wrench, point, matrix, fmt) -> None:
@@ -84,6 +96,14 @@ def _init_worker(robot, poses, wrench, point, matrix, fmt) -> None:
 
 
 def _run_local(bounds):
+    """A chunk in a local worker, with one BLAS thread: a forked worker
+    inherits it (:func:`_one_blas_thread`) and sets nothing; one started
+    afresh (the forkserver or spawn start methods) loads its BLAS libraries
+    at their default, some only in its first chunk, and sets each to one
+    thread once, for its life."""
+    many = _blas_above_one()
+    if many is not None:
+        _LIMITS.append(many.limit(limits=1))
     robot, poses, wrench, point, matrix, fmt = _WORK
     return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix, fmt))
 
@@ -134,7 +154,9 @@ def run_map(
     resume: bool = False,
     progress: Callable[[int], None] | None = None,
 ) -> MapSummary:
-    """Compute the rows of ``poses`` into ``out``; see the module doc."""
+    """Compute the rows of ``poses`` into ``out``; see the module doc.
+    BLAS runs with one thread in this process while the map runs (its
+    matrices are small; the workers share the cores), restored after."""
     robot.point(point)  # a bad point is an input error before any work
     cols = columns(robot, wrench is not None, matrix)
     done = completed_rows(out, cols) if resume else 0

@@ -84,16 +84,12 @@ class BatchResult:
                            cat("batched"), cat("kinematic_condition"))
 
 
-def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, csv: bool = False) -> bool:
+def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
     """Whether numba's cache holds the machine code of the kernels that
-    ``compiled`` uses for poses of ``kind``, and of the CSV writer if
-    ``csv`` (else their first use compiles them: about 20 s on two cores,
+    ``compiled`` uses for poses of ``kind``, and of the compiled functions
+    ``also`` (else their first use compiles them: about 20 s on two cores,
     once per installation)."""
-    entries = []
-    if csv:
-        from pkmcli.io import csv_kernel
-
-        entries.append(csv_kernel._rows)
+    entries = list(also)
     if compiled.kinematics is not None:
         from pkmcli.model import geometry_kernel, kernel
 

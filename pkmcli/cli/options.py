@@ -154,6 +154,11 @@ def compile_notice(robot, point: str | None = None, kind=None, csv: bool = False
 
     if kind is None:
         kind = PoseKind.TASK if robot.structure.tcp is not None else PoseKind.JOINTS
-    if not kernels_cached(robot.compiled(point), kind, csv):
+    also = ()
+    if csv:
+        from pkmcli.io import csv_kernel
+
+        also = csv_kernel.KERNELS
+    if not kernels_cached(robot.compiled(point), kind, also):
         click.echo("pkm: compiling the numerical kernels for this machine (once per installation, "
                    "about 20 s); later runs load them in a fraction of a second", err=True)

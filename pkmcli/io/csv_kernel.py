@@ -291,6 +291,10 @@ def _rows(bits, layout, text, starts, out):
     return p
 
 
+#: The compiled functions a caller runs (for checks of numba's cache).
+KERNELS = (_rows,)
+
+
 def double_text(values: np.ndarray) -> list[str]:
     """Each of the doubles ``values`` (any shape) as :func:`_write_double`
     writes it, in C order (for tests and small uses)."""
@@ -304,13 +308,16 @@ def csv_rows(values: np.ndarray, layout: list[int], texts: list[list[str]]) -> s
     n cells each (quoted as CSV needs already), ``layout`` per column an
     index into ``values``' columns (≥ 0) or −1 − t for ``texts[t]``."""
     values = np.ascontiguousarray(values, dtype=np.float64)
-    n = values.shape[0]
+    n, F = values.shape
+    layout = np.asarray(layout, dtype=np.int64).reshape(-1)
+    if ((layout >= F) | (layout < -len(texts))).any() or any(len(t) != n for t in texts):
+        raise ValueError(f"a layout of {F} double and {len(texts)} text columns of {n} rows: {layout.tolist()}")
     cells = [cell.encode() for column in texts for cell in column]
     lengths = np.fromiter((len(c) for c in cells), dtype=np.int64, count=len(cells))
     starts = np.zeros(len(cells) + 1, dtype=np.int64)
     np.cumsum(lengths, out=starts[1:])
-    size = n * (values.shape[1] * MAX_CELL + len(layout)) + int(starts[-1])
+    # every double cell at its longest, a separator or line end per column, and the texts
+    size = n * (int(np.count_nonzero(layout >= 0)) * MAX_CELL + len(layout)) + int(starts[-1])
     out = np.empty(size, dtype=np.uint8)
-    end = _rows(values.view(np.uint64), np.asarray(layout, dtype=np.int64),
-                np.frombuffer(b"".join(cells), dtype=np.uint8), starts, out)
+    end = _rows(values.view(np.uint64), layout, np.frombuffer(b"".join(cells), dtype=np.uint8), starts, out)
     return out[:end].tobytes().decode("utf-8")

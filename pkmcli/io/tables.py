@@ -52,11 +52,15 @@ def _cells(values: list) -> list[str]:
     return [("" if v - v != 0.0 else repr(v)) if type(v) is float else ("" if v is None else str(v)) for v in values]
 
 
+#: Characters that make the csv module quote a cell.
+_SPECIAL = ',"\r\n'
+
+
 def _plain(cells: list[str]) -> bool:
     """No cell of the column needs CSV quoting (a delimiter, a quote or a
     line break in it)."""
     text = "".join(cells)
-    return not any(ch in text for ch in ',"\r\n')
+    return not any(ch in text for ch in _SPECIAL)
 
 
 def _clean(v):
@@ -100,32 +104,35 @@ def completed_rows(path: str | Path, columns: list[str]) -> int:
     return len(lines)
 
 
-def format_rows(fmt: str, columns: list[str], table: dict[str, list]) -> str:
+def format_rows(fmt: str, columns: list[str], table: dict[str, list | np.ndarray]) -> str:
     """Rows given as columns as the lines of a ``fmt`` table (``csv``, or
     JSON lines for ``jsonl`` and the ``parquet`` journal), so that workers
-    can format what they computed. A column is a float array (NaN for
-    empty) or a list of values (None or NaN for empty); a map's rows, with
-    float arrays, are written by the compiled writer
-    (:mod:`pkmcli.io.csv_kernel`), whose text is ``repr``'s and the csv
-    module's to the byte."""
+    can format what they computed. A column is a list of values (None or
+    NaN for empty) or an array; a map's rows, with float64 arrays, are
+    written by the compiled writer (:mod:`pkmcli.io.csv_kernel`), whose
+    text is ``repr``'s and the csv module's to the byte."""
     n = len(next(iter(table.values()), []))
     cols = [table[c] if c in table else [None] * n for c in columns]
+    if fmt == "csv" and len(cols) > 1 and any(_doubles(c) for c in cols):
+        return _compiled_csv(cols)
+    cols = [c.tolist() if isinstance(c, np.ndarray) else c for c in cols]
     if fmt == "csv":
-        if len(cols) > 1 and any(isinstance(c, np.ndarray) for c in cols):
-            return _compiled_csv(cols)
         cells = [_cells(c) for c in cols]
         if len(cells) > 1 and all(_plain(c) for c in cells):  # nothing to quote: the csv module's output, faster
             return "".join(",".join(row) + "\n" for row in zip(*cells))
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerows(zip(*cells))
         return buf.getvalue()
-    cols = [c.tolist() if isinstance(c, np.ndarray) else c for c in cols]
     return "".join(json.dumps(dict(zip(columns, map(_clean, row)))) + "\n" for row in zip(*cols))
+
+
+def _doubles(column) -> bool:
+    return isinstance(column, np.ndarray) and column.dtype == np.float64
 
 
 def _quoted(cell: str) -> str:
     """A cell of a row of several as the csv module writes it."""
-    if not any(ch in cell for ch in ',"\r\n'):
+    if not any(ch in cell for ch in _SPECIAL):
         return cell
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow([cell, ""])
@@ -133,17 +140,17 @@ def _quoted(cell: str) -> str:
 
 
 def _compiled_csv(cols: list) -> str:
-    """CSV rows of several columns, float arrays among them."""
+    """CSV rows of several columns, float64 arrays among them."""
     from pkmcli.io.csv_kernel import csv_rows
 
     arrays, texts, layout = [], [], []
     for c in cols:
-        if isinstance(c, np.ndarray):
+        if _doubles(c):
             layout.append(len(arrays))
             arrays.append(c)
         else:
             layout.append(-1 - len(texts))
-            cells = _cells(c)
+            cells = _cells(c.tolist() if isinstance(c, np.ndarray) else c)
             texts.append(cells if _plain(cells) else [_quoted(cell) for cell in cells])
     return csv_rows(np.stack(arrays, axis=1), layout, texts)
 
