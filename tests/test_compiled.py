@@ -382,7 +382,7 @@ def test_newton_step_solve_equals_lapacks():
             b = rng.normal(size=8)
             upper = np.triu(G) + np.tril(rng.normal(size=(8, 8)), -1)  # the lower triangle is scratch
             x = b.copy()
-            kernel._spd_solve(upper, x, np.empty(8))
+            kernel._spd_solve(upper, x, np.empty(8), np.ones(8))
             np.testing.assert_allclose(G @ x, b, rtol=0, atol=1e-9 * np.abs(G).max() * np.abs(x).max())
             np.testing.assert_allclose(x, np.linalg.solve(G, b), rtol=1e-8, atol=0)
 

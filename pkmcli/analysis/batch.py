@@ -86,6 +86,7 @@ def _one_blas_thread() -> Iterator[None]:
 
 _WORK: tuple = ()
 _LIMITS: list = []  # a worker's own BLAS limits (see _run_local), kept for its life
+_CHECKED = 0  # chunks of this worker whose BLAS threads were checked
 
 
 def _init_worker(robot, poses, wrench, point, matrix, fmt) -> None:
@@ -100,10 +101,14 @@ def _run_local(bounds):
     inherits it (:func:`_one_blas_thread`) and sets nothing; one started
     afresh (the forkserver or spawn start methods) loads its BLAS libraries
     at their default, some only in its first chunk, and sets each to one
-    thread once, for its life."""
-    many = _blas_above_one()
-    if many is not None:
-        _LIMITS.append(many.limit(limits=1))
+    thread once, for its life: checked before its first two chunks (a
+    check costs 0.4 ms)."""
+    global _CHECKED
+    if _CHECKED < 2:
+        _CHECKED += 1
+        many = _blas_above_one()
+        if many is not None:
+            _LIMITS.append(many.limit(limits=1))
     robot, poses, wrench, point, matrix, fmt = _WORK
     return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix, fmt))
 

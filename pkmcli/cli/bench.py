@@ -51,11 +51,15 @@ class MapTiming:
     workers: int
     reason: str = ""
 
+    @property
+    def poses_per_second(self) -> float | None:
+        return None if self.seconds is None else self.poses / self.seconds
+
     def ratio(self, opensees_ms: float | None) -> float | None:
         """OpenSees' ms per pose over the map's."""
         if self.seconds is None or opensees_ms is None:
             return None
-        return opensees_ms / (1e3 * self.seconds / self.poses)
+        return opensees_ms * self.poses_per_second / 1e3
 
 
 def time_map(file: str, poses, wrench, point: str | None, overrides, workers: int) -> MapTiming:
@@ -118,7 +122,7 @@ def bench_json(result, file: str, map_timing: MapTiming | None = None) -> dict:
             "map_seconds": m.seconds,
             "map_poses": m.poses,
             "map_workers": m.workers,
-            "map_poses_per_second": None if m.seconds is None else m.poses / m.seconds,
+            "map_poses_per_second": m.poses_per_second,
             "map_ratio_vs_opensees": m.ratio(os_.ms_per_pose),
             "map_note": m.reason or None,
         })
@@ -148,7 +152,7 @@ def bench_table(result, file: str, map_timing: MapTiming | None = None) -> str:
         m = map_timing
         ratio = m.ratio(os_.ms_per_pose)
         rows.append(("pkm map", f"n/a: {m.reason}" if m.seconds is None else
-                     f"{m.poses / m.seconds:,.0f} poses/s ({m.seconds:.3g} s for {m.poses} poses, --workers "
+                     f"{m.poses_per_second:,.0f} poses/s ({m.seconds:.3g} s for {m.poses} poses, --workers "
                      f"{m.workers}, start-up and CSV included)"
                      + ("" if ratio is None else f"; {ratio:.3g}× OpenSees")))
     width = max(len(k) for k, _ in rows)

@@ -157,7 +157,10 @@ def _shortest(mantissa, exponent):
     removed = 0
     last = _U0
     if vm_zeros or vr_zeros:  # the general case: exact ties are possible
-        while vp // _U10 > vm // _U10:
+        # digits go while the interval holds a shorter decimal, then while
+        # its exact lower end still ends in 0 (Ryu's two loops in one: once
+        # vp // 10 <= vm // 10, it stays so)
+        while vp // _U10 > vm // _U10 or (vm_zeros and vm % _U10 == _U0):
             vm_zeros = vm_zeros and vm % _U10 == _U0
             vr_zeros = vr_zeros and last == _U0
             last = vr % _U10
@@ -165,14 +168,6 @@ def _shortest(mantissa, exponent):
             vp //= _U10
             vm //= _U10
             removed += 1
-        if vm_zeros:
-            while vm % _U10 == _U0:
-                vr_zeros = vr_zeros and last == _U0
-                last = vr % _U10
-                vr //= _U10
-                vp //= _U10
-                vm //= _U10
-                removed += 1
         if vr_zeros and last == _U5 and vr % _U2 == _U0:
             last = _U4  # an exact half: to even
         up = (vr == vm and (not accept or not vm_zeros)) or last >= _U5

@@ -115,7 +115,7 @@ def format_rows(fmt: str, columns: list[str], table: dict[str, list | np.ndarray
     cols = [table[c] if c in table else [None] * n for c in columns]
     if fmt == "csv" and len(cols) > 1 and any(_doubles(c) for c in cols):
         return _compiled_csv(cols)
-    cols = [c.tolist() if isinstance(c, np.ndarray) else c for c in cols]
+    cols = [_values(c) for c in cols]
     if fmt == "csv":
         cells = [_cells(c) for c in cols]
         if len(cells) > 1 and all(_plain(c) for c in cells):  # nothing to quote: the csv module's output, faster
@@ -128,6 +128,11 @@ def format_rows(fmt: str, columns: list[str], table: dict[str, list | np.ndarray
 
 def _doubles(column) -> bool:
     return isinstance(column, np.ndarray) and column.dtype == np.float64
+
+
+def _values(column) -> list:
+    """A column as a list of Python values."""
+    return column.tolist() if isinstance(column, np.ndarray) else column
 
 
 def _quoted(cell: str) -> str:
@@ -150,7 +155,7 @@ def _compiled_csv(cols: list) -> str:
             arrays.append(c)
         else:
             layout.append(-1 - len(texts))
-            cells = _cells(c.tolist() if isinstance(c, np.ndarray) else c)
+            cells = _cells(_values(c))
             texts.append(cells if _plain(cells) else [_quoted(cell) for cell in cells])
     return csv_rows(np.stack(arrays, axis=1), layout, texts)
 

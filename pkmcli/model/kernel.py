@@ -244,15 +244,11 @@ def _add_rows(G, J, start, stop):
 
 
 @njit(cache=True)
-def _certify(G, gap, Li, s):
-    """:func:`clearly_regular` of the Gram matrix G, read from its upper
-    triangle (its diagonal and lower triangle are overwritten)."""
+def _cholesky(G, s):
+    """The Cholesky factor L of S G S, S = diag(s), G read from its upper
+    triangle, into G's lower triangle and diagonal (in place); False at a
+    pivot that is not positive (G is then left half factored)."""
     n = G.shape[0]
-    for i in range(n):
-        if not G[i, i] > 0.0:
-            return False
-        s[i] = 1.0 / np.sqrt(G[i, i])
-    # Cholesky of the unit-diagonal G, in place in its lower triangle
     for j in range(n):
         d = G[j, j] * s[j] * s[j]
         for q in range(j):
@@ -266,6 +262,20 @@ def _certify(G, gap, Li, s):
             for q in range(j):
                 acc -= G[i, q] * G[j, q]
             G[i, j] = acc / lj
+    return True
+
+
+@njit(cache=True)
+def _certify(G, gap, Li, s):
+    """:func:`clearly_regular` of the Gram matrix G, read from its upper
+    triangle (its diagonal and lower triangle are overwritten)."""
+    n = G.shape[0]
+    for i in range(n):
+        if not G[i, i] > 0.0:
+            return False
+        s[i] = 1.0 / np.sqrt(G[i, i])
+    if not _cholesky(G, s):  # of the unit-diagonal G
+        return False
     # trace(G⁻¹) = ‖L⁻¹‖²_F, column by column of L⁻¹
     trace = 0.0
     for c in range(n):
@@ -730,33 +740,22 @@ def _normal_equations(J, r, G, step, damping):
 
 
 @njit(cache=True)
-def _spd_solve(G, b, diagonal):
+def _spd_solve(G, b, diagonal, ones):
     """Solve G x = b in place (b becomes x) for the symmetric G of
     :func:`_normal_equations`, read from its upper triangle, by Cholesky:
     half the work of Gaussian elimination; should a pivot not be positive
     (G numerically singular), by :func:`_lu_solve` of the whole matrix.
-    ``diagonal`` (n,) scratch."""
+    ``diagonal`` (n,) scratch, ``ones`` (n,) ones."""
     n = b.size
     for i in range(n):
         diagonal[i] = G[i, i]
-    for j in range(n):  # L in the lower triangle and the diagonal
-        d = G[j, j]
-        for q in range(j):
-            d -= G[j, q] * G[j, q]
-        if not d > 0.0:
-            for i in range(n):  # back to the whole matrix
-                G[i, i] = diagonal[i]
-                for k in range(i):
-                    G[i, k] = G[k, i]
-            _lu_solve(G, b)
-            return
-        lj = np.sqrt(d)
-        G[j, j] = lj
-        for i in range(j + 1, n):
-            acc = G[j, i]
-            for q in range(j):
-                acc -= G[i, q] * G[j, q]
-            G[i, j] = acc / lj
+    if not _cholesky(G, ones):
+        for i in range(n):  # back to the whole matrix
+            G[i, i] = diagonal[i]
+            for k in range(i):
+                G[i, k] = G[k, i]
+        _lu_solve(G, b)
+        return
     for i in range(n):  # L y = b
         acc = b[i]
         for q in range(i):
@@ -788,7 +787,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     th = np.empty(theta.shape[1])
     bt = np.empty((balls.shape[1], 3, 3))
     G = np.empty((n, n))
-    step, diagonal = np.empty(n), np.empty(n)
+    step, diagonal, ones = np.empty(n), np.empty(n), np.ones(n)
     phi = np.empty(3)
     E = np.empty((3, 3))
     for p in range(P):
@@ -815,7 +814,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
             if done:
                 break
             _normal_equations(Js[p], rs[p], G, step, damping)
-            _spd_solve(G, step, diagonal)
+            _spd_solve(G, step, diagonal, ones)
             for i in range(n):  # back to coordinates: translations · L
                 step[i] *= col_scale[i]
             alpha = 1.0
