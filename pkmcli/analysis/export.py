@@ -263,25 +263,88 @@ def _tree(s: Structure):
     return root, parent
 
 
-def _loop_joint(s: Structure, j, names, origin, fmt) -> list[str]:
+def _loop_joint(parent, s: Structure, j, names, origin, fmt) -> None:
     if j.mimic is not None:
         raise AnalysisError(f"joint {j.name!r}: a mimic joint that closes a loop has no URDF form")
+    from lxml import etree
+
     (b1, p1), (b2, p2) = j.ends
-    lines = [f'  <loop_joint name="{names(j.name)}" type="{j.type.value}">',
-             f'    <link1 link="{names(b1)}" xyz="{_exact_offset(s.point((b1, p1)), origin[b1])}" rpy="0 0 0"/>',
-             f'    <link2 link="{names(b2)}" xyz="{_exact_offset(s.point((b2, p2)), origin[b2])}" rpy="0 0 0"/>']
+    el = etree.SubElement(parent, "loop_joint", name=names(j.name), type=j.type.value)
+    etree.SubElement(el, "link1", link=names(b1), xyz=_exact_offset(s.point((b1, p1)), origin[b1]), rpy="0 0 0")
+    etree.SubElement(el, "link2", link=names(b2), xyz=_exact_offset(s.point((b2, p2)), origin[b2]), rpy="0 0 0")
     fields = _frame_fields(j)
-    if "axis" in fields:
-        lines.append(f'    <axis xyz="{fmt(fields["axis"])}"/>')
-    if "axis2" in fields:
-        lines.append(f'    <axis2 xyz="{fmt(fields["axis2"])}"/>')
-    return lines + ["  </loop_joint>"]
+    for key in ("axis", "axis2"):
+        if key in fields:
+            etree.SubElement(el, key, xyz=fmt(fields[key]))
+
+
+_URDF_KINDS = {JointType.REVOLUTE: "continuous", JointType.PRISMATIC: "prismatic", JointType.FIXED: "fixed"}
+
+
+def _tree_joint(parent, j, child: str, names, origin, fmt) -> None:
+    """A joint of the spanning tree as a URDF ``<joint>``."""
+    from lxml import etree
+
+    parent_body = j.ends[0][0]
+    el = etree.SubElement(parent, "joint", name=names(j.name), type=_URDF_KINDS[j.type])
+    etree.SubElement(el, "parent", link=names(parent_body))
+    etree.SubElement(el, "child", link=names(child))
+    etree.SubElement(el, "origin", xyz=_exact_offset(origin[child], origin[parent_body]), rpy="0 0 0")
+    if j.type is not JointType.FIXED:
+        etree.SubElement(el, "axis", xyz=fmt(j.frame[0]))
+    if j.type is JointType.PRISMATIC:
+        etree.SubElement(el, "limit", lower="-1e9", upper="1e9", effort="0", velocity="0")
+    if j.mimic is not None:
+        if j.mimic[2] != 0.0:
+            raise AnalysisError(f"joint {j.name!r}: a mimic offset cannot be written as URDF "
+                                "(its zero configuration would not satisfy it)")
+        etree.SubElement(el, "mimic", joint=names(j.mimic[0]), multiplier=repr(float(j.mimic[1])), offset="0")
+
+
+def _xml_text(text: str) -> str:
+    """``text`` with the characters XML 1.0 cannot carry (control
+    characters, lone surrogates, U+FFFE/U+FFFF) replaced by ``_``."""
+    return re.sub("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]", "_", text)
+
+
+def _structure_data(s: Structure, naming: _Naming, origin, tree_joints) -> dict:
+    """The ``<pkm:structure>`` data: what the XML does not carry."""
+    materials, sections = _catalogues(s)
+    data = _header(s, materials, sections)  # the name too: exact, whatever it holds
+    links: dict = {}
+    for b in s.bodies.values():
+        entry: dict = {}
+        if b.kind is BodyKind.FLEXIBLE:
+            entry["type"] = "flexible"
+        own = {naming.point(b.name, p): _exact_point(x, origin[b.name]) for p, x in b.points.items()}
+        if own:
+            entry["points"] = own
+        if b.beams:
+            entry["beams"] = [_beam(bm, lambda p, b=b: naming.point(b.name, p), materials, sections) for bm in b.beams]
+        if entry:
+            links[naming.name(b.name)] = entry
+    data["links"] = links
+    joints: dict = {}
+    for j in s.joints.values():
+        # what the XML does not carry: axis and axis2 are in it (except a
+        # tree fixed joint's: a URDF fixed joint has no axis), mimic too
+        fields = _joint_fields(j, naming)
+        keep = ("y_axis", "reference", "stiffness") + (("axis",) if j.name in tree_joints and j.type is JointType.FIXED else ())
+        extra = {k: v for k, v in fields.items() if k in keep}
+        if extra:
+            joints[naming.name(j.name)] = extra
+    data["joints"] = joints
+    # the structure's own points keep their names; the TCP and loads refer to them
+    data.update(_footer(s, naming))
+    return data
 
 
 def to_urdf(s: Structure) -> str:
-    """The URDF text of ``s`` (see the module's docstring)."""
+    """The URDF text of ``s`` (see the module's docstring). Every name and
+    text goes through lxml (XML) or the YAML emitter (the structural
+    data), never into markup by string formatting."""
     import yaml
-    from xml.sax.saxutils import quoteattr
+    from lxml import etree
 
     from pkmcli.io.urdf_source import NAMESPACE
 
@@ -296,69 +359,27 @@ def to_urdf(s: Structure) -> str:
     origin = {b: (np.zeros(3) if j is None else s.point(j.ends[1])) for b, j in parent.items()}
     tree_joints = {j.name for j in parent.values() if j is not None}
     fmt = lambda v: " ".join(repr(float(x)) for x in v)  # noqa: E731
-    lines = ['<?xml version="1.0"?>', f'<robot name={quoteattr(s.name or "robot")} xmlns:pkm="{NAMESPACE}">']
+    # the exact name is in the structural data; the attribute is for URDF tools
+    robot = etree.Element("robot", name=_xml_text(s.name or "robot"), nsmap={"pkm": NAMESPACE})
     # links and joints in the structure's order (a reader keeps the document's)
     for b in s.bodies:
-        lines.append(f'  <link name="{names(b)}"/>')
+        etree.SubElement(robot, "link", name=names(b))
     child_of = {j.name: b for b, j in parent.items() if j is not None}
     for b, j in parent.items():
         if j is None and b != root:  # held by loop joints only
-            lines += [f'  <joint name="{names(b + "-floating")}" type="floating">',
-                      f'    <parent link="{names(root)}"/>', f'    <child link="{names(b)}"/>', "  </joint>"]
+            el = etree.SubElement(robot, "joint", name=names(b + "-floating"), type="floating")
+            etree.SubElement(el, "parent", link=names(root))
+            etree.SubElement(el, "child", link=names(b))
     for j in s.joints.values():
-        if j.name not in tree_joints:
-            lines += _loop_joint(s, j, names, origin, fmt)
-            continue
-        b = child_of[j.name]
-        parent_body = j.ends[0][0]
-        kind = {JointType.REVOLUTE: "continuous", JointType.PRISMATIC: "prismatic", JointType.FIXED: "fixed"}[j.type]
-        lines.append(f'  <joint name="{names(j.name)}" type="{kind}">')
-        lines.append(f'    <parent link="{names(parent_body)}"/>')
-        lines.append(f'    <child link="{names(b)}"/>')
-        lines.append(f'    <origin xyz="{_exact_offset(origin[b], origin[parent_body])}" rpy="0 0 0"/>')
-        if j.type is not JointType.FIXED:
-            lines.append(f'    <axis xyz="{fmt(j.frame[0])}"/>')
-        if j.type is JointType.PRISMATIC:
-            lines.append('    <limit lower="-1e9" upper="1e9" effort="0" velocity="0"/>')
-        if j.mimic is not None:
-            if j.mimic[2] != 0.0:
-                raise AnalysisError(f"joint {j.name!r}: a mimic offset cannot be written as URDF "
-                                    "(its zero configuration would not satisfy it)")
-            lines.append(f'    <mimic joint="{names(j.mimic[0])}" multiplier="{float(j.mimic[1])!r}" offset="0"/>')
-        lines.append("  </joint>")
-
-    materials, sections = _catalogues(s)
-    data = _header(s, materials, sections)
-    data.pop("name")
-    links: dict = {}
-    for b in s.bodies.values():
-        entry: dict = {}
-        if b.kind is BodyKind.FLEXIBLE:
-            entry["type"] = "flexible"
-        own = {naming.point(b.name, p): _exact_point(x, origin[b.name]) for p, x in b.points.items()}
-        if own:
-            entry["points"] = own
-        if b.beams:
-            entry["beams"] = [_beam(bm, lambda p, b=b: naming.point(b.name, p), materials, sections) for bm in b.beams]
-        if entry:
-            links[names(b.name)] = entry
-    data["links"] = links
-    joints: dict = {}
-    for j in s.joints.values():
-        # what the XML does not carry: axis and axis2 are in it (except a
-        # tree fixed joint's: a URDF fixed joint has no axis), mimic too
-        fields = _joint_fields(j, naming)
-        keep = ("y_axis", "reference", "stiffness") + (("axis",) if j.name in tree_joints and j.type is JointType.FIXED else ())
-        extra = {k: v for k, v in fields.items() if k in keep}
-        if extra:
-            joints[names(j.name)] = extra
-    data["joints"] = joints
-    # the structure's own points keep their names; the TCP and loads refer to them
-    data.update(_footer(s, naming))
-    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=120)
-    text = text.replace("]]>", "]]]]><![CDATA[>")
-    lines.append("  <pkm:structure><![CDATA[")
-    lines.append(text.rstrip("\n"))
-    lines.append("]]></pkm:structure>")
-    lines.append("</robot>")
-    return "\n".join(lines) + "\n"
+        if j.name in tree_joints:
+            _tree_joint(robot, j, child_of[j.name], names, origin, fmt)
+        else:
+            _loop_joint(robot, s, j, names, origin, fmt)
+    text = yaml.safe_dump(_structure_data(s, naming, origin, tree_joints), sort_keys=False, allow_unicode=True,
+                          width=120)
+    structure = etree.SubElement(robot, f"{{{NAMESPACE}}}structure")
+    # CDATA keeps the YAML readable; its text is the emitter's, so it holds
+    # no "]]>" (names are plain; the emitter escapes what XML cannot carry)
+    structure.text = etree.CDATA("\n" + text) if "]]>" not in text else "\n" + text
+    etree.indent(robot, space="  ")
+    return etree.tostring(robot, xml_declaration=True, encoding="UTF-8").decode("utf-8") + "\n"

@@ -171,16 +171,21 @@ def script(graph: NodeGraph, loads: np.ndarray, point: int, title: str) -> str:
     pens = penalties(graph)
     body = [f"    ops.{name}({', '.join(repr(a) for a in args)})" for name, args in commands(graph, pens[0], loads)]
     (p1, p2) = pens
+    # text from the robot file (its name, in the title) is data: it enters
+    # the script only as a Python string literal written by repr, never as
+    # code or inside the docstring, whatever quotes or backslashes it holds
     return "\n".join([
-        '"""' + title,
+        '"""An OpenSees model written by pkmcli (pkm export --to opensees): see TITLE.',
         "",
-        "Written by pkmcli (pkm export --to opensees). Units: SI (m, N, rad).",
+        "Units: SI (m, N, rad).",
         "Exact joint relations are stiff zeroLength penalty springs (kt N/m, kr N·m/rad);",
         "their error is linear in 1/penalty and removed by Richardson extrapolation",
         "over two penalties, as pkm fea does.",
         '"""',
         "",
         "import openseespy.opensees as ops",
+        "",
+        f"TITLE = {title!r}",
         "",
         "",
         "def build(kt, kr):",
@@ -205,6 +210,7 @@ def script(graph: NodeGraph, loads: np.ndarray, point: int, title: str) -> str:
         "    d2 = displacement(*P2, NODE)",
         "    p1, p2 = P1[0], P2[0]",
         "    d = [(p2 * b - p1 * a) / (p2 - p1) for a, b in zip(d1, d2)]",
+        "    print(TITLE)",
         "    print('displacement of node', NODE, '(m, rad):', d)",
         "",
     ])
