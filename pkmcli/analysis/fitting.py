@@ -6,7 +6,9 @@ stiffnesses, validate on other poses.
 Measurements are rows of a CSV file:
 
 * the pose: columns named after all task coordinates or all actuated
-  joints (SI: m, rad), as for ``pkm map --poses``;
+  joints (SI: m, rad), as for ``pkm map --poses``; none for a structure
+  (no actuated joint: every reading is at the file's one configuration,
+  and the rows differ by their load only);
 * the load: ``fx, fy, fz, mx, my, mz`` (N, N·m, world axes, at the point;
   missing columns are 0), or ``--wrench`` for every row;
 * the point (optional ``point`` column: ``tcp``, an ``outputs`` name or
@@ -16,6 +18,9 @@ Measurements are rows of a CSV file:
 * the measured displacement components, any subset of ``disp_x, disp_y,
   disp_z`` (m) and ``rot_x, rot_y, rot_z`` (rad), an empty cell meaning
   not measured; optional standard deviations ``std_disp_x``, … .
+
+A bad cell is reported at its line and column (``FILE:LINE:COL:``), every
+one of them at once.
 
 The fit is a bounded nonlinear least-squares problem
 (:func:`scipy.optimize.least_squares`, trust region reflective) on the
@@ -43,13 +48,16 @@ import numpy as np
 
 from pkmcli.analysis.compiled import PoseKind
 from pkmcli.analysis.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
-from pkmcli.errors import AnalysisError, InputError, Problem
+from pkmcli.errors import AnalysisError, InputError, Location, Problem
 from pkmcli.io.overrides import Override
 from pkmcli.io.yaml_source import dotted
+from pkmcli.schema.robot import TaskCoordinate
 
 MEASURED = ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")
 WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
 OFFSET = ("offset_x", "offset_y", "offset_z")
+#: Every column a measurements file can have besides the pose.
+READING_COLUMNS = frozenset(MEASURED + WRENCH + OFFSET + tuple(f"std_{c}" for c in MEASURED) + ("point",))
 #: Relative standard error above which a fitted parameter is reported as
 #: poorly identifiable.
 IDENTIFIABLE = 0.1
@@ -65,82 +73,206 @@ DEFAULT_STD = 1e-6
 class Measurements:
     """``cases`` (one per row); ``offset`` (N, 3); ``measured`` (N, 6) with
     NaN where not measured; ``std`` (N, 6); ``std_given``: every measured
-    reading had its standard deviation."""
+    reading had its standard deviation; ``cells`` (N × 6): where each
+    reading stands in the file (the row's start for one not measured)."""
 
     cases: tuple[Case, ...]
     offset: np.ndarray
     measured: np.ndarray
     std: np.ndarray
     std_given: bool
+    cells: tuple[tuple[Location, ...], ...]
 
     @property
     def mask(self) -> np.ndarray:
         return np.isfinite(self.measured)
 
 
-def _number(path, i, name, text) -> float:
+@dataclass(frozen=True)
+class Row:
+    """One non-blank row of a CSV file: its 1-based ``line``, the 1-based
+    column at which each cell starts, and the cells."""
+
+    line: int
+    starts: tuple[int, ...]
+    cells: tuple[str, ...]
+
+    def cell(self, k: int | None) -> str:
+        """Cell ``k`` stripped; "" for a missing cell or column."""
+        return self.cells[k].strip() if k is not None and k < len(self.cells) else ""
+
+
+@dataclass(frozen=True)
+class Table:
+    """A CSV file as read: its ``header`` row and its other non-blank rows."""
+
+    path: str
+    header: Row
+    rows: tuple[Row, ...]
+
+    def index(self, name: str) -> int | None:
+        """The column called ``name`` (its last one if repeated, as the
+        pose reader takes it), or None."""
+        return max((k for k, h in enumerate(self.header.cells) if h.strip() == name), default=None)
+
+    def at(self, row: Row, k: int | None = None) -> Location:
+        """Where cell ``k`` of ``row`` starts (the row's start for None)."""
+        col = row.starts[k] if k is not None and k < len(row.starts) else 1
+        return Location(self.path, row.line, col)
+
+
+def _starts(text: str) -> tuple[int, ...]:
+    """The 1-based columns at which the comma-separated cells of ``text``
+    start; a comma inside double quotes separates nothing."""
+    starts, quoted = [1], False
+    for i, ch in enumerate(text):
+        if ch == '"':
+            quoted = not quoted
+        elif ch == "," and not quoted:
+            starts.append(i + 2)
+    return tuple(starts)
+
+
+def read_table(path: str | Path) -> Table:
+    """The CSV at ``path`` with the line and column of every cell (blank
+    lines counted, as an editor counts them); InputError when it cannot be
+    read or has no row below its header."""
     try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {name!r}: {text!r} is not a number")) from None
-    if not math.isfinite(v):
-        raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {name!r}: must be finite"))
-    return v
+        with open(path, newline="", encoding="utf-8") as f:
+            lines = f.read().splitlines(keepends=True)
+        reader, records, done = csv.reader(lines), [], 0
+        for cells in reader:  # a record starts on the line after the previous one's last
+            records.append((done + 1, cells))
+            done = reader.line_num
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(Problem("--measurements", f"cannot read {path}: {exc}")) from None
+    rows = [Row(first, _starts(lines[first - 1]), tuple(cells)) for first, cells in records if cells]
+    if len(rows) < 2:
+        raise InputError(Problem("", "no rows below the header", Location(str(path), rows[0].line if rows else 1, 1)))
+    return Table(str(path), rows[0], tuple(rows[1:]))
+def _numbers(table: Table, name: str, problems: list[Problem], required: str = "") -> np.ndarray:
+    """Column ``name`` as numbers (N,), NaN where empty or absent. Each bad
+    cell appends a located Problem to ``problems``: not a number, not
+    finite, or empty when ``required`` (which then says why a value is
+    needed)."""
+    k = table.index(name)
+    out = np.full(len(table.rows), np.nan)
+    if k is None:
+        return out
+    for r, row in enumerate(table.rows):
+        text = row.cell(k)
+        if not text:
+            if required:
+                problems.append(Problem(name, f"is empty: {required}", table.at(row, k)))
+            continue
+        try:
+            v = float(text)
+        except ValueError:
+            problems.append(Problem(name, f"{text!r} is not a number", table.at(row, k)))
+            continue
+        if not math.isfinite(v):
+            problems.append(Problem(name, f"{text!r}: must be finite", table.at(row, k)))
+            continue
+        out[r] = v
+    return out
+
+
+def _poses(robot, table: Table, problems: list[Problem]) -> list[tuple[np.ndarray | None, np.ndarray | None]]:
+    """The pose ``(q, tcp)`` (SI) of every row: the columns of the actuated
+    joints or of the task coordinates, read as ``pkm map --poses`` reads
+    them; ``(None, None)`` for a structure (no actuated joint), whose
+    readings are all at the file's one configuration, so that a pose
+    column there is a located Problem."""
+    if not robot.actuated:
+        for name in [c.value for c in TaskCoordinate] + list(robot.structure.joints):
+            k = table.index(name)
+            if k is not None and name not in READING_COLUMNS:
+                problems.append(Problem(name, "a pose column, but this structure has no actuated joints: its "
+                                              "readings are all at the file's configuration; remove the column",
+                                        table.at(table.header, k)))
+        return [(None, None)] * len(table.rows)
+    from pkmcli.analysis.maps import from_csv
+
+    try:
+        poses = from_csv(robot, table.path, "--measurements")
+    except InputError as exc:  # a bad cell: say where it is
+        cells: list[Problem] = []
+        for name in dict.fromkeys(robot.task_names + robot.actuated):
+            _numbers(table, name, cells, "a pose needs all its coordinates")
+        raise InputError(cells or list(exc.problems)) from None
+    if poses.kind is PoseKind.TASK and len(poses.names) != len(robot.task_names):
+        problems.append(Problem("", f"give every task coordinate ({', '.join(robot.task_names)}), or every "
+                                    f"actuated joint ({', '.join(robot.actuated)})", table.at(table.header)))
+    joints = poses.kind is PoseKind.JOINTS
+    return [(v, None) if joints else (None, v) for v in poses.values]
+
+
+def _wrenches(table: Table, wrench: Sequence[float] | None, problems: list[Problem]) -> np.ndarray:
+    """The load of every row (N, 6), N and N·m: its ``fx`` … ``mz`` cells
+    (an empty cell or a missing column is 0), or ``wrench`` for every row
+    of a file without load columns."""
+    given = [c for c in WRENCH if table.index(c) is not None]
+    if given and wrench is not None:
+        raise InputError(Problem("--wrench", f"the measurements have load columns ({', '.join(given)}): "
+                                             "give the load in the file or with --wrench, not both"))
+    if not given:
+        if wrench is None:
+            problems.append(Problem("", f"no load: give columns {', '.join(WRENCH)} or --wrench",
+                                    table.at(table.header)))
+            return np.zeros((len(table.rows), 6))
+        return np.tile(np.asarray(wrench, dtype=float), (len(table.rows), 1))
+    return np.nan_to_num(np.column_stack([_numbers(table, c, problems) for c in WRENCH]), nan=0.0)
+
+
+def _readings(table: Table, problems: list[Problem]) -> tuple[np.ndarray, np.ndarray]:
+    """The measured displacements (N, 6), m and rad, NaN where not
+    measured, and their standard deviations (N, 6), NaN where not given."""
+    if not any(table.index(c) is not None for c in MEASURED):
+        problems.append(Problem("", f"no measured column ({', '.join(MEASURED)})", table.at(table.header)))
+    measured = np.column_stack([_numbers(table, c, problems) for c in MEASURED])
+    std = np.column_stack([_numbers(table, f"std_{c}", problems) for c in MEASURED])
+    std = np.where(np.isfinite(measured), std, np.nan)  # that of a reading not taken is not used
+    for r, k in zip(*np.nonzero(std <= 0)):
+        name = f"std_{MEASURED[k]}"
+        problems.append(Problem(name, "must be positive", table.at(table.rows[r], table.index(name))))
+    if not problems and not np.isfinite(measured).any():
+        problems.append(Problem("", "no measured value: every reading cell is empty", table.at(table.rows[0])))
+    return measured, std
+
+
+def _points(robot, table: Table, problems: list[Problem]) -> list[str | None]:
+    """The point of every row (None: the TCP): its ``point`` cell."""
+    k = table.index("point")
+    out = []
+    for row in table.rows:
+        name = row.cell(k) or None
+        try:
+            robot.point(name)
+        except InputError as exc:
+            why = ("the file declares no tcp: name the point" if name is None
+                   else "; ".join(p.message for p in exc.problems))
+            problems.append(Problem("point", why, table.at(row, k)))
+        out.append(name)
+    return out
 
 
 def read_measurements(robot, path: str | Path, wrench: Sequence[float] | None = None) -> Measurements:
-    """Read a measurements CSV (see the module's docstring)."""
-    from pkmcli.analysis.maps import from_csv
-
-    poses = from_csv(robot, path, "--measurements")
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    header = list(rows[0])
-    if poses.kind is PoseKind.TASK and len(poses.names) != len(robot.task_names):
-        raise InputError(Problem("--measurements", f"{path}: give every task coordinate "
-                                 f"({', '.join(robot.task_names)}), or every actuated joint"))
-    measured_cols = [c for c in MEASURED if c in header]
-    if not measured_cols:
-        raise InputError(Problem("--measurements", f"{path}: no measured column ({', '.join(MEASURED)})"))
-    wrench_cols = [c for c in WRENCH if c in header]
-    if not wrench_cols and wrench is None:
-        raise InputError(Problem("--measurements", f"{path}: no load: give columns {', '.join(WRENCH)} or --wrench"))
-    N = len(rows)
-    measured = np.full((N, 6), np.nan)
-    std = np.full((N, 6), np.nan)
-    offset = np.zeros((N, 3))
-    cases = []
-    for i, row in enumerate(rows):
-        w = np.zeros(6) if wrench_cols else np.asarray(wrench, dtype=float)
-        for c in wrench_cols:
-            w[WRENCH.index(c)] = _number(path, i, c, row[c]) if (row[c] or "").strip() else 0.0
-        for k, c in enumerate(OFFSET):
-            if c in header and (row[c] or "").strip():
-                offset[i, k] = _number(path, i, c, row[c])
-        for c in measured_cols:
-            if (row[c] or "").strip():
-                k = MEASURED.index(c)
-                measured[i, k] = _number(path, i, c, row[c])
-                s = f"std_{c}"
-                if s in header and (row[s] or "").strip():
-                    std[i, k] = _number(path, i, s, row[s])
-                    if std[i, k] <= 0:
-                        raise InputError(Problem("--measurements", f"{path}:{i + 2}: column {s!r}: must be positive"))
-        point = (row.get("point") or "").strip() or None
-        try:
-            robot.point(point)
-        except InputError as exc:
-            raise InputError(Problem("--measurements", f"{path}:{i + 2}: column 'point': "
-                                     + "; ".join(p.message for p in exc.problems))) from None
-        values = poses.values[i]
-        cases.append(Case(q=values if poses.kind is PoseKind.JOINTS else None,
-                          tcp=values if poses.kind is PoseKind.TASK else None, point=point, wrench=w))
-    mask = np.isfinite(measured)
-    if not mask.any():
-        raise InputError(Problem("--measurements", f"{path}: no measured value"))
-    given = bool(np.isfinite(std[mask]).all())
-    std = np.where(np.isfinite(std), std, DEFAULT_STD)
-    return Measurements(tuple(cases), offset, measured, std, given)
+    """Read a measurements CSV (see the module's docstring) for ``robot``;
+    ``wrench`` (6,) N, N·m: the load of every row of a file without load
+    columns. InputError with every problem of the file, located."""
+    table = read_table(path)
+    problems: list[Problem] = []
+    poses = _poses(robot, table, problems)
+    loads = _wrenches(table, wrench, problems)
+    offset = np.nan_to_num(np.column_stack([_numbers(table, c, problems) for c in OFFSET]), nan=0.0)
+    measured, std = _readings(table, problems)
+    points = _points(robot, table, problems)
+    if problems:
+        raise InputError(problems)
+    cases = tuple(Case(q=q, tcp=tcp, point=pt, wrench=w) for (q, tcp), pt, w in zip(poses, points, loads))
+    cells = tuple(tuple(table.at(row, table.index(c)) for c in MEASURED) for row in table.rows)
+    given = bool(np.isfinite(std[np.isfinite(measured)]).all())
+    return Measurements(cases, offset, measured, np.where(np.isfinite(std), std, DEFAULT_STD), given, cells)
 
 
 def _at_offset(u: np.ndarray, offset: np.ndarray) -> np.ndarray:
