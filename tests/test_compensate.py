@@ -97,3 +97,38 @@ def test_a_half_turn_is_compensated(rz):
 def test_a_divergent_correction_is_an_analysis_failure():
     r = run("compensate", ROBOTS / "delta.yaml", "--tcp", "0,0,-1.0", "--wrench", "0,0,-1e7,0,0,0")
     assert r.exit_code == 1 and "diverge" in r.stderr and "Traceback" not in r.output
+
+
+def test_a_maps_own_csv_gives_the_targets(tmp_path):
+    # `pkm map` writes the task columns next to the actuated values and the
+    # results (status, disp_*, indices); compensate reads the file as
+    # `map --poses` does and takes its targets from the task columns
+    map_csv = tmp_path / "map.csv"
+    r = run("map", ROBOTS / "delta.yaml", "--grid", "x=-0.1:0.1:2", "--grid", "y=0:0.05:2", "--grid", "z=-1.05",
+            "--wrench", "0,0,-200,0,0,0", "-o", map_csv)
+    assert r.exit_code == 0, r.stderr
+    out_csv = tmp_path / "out.csv"
+    r = run("compensate", ROBOTS / "delta.yaml", "--poses", map_csv, "--wrench", "0,0,-200,0,0,0", "-o", out_csv)
+    assert r.exit_code == 0, r.stderr
+    mapped = list(csv.DictReader(open(map_csv)))
+    rows = list(csv.DictReader(open(out_csv)))
+    assert {"c1.motor", "status", "disp_z", "kt_min"} <= set(mapped[0])
+    assert len(rows) == len(mapped) == 4
+    for m, row in zip(mapped, rows):
+        assert [float(row[c]) for c in "xyz"] == [float(m[c]) for c in "xyz"]
+        assert row["status"] == "ok" and float(row["error"]) <= 1e-9
+        # the command is the map's pose corrected, not the map's actuated values
+        assert float(row["c1.motor"]) != float(m["c1.motor"])
+
+
+def test_targets_are_task_columns_only(tmp_path):
+    # a file of actuated values poses a map, but holds no target
+    joints = tmp_path / "joints.csv"
+    joints.write_text("c1.motor,c2.motor,c3.motor\n0.7,0.7,0.7\n")
+    partial = tmp_path / "partial.csv"
+    partial.write_text("x,y,c1.motor,c2.motor,c3.motor\n0,0,0.7,0.7,0.7\n")
+    for poses, message in ((joints, "no columns named after the task coordinates (x, y, z)"),
+                           (partial, "a target needs every task coordinate (x, y, z); no column z")):
+        r = run("compensate", ROBOTS / "delta.yaml", "--poses", poses, "--wrench", "0,0,-200,0,0,0",
+                "-o", tmp_path / "out.csv")
+        assert r.exit_code == 2 and message in r.stderr and "Traceback" not in r.output

@@ -84,10 +84,16 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
     return Poses(PoseKind.TASK, ("x", "y", "z"), a + s * (b - a))
 
 
-def from_csv(robot, path: str | Path, option: str = "--poses") -> Poses:
+def from_csv(robot, path: str | Path, option: str = "--poses",
+             kinds: tuple[PoseKind, ...] = (PoseKind.JOINTS, PoseKind.TASK)) -> Poses:
     """Poses from a CSV whose columns are task coordinates or actuated
     joints (SI: m, rad); other columns are ignored, and blank lines. ``option``
-    names the source in messages, which give the line of a bad cell."""
+    names the source in messages, which give the line of a bad cell.
+
+    ``kinds`` are the kinds of pose read, preferred first: a map's own file
+    has both kinds of column, and is read by default at its actuated values
+    (the exact values it was solved at); targets (``pkm compensate``) are
+    task coordinates only, ``kinds=(PoseKind.TASK,)``."""
     try:
         with open(path, newline="", encoding="utf-8") as f:
             reader = csv.reader(f)
@@ -98,16 +104,17 @@ def from_csv(robot, path: str | Path, option: str = "--poses") -> Poses:
     if not rows:
         raise InputError(Problem(option, f"{path} has no rows"))
     column = {name: k for k, name in enumerate(header)}  # a repeated name: its last column
-    joints = [n for n in robot.actuated if n in column]
-    task = [n for n in _task_names(robot) if n in column]
-    if joints and len(joints) == len(robot.actuated):
-        kind, names = PoseKind.JOINTS, tuple(robot.actuated)
-    elif task:
-        kind, names = PoseKind.TASK, tuple(task)
+    found = {PoseKind.JOINTS: tuple(robot.actuated) if robot.actuated and all(n in column for n in robot.actuated) else (),
+             PoseKind.TASK: tuple(n for n in _task_names(robot) if n in column)}
+    kind = next((k for k in kinds if found[k]), None)
+    if kind is None:
+        wanted = {PoseKind.TASK: f"the task coordinates ({', '.join(_task_names(robot))})",
+                  PoseKind.JOINTS: f"all actuated joints ({', '.join(robot.actuated)})"}
+        raise InputError(Problem(option, f"{path}: no columns named after "
+                                 + " or ".join(w for k, w in wanted.items() if k in kinds)))
+    names = found[kind]
+    if kind is PoseKind.TASK:
         _check_task(robot, names, option)
-    else:
-        raise InputError(Problem(option, f"{path}: no columns named after the task coordinates "
-                                 f"({', '.join(_task_names(robot))}) or all actuated joints ({', '.join(robot.actuated)})"))
     values = np.empty((len(rows), len(names)))
     for j, n in enumerate(names):
         k = column[n]

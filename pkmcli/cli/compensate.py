@@ -54,7 +54,7 @@ def compensation_table(robot, c, file: str) -> str:
 @click.option("--tcp", "tcp", callback=_floats(None, "task coordinates"),
               help="Target of the loaded TCP: task coordinates in the file's order, m (rotations in deg).")
 @click.option("--poses", "poses_file", type=click.Path(dir_okay=False),
-              help="CSV of targets: columns named after the task coordinates (SI); needs -o.")
+              help="CSV of targets: columns named after the task coordinates (SI), e.g. a map's own CSV; needs -o.")
 @click.option("--wrench", required=True, callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"),
               help="Wrench at the TCP, N and N·m, world axes.")
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
@@ -97,10 +97,15 @@ def _many(robot, poses_file, w, out, run) -> None:
     from pkmcli.io.tables import TableWriter, table_format
 
     table_format(out)
-    poses = from_csv(robot, poses_file)
+    # the targets are the task columns, read as `pkm map --poses` reads them:
+    # a map's own file gives them next to its actuated values and results,
+    # which are that map's output, not targets, and are ignored
+    poses = from_csv(robot, poses_file, kinds=(PoseKind.TASK,))
     names = robot.task_names
-    if poses.kind is not PoseKind.TASK or poses.names != tuple(names):
-        raise InputError(Problem("--poses", f"{poses_file}: give targets as columns {', '.join(names)}"))
+    missing = [n for n in names if n not in poses.names]
+    if missing:
+        raise InputError(Problem("--poses", f"{poses_file}: a target needs every task coordinate "
+                                 f"({', '.join(names)}); no column {', '.join(missing)}"))
     cols = (list(names) + [f"cmd_{n}" for n in names] + list(robot.actuated)
             + ["error", "iterations", "status", "message"])
     writer = TableWriter(out, cols, append=False)
