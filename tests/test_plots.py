@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import struct
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -213,6 +216,43 @@ def test_plot_errors(tmp_path, grid):
     e = raised_input_error(invoke(plot, tmp_path / "a.yaml", "-o", out))
     assert "unknown result file type" in str(e)
     assert not out.exists()
+
+
+def pkm(*args, **env):
+    """``pkm ARGS`` in a subprocess with ``env`` added (None: removed), as
+    a user runs it: what reaches stderr, Python warnings included."""
+    full = {k: v for k, v in (os.environ | env).items() if v is not None}
+    return subprocess.run([sys.executable, "-m", "pkmcli", *map(str, args)], capture_output=True, text=True,
+                          timeout=120, env=full)
+
+
+@needs_mpl
+def test_an_invalid_mplbackend_is_a_user_error_naming_it(tmp_path):
+    grid = write_rows(tmp_path / "grid.csv", grid_rows())
+    for args in (("plot", grid), ("draw", ROBOTS / "delta.yaml", "--q", "15,45,75")):
+        p = pkm(*args, "-o", tmp_path / "x.png", MPLBACKEND="nonsense")
+        assert p.returncode == 2, p.stderr
+        assert p.stderr.startswith("error: MPLBACKEND: 'nonsense' is not a matplotlib backend"), p.stderr
+        assert len(p.stderr.splitlines()) == 1 and "internal error" not in p.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
+@needs_mpl
+def test_user_text_is_drawn_as_typed_and_missing_glyphs_are_a_pkm_warning(tmp_path):
+    """A non-Latin title or name: one pkm warning naming the characters,
+    no raw UserWarning; a '$' in a title is text, not a mathtext error."""
+    path = write_rows(tmp_path / "路径.csv", path_rows())
+    out = tmp_path / "x.png"
+    runs = [("plot", path, "--title", "剛性 $\\alpha$"),
+            ("draw", ROBOTS / "delta.yaml", "--q", "15,45,75", "--title", "デルタ $\\foo$")]
+    for args in runs:
+        p = pkm(*args, "-o", out, MPLBACKEND=None)
+        assert p.returncode == 0, p.stderr
+        assert "Warning" not in p.stderr and "Glyph" not in p.stderr, p.stderr
+        (line,) = p.stderr.splitlines()
+        assert line.startswith("warning: the font DejaVu Sans has no glyph for") and "U+" in line
+        assert_picture(out)
+        out.unlink()
 
 
 def test_jsonl_errors_name_the_line(tmp_path):

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import re
 import textwrap
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
@@ -23,13 +24,21 @@ from pkmcli.cli.options import pose_options, set_option
 from pkmcli.errors import AnalysisError, InputError, Problem
 
 
-def _need_matplotlib() -> None:
-    from pkmcli.analysis.plots import require_matplotlib
+@contextmanager
+def _drawing():
+    """matplotlib imported, or a pkm error (missing: exit 1; a bad
+    MPLBACKEND: exit 2); what it says meanwhile printed as pkm warnings
+    once the picture is written, never as raw library output."""
+    from pkmcli.analysis.plots import library_messages, require_matplotlib
 
-    try:
-        require_matplotlib()
-    except ImportError as exc:
-        raise AnalysisError(str(exc)) from None
+    with library_messages() as said:
+        try:
+            require_matplotlib()
+        except ImportError as exc:
+            raise AnalysisError(str(exc)) from None
+        yield
+    for text in said:
+        click.echo(f"warning: {text}", err=True)
 
 
 def _check_output(out: str) -> None:
@@ -133,7 +142,6 @@ def plot(results, out, column, at, title) -> None:
         which = ", ".join(f"{m.name} ({k})" for m, k in zip(maps, kinds))
         raise InputError(Problem("RESULT", f"the files mix paths and grids: {which}; plot them apart"))
     labels = _labels(results)
-    _need_matplotlib()
     if kinds[0] == "path":
         if fixed:
             raise InputError(Problem("--at", f"--at selects a slice of a grid; {maps[0].name} is a path"))
@@ -185,7 +193,8 @@ def _plot_path(maps, labels, column, title, out) -> None:
             where = f"from {_coord_text(coords, P[0])} to {_coord_text(coords, P[-1])}"
         title = f"{what} along the path {where}" + _not_ok_note(maps)
     x_unit = plots.column_unit(axis.unit_of)
-    plots.plot_path(out, curves, columns, axis.label, x_unit, title)
+    with _drawing():
+        plots.plot_path(out, curves, columns, axis.label, x_unit, title)
 
 
 def _plot_grid(maps, labels, column, fixed, title, out) -> None:
@@ -214,7 +223,8 @@ def _plot_grid(maps, labels, column, fixed, title, out) -> None:
         bad = sum(g.rows - g.ok_rows for g in grids)
         note = f" — {bad} of {sum(g.rows for g in grids)} poses not ok" if bad else ""
         title = f"{name}{column} over {g0.xname}–{g0.yname}{where}{note}"
-    plots.plot_map(out, panels, column, g0.xname, g0.yname, title)
+    with _drawing():
+        plots.plot_map(out, panels, column, g0.xname, g0.yname, title)
 
 
 @click.command("draw")
@@ -248,7 +258,6 @@ def draw(file, q, tcp, wrench, scale, point, out, title, overrides) -> None:
     if scale is not None and not loaded:
         raise InputError(Problem("--scale", "there is no deformed shape to scale: give --wrench "
                                             "(the file has no loads)"))
-    _need_matplotlib()
 
     result = None
     D = None
@@ -312,5 +321,6 @@ def draw(file, q, tcp, wrench, scale, point, out, title, overrides) -> None:
                 + f" at {label}")
             title += _minus(f"\ndeformed shape ×{plots._fmt_scale(scale)} under {load_text}")
     view = plots.StructureView(node, label, robot.actuated, tuple(notes))
-    plots.plot_structure(out, graph, view, D, scale, title)
+    with _drawing():
+        plots.plot_structure(out, graph, view, D, scale, title)
     click.echo(f"wrote {out}")
