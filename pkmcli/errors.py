@@ -102,3 +102,29 @@ class MechanismError(AnalysisError):
     """The structure is not fully constrained: it has a free motion."""
 
     failure = Failure.MECHANISM
+
+
+class MachineryError(PkmError):
+    """The machinery of a run failed, not its analysis: a worker process,
+    a Dask worker or scheduler lost (exit code 1). The message says what of
+    the output is kept and how to continue."""
+
+    exit_code = 1
+
+
+class OutputError(PkmError):
+    """Standard output cannot be written (a full device, a closed
+    terminal): one line on stderr, exit code 1."""
+
+    exit_code = 1
+
+
+class OutputClosed(OutputError):
+    """The reader of standard output has gone (``pkm ... | head``): pkm
+    ends quietly, as Unix tools do, with the status of a process killed by
+    SIGPIPE (128 + 13)."""
+
+    exit_code = 141
+
+    def __init__(self):
+        super().__init__("")

@@ -6,11 +6,12 @@ from __future__ import annotations
 import contextlib
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
 from pkmcli.analysis.maps import CHUNK, Poses, columns, evaluate_chunk
-from pkmcli.errors import InputError, Problem
+from pkmcli.errors import InputError, MachineryError, Problem
 from pkmcli.io.tables import TableWriter, completed_rows, format_rows, keep_rows, warm_up
 
 
@@ -113,6 +114,77 @@ def _run_local(bounds):
     return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix, fmt))
 
 
+class _Lost(Exception):
+    """The machinery running the chunks failed (``what``, ``cause``); the
+    map turns it into a :class:`MachineryError` naming the chunk."""
+
+    def __init__(self, what: str, cause: BaseException | None = None):
+        detail = f"{type(cause).__name__}: {cause}" if cause is not None and str(cause) else \
+            (type(cause).__name__ if cause is not None else "")
+        super().__init__(f"{what}{f'; {detail}' if detail else ''}")
+
+
+#: How long a map waits for a Dask cluster that has no worker left (s).
+NO_WORKER_PATIENCE = 30.0
+
+
+def _remote_result(client, fut):
+    """The rows of one chunk from Dask: a lost worker, scheduler or
+    connection is :class:`_Lost`, an error of the chunk itself (a bug) is
+    re-raised as it is. A cluster left without any worker is lost after
+    :data:`NO_WORKER_PATIENCE` seconds (Dask itself would wait forever)."""
+    import time
+
+    from distributed import TimeoutError as DaskTimeout
+
+    idle_since = None
+    while True:
+        try:
+            return fut.result(timeout=1.0)
+        except DaskTimeout:
+            pass
+        except Exception as exc:
+            if _is_machinery(exc):
+                raise _Lost("the Dask cluster failed", exc) from None
+            raise
+        try:
+            n = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+        except Exception as exc:
+            raise _Lost("the Dask scheduler cannot be reached", exc) from None
+        if n:
+            idle_since = None
+        elif idle_since is None:
+            idle_since = time.monotonic()
+        elif time.monotonic() - idle_since > NO_WORKER_PATIENCE:
+            raise _Lost(f"the Dask cluster has had no worker for {NO_WORKER_PATIENCE:.0f} s")
+
+
+def _is_machinery(exc: BaseException) -> bool:
+    """Whether ``exc`` is Dask's (a killed worker, a closed connection, a
+    cancelled future) or the system's, not the chunk's own error."""
+    import asyncio
+    import concurrent.futures
+
+    return isinstance(exc, (OSError, asyncio.CancelledError, concurrent.futures.CancelledError, TimeoutError)) \
+        or type(exc).__module__.split(".")[0] == "distributed"
+
+
+def _connect(scheduler: str):
+    """A Dask client of the scheduler at ``scheduler``; a malformed or
+    unreachable address is the user's to fix (exit 2)."""
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise InputError(Problem("--scheduler", "Dask is not installed: pip install '.[dask]'")) from None
+    try:
+        return Client(scheduler, timeout="10s")
+    except (ValueError, TypeError) as exc:
+        raise InputError(Problem("--scheduler", f"{scheduler!r} is not a scheduler address ({exc}): expected "
+                                 "tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786")) from None
+    except OSError as exc:
+        raise InputError(Problem("--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}")) from None
+
+
 def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
              scheduler: str | None) -> Iterator[tuple[list[str], str]]:
     compiled = robot.compiled(point)  # compiled once, here: workers receive it ready
@@ -120,28 +192,25 @@ def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
         compiled.warm_up(poses.kind)
         warm_up(fmt)
     if scheduler:
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise InputError(Problem("--scheduler", "Dask is not installed: pip install '.[dask]'")) from None
-        try:
-            client = Client(scheduler, timeout="10s")
-        except OSError as exc:
-            raise InputError(Problem("--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}")) from None
+        client = _connect(scheduler)
         try:
             [robot_f, poses_f] = client.scatter([robot, poses], broadcast=True)
             jobs = [(robot_f, poses_f, a, b, wrench, point, matrix, fmt) for a, b in chunks]
             futures = client.map(_run_remote, jobs, pure=False)
             for fut in futures:  # in order: rows stay in the order of the poses
-                yield fut.result()
+                yield _remote_result(client, fut)
         finally:
-            client.close()
+            with contextlib.suppress(Exception):  # a scheduler that has gone cannot be told
+                client.close(timeout=5)
         return
     with _one_blas_thread():
         if workers > 1:
             with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
                                      initargs=(robot, poses, wrench, point, matrix, fmt)) as pool:
-                yield from pool.map(_run_local, chunks)
+                try:
+                    yield from pool.map(_run_local, chunks)
+                except BrokenProcessPool as exc:  # a worker was killed (OOM killer, kill -9)
+                    raise _Lost("a local worker process died", exc) from None
             return
         for a, b in chunks:
             yield _run_chunk((robot, poses, a, b, wrench, point, matrix, fmt))
@@ -163,6 +232,8 @@ def run_map(
     BLAS runs with one thread in this process while the map runs (its
     matrices are small; the workers share the cores), restored after."""
     robot.point(point)  # a bad point is an input error before any work
+    if scheduler is not None and not scheduler.strip():
+        raise InputError(Problem("--scheduler", "an empty address: expected tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"))
     cols = columns(robot, wrench is not None, matrix)
     done = completed_rows(out, cols) if resume else 0
     if done > len(poses):
@@ -177,13 +248,21 @@ def run_map(
     complete = False
     try:
         chunks = _chunks(len(poses), done)
-        for status, text in _results(robot, poses, chunks, wrench, point, matrix, writer.fmt, workers, scheduler):
-            writer.write_text(text)
-            count = len(status)
-            written += count
-            failed.update(st for st in status if st != "ok")
-            if progress:
-                progress(count)
+        results = _results(robot, poses, chunks, wrench, point, matrix, writer.fmt, workers, scheduler)
+        try:
+            for status, text in results:
+                writer.write_text(text)
+                count = len(status)
+                written += count
+                failed.update(st for st in status if st != "ok")
+                if progress:
+                    progress(count)
+        except _Lost as exc:
+            at = done + written  # chunks are written whole and in order: the next one was lost
+            raise MachineryError(
+                f"worker lost at chunk {at // CHUNK + 1} of {-(-len(poses) // CHUNK)} (rows {at + 1}-"
+                f"{min(len(poses), (at // CHUNK + 1) * CHUNK)}: {exc}); the {at} rows so far are kept "
+                f"in {out}: `pkm map ... --resume` continues") from None
         complete = True
     finally:
         writer.close(complete)

@@ -294,6 +294,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
 
 
 @cli.command()
+@_guard
 def schema() -> None:
     """Print the JSON Schema of robot files."""
     from pkmcli.io.json_schema import robot_schema
@@ -315,20 +316,33 @@ def main() -> None:
     and closed, its output flushed), the process ends at once: tearing down
     the interpreter (NumPy, SciPy, numba's compiled code) would add a tenth
     of a second to every run."""
+    from pkmcli.cli.options import GuardedStdout, report
+    from pkmcli.errors import PkmError
+
     single_threaded_blas()
+    GuardedStdout.install()
     try:
         cli(prog_name="pkm")
         code = 0
     except SystemExit as exc:  # click ends every command this way
         code = exc.code
+    except PkmError as exc:  # standard output failed in click's own messages (usage, --help)
+        report(exc)
+        code = exc.exit_code
     if code is None:
         code = 0
     elif not isinstance(code, int):
         print(code, file=sys.stderr)
         code = 1
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):  # a closed pipe (pkm ... | head)
-            pass
+    try:
+        sys.stdout.flush()
+    except PkmError as exc:  # what was left in the buffer could not be written
+        report(exc)
+        code = code or exc.exit_code
+    except ValueError:  # closed already
+        pass
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
     os._exit(code)

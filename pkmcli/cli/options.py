@@ -4,6 +4,7 @@ pose options, and the mapping of pkmcli's errors to exit codes."""
 from __future__ import annotations
 
 import functools
+import io
 import math
 import os
 import sys
@@ -11,7 +12,7 @@ import traceback
 
 import click
 
-from pkmcli.errors import PkmError
+from pkmcli.errors import OutputClosed, OutputError, PkmError
 
 
 def floats(n: int | None, what: str):
@@ -60,6 +61,51 @@ def interrupted(exc: BaseException) -> bool:
         isinstance(exc, SystemError) and isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt))
 
 
+class GuardedStdout(io.TextIOWrapper):
+    """Standard output whose failures are pkm's errors, not bugs: a reader
+    that has gone (``pkm solve ... | head -c 10``) is :class:`OutputClosed`,
+    any other failure to write (``> /dev/full``) :class:`OutputError`."""
+
+    def _guarded(self, call, *args):
+        try:
+            return call(*args)
+        except BrokenPipeError:
+            raise OutputClosed() from None
+        except OSError as exc:
+            raise OutputError(f"cannot write to standard output: {describe_os_error(exc)}") from None
+
+    def write(self, s):
+        return self._guarded(super().write, s)
+
+    def flush(self):
+        return self._guarded(super().flush)
+
+    @classmethod
+    def install(cls) -> None:
+        """Put one over ``sys.stdout``'s buffer (the original stays open:
+        ``sys.__stdout__`` keeps it)."""
+        out = sys.stdout
+        if out is None or not hasattr(out, "buffer") or isinstance(out, cls):
+            return
+        out.flush()
+        sys.stdout = cls(out.buffer, encoding=out.encoding, errors=out.errors, line_buffering=out.line_buffering)
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``no space left on device``: the system's reason, as a message's tail."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return reason[:1].lower() + reason[1:]
+
+
+def report(exc: PkmError) -> None:
+    """``exc`` on stderr, one line per problem (nothing if stderr is gone)."""
+    try:
+        for line in str(exc).splitlines():
+            click.echo(line if _located(line) else f"error: {line}", err=True)
+    except OSError:
+        pass
+
+
 def guard(fn):
     """Map pkmcli's errors to messages on stderr and exit codes (2 input,
     1 analysis); a bug prints one line (``PKM_DEBUG=1``: the traceback)."""
@@ -69,8 +115,7 @@ def guard(fn):
         try:
             return fn(*args, **kwargs)
         except PkmError as exc:
-            for line in str(exc).splitlines():
-                click.echo(line if _located(line) else f"error: {line}", err=True)
+            report(exc)
             sys.exit(exc.exit_code)
         except (click.exceptions.Exit, click.ClickException, SystemExit, KeyboardInterrupt):
             raise
