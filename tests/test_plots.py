@@ -218,6 +218,71 @@ def test_plot_errors(tmp_path, grid):
     assert not out.exists()
 
 
+def test_plot_refuses_columns_without_a_value_along_a_path_and_over_a_grid(tmp_path, suffix):
+    """A picture that would show nothing is a user error, not a blank
+    figure with exit 0: the default displacement panels of a path, one
+    empty panel, and a grid's heat map; the message names what has values."""
+    out = tmp_path / "x.png"
+    empty = [r | {"disp_x": None, "disp_y": None, "disp_z": None} for r in path_rows()]
+    e = raised_input_error(invoke(plot, write_rows(tmp_path / f"path{suffix}", empty), "-o", out))
+    assert "no ok rows with a value of disp_x" in str(e) and "kt_min" in str(e)
+    one = [r | {"disp_y": None} for r in path_rows()]
+    e = raised_input_error(invoke(plot, write_rows(tmp_path / f"one{suffix}", one), "-o", out))
+    assert "no ok rows with a value of disp_y" in str(e)
+    e = raised_input_error(invoke(plot, write_rows(tmp_path / f"kt{suffix}", empty), "--column", "disp_z",
+                                  "-o", out))
+    assert "no ok rows with a value of disp_z" in str(e)
+    flat = [r | {"disp_z": None} for r in grid_rows()]
+    e = raised_input_error(invoke(plot, write_rows(tmp_path / f"grid{suffix}", flat), "-o", out))
+    assert "no ok rows with a value of disp_z" in str(e) and "kt_min" in str(e)
+    low = [r | ({"status": "unreachable"} if r["z"] == -1.2 else {}) for r in grid_rows()]
+    e = raised_input_error(invoke(plot, write_rows(tmp_path / f"low{suffix}", low), "--at", "z=-1.2", "-o", out))
+    assert "no ok rows with a value of disp_z at z" in str(e) and "other slices of the grid (--at)" in str(e)
+    assert not out.exists()
+
+
+def test_plot_refuses_infinite_values_as_empty(tmp_path):
+    out = tmp_path / "x.png"
+    rows = [r | {"kt_min": "inf"} for r in path_rows()]
+    e = raised_input_error(invoke(plot, write_rows(tmp_path / "inf.csv", rows), "--column", "kt_min", "-o", out))
+    assert "no ok rows with a value of kt_min" in str(e)
+    assert not out.exists()
+
+
+def test_plot_at_must_name_a_value_of_the_grid(tmp_path, suffix):
+    """--at outside the grid, or further than half a step from its nearest
+    grid value, is refused rather than quietly plotting another slice."""
+    out = tmp_path / "x.png"
+    only = write_rows(tmp_path / f"only{suffix}", [r | {"z": -1.0} for r in grid_rows() if r["z"] == -1.0])
+    e = raised_input_error(invoke(plot, only, "--at", "z=5", "-o", out))
+    assert "z = 5000 mm is outside the grid" in str(e) and "only z = -1000 mm" in str(e)
+    grid = write_rows(tmp_path / f"grid{suffix}", grid_rows())
+    e = raised_input_error(invoke(plot, grid, "--at", "z=-1.25", "-o", out))
+    assert "outside the grid" in str(e) and "z from -1200 mm to -1000 mm" in str(e)
+    uneven = write_rows(tmp_path / f"uneven{suffix}",
+                        [r | {"z": {-1.2: -1.2, -1.1: -1.0, -1.0: -0.99}[r["z"]]} for r in grid_rows()])
+    e = raised_input_error(invoke(plot, uneven, "--at", "z=-1.1", "-o", out))
+    assert "not on the grid" in str(e) and "half its smallest step (10 mm)" in str(e)
+    assert not out.exists()
+
+
+@needs_mpl
+def test_plot_at_within_half_a_step_snaps(tmp_path, grid):
+    out = tmp_path / "snap.png"
+    ok(invoke(plot, grid, "--at", "z=-1120mm", "-o", out))
+    assert_picture(out)
+
+
+def test_plot_unknown_column_of_a_path_and_of_a_grid(tmp_path, paths, grid):
+    out = tmp_path / "x.png"
+    for f in (paths[0], grid):
+        e = raised_input_error(invoke(plot, f, "--column", "kt_mn", "-o", out))
+        assert "unknown column 'kt_mn'" in str(e) and "did you mean 'kt_min'" in str(e)
+    e = raised_input_error(invoke(plot, *paths, "--column", "k_x", "-o", out))  # in neither file
+    assert "unknown column 'k_x'" in str(e)
+    assert not out.exists()
+
+
 def pkm(*args, **env):
     """``pkm ARGS`` in a subprocess with ``env`` added (None: removed), as
     a user runs it: what reaches stderr, Python warnings included."""

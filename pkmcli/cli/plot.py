@@ -160,6 +160,41 @@ def _default_column(maps) -> str:
                                          "with --column (columns: " + ", ".join(known) + ")"))
 
 
+def _require_values(m, column: str, values: np.ndarray, where: str = "") -> None:
+    """Refuse a picture that would show nothing of ``column`` from ``m``
+    (``values``: what would be drawn, NaN where nothing), saying where the
+    values are: another slice of the grid, or other columns."""
+    if np.isfinite(values).any():
+        return
+    if np.isfinite(m.columns[column][m.ok]).any():  # only not in this slice
+        hint = "; it has values in other slices of the grid (--at)"
+    else:
+        full = [c for c in m.names if c != "status" and c not in m.coords and np.isfinite(m.columns[c][m.ok]).any()]
+        hint = f"; columns with values (--column): {', '.join(full)}" if full else ""
+    raise InputError(Problem(m.name, f"no ok rows with a value of {column}{where}: nothing to draw{hint}"))
+
+
+def _check_at(m, at: dict[str, float], held: dict[str, float]) -> None:
+    """Refuse an ``--at`` value the grid of ``m`` does not have: outside
+    its range, or further than half a step from the grid value ``held``
+    (the nearest), rather than quietly plot another slice."""
+    from pkmcli.io.results import _fmt_coord
+
+    for c, v in at.items():
+        d = m.distinct(c)
+        tol = max(1e-9, 1e-6 * (d[-1] - d[0]))  # round-off, as MapData.distinct counts it
+        step = float(np.min(np.diff(d))) if len(d) > 1 else 0.0
+        if not d[0] - tol <= v <= d[-1] + tol:
+            has = (f"only {c} = {_fmt_coord(c, d[0])}" if len(d) == 1
+                   else f"{c} from {_fmt_coord(c, d[0])} to {_fmt_coord(c, d[-1])}")
+            raise InputError(Problem("--at", f"{c} = {_fmt_coord(c, v)} is outside the grid of {m.name}, "
+                                             f"which has {has}"))
+        if abs(held[c] - v) > 0.5 * step + tol:
+            raise InputError(Problem("--at", f"{c} = {_fmt_coord(c, v)} is not on the grid of {m.name}: the "
+                                             f"nearest value, {_fmt_coord(c, held[c])}, is further than half "
+                                             f"its smallest step ({_fmt_coord(c, step)})"))
+
+
 def _not_ok_note(maps) -> str:
     bad = sum(int((~m.ok).sum()) for m in maps)
     total = sum(m.n for m in maps)
@@ -179,7 +214,9 @@ def _plot_path(maps, labels, column, title, out) -> None:
     for m, label in zip(maps, labels):
         s, axis_m = m.abscissa(axis)
         axis = axis or axis_m
-        values = {c: np.where(m.ok, m.column(c), np.nan) for c in columns}
+        values = {c: np.where(m.ok & np.isfinite(m.column(c)), m.column(c), np.nan) for c in columns}
+        for c in columns:
+            _require_values(m, c, values[c])
         curves.append(plots.Curve(label, s, values))
     if title is None:
         m = maps[0]
@@ -202,15 +239,15 @@ def _plot_grid(maps, labels, column, fixed, title, out) -> None:
 
     column = column or _default_column(maps)
     grids = [m.grid(column, fixed) for m in maps]
+    for m, g in zip(maps, grids):
+        _check_at(m, fixed, g.fixed)
     g0 = grids[0]
     for m, g in zip(maps[1:], grids[1:]):
         if (g.xname, g.yname) != (g0.xname, g0.yname):
             raise InputError(Problem("RESULT", f"{m.name} maps {g.xname}–{g.yname}, {maps[0].name} "
                                                f"{g0.xname}–{g0.yname}: plot them apart"))
     for m, g in zip(maps, grids):
-        if not np.isfinite(g.values).any():
-            where = f" at {_coord_text(g.fixed, g.fixed.values())}" if g.fixed else ""
-            raise InputError(Problem(m.name, f"no ok rows with a value of {column}{where}"))
+        _require_values(m, column, g.values, f" at {_coord_text(g.fixed, g.fixed.values())}" if g.fixed else "")
     panels = []
     for label, g in zip(labels, grids):
         sub = label if len(maps) > 1 else ""
