@@ -280,6 +280,8 @@ def test_plot_unknown_column_of_a_path_and_of_a_grid(tmp_path, paths, grid):
         assert "unknown column 'kt_mn'" in str(e) and "did you mean 'kt_min'" in str(e)
     e = raised_input_error(invoke(plot, *paths, "--column", "k_x", "-o", out))  # in neither file
     assert "unknown column 'k_x'" in str(e)
+    e = raised_input_error(invoke(plot, grid, "--column", "status", "-o", out))
+    assert "status is text" in str(e)
     assert not out.exists()
 
 

@@ -134,6 +134,9 @@ def plot(results, out, column, at, title) -> None:
     maps = [MapData.read(f) for f in results]
     for m in maps:
         m.require_ok()
+    if column == "status":  # a column of the file, but not one of numbers: not "unknown"
+        raise InputError(Problem("--column", "status is text (ok, or why a pose failed), not a number to plot; "
+                                             "the title counts the poses not ok"))
     if column is not None:
         for m in maps:
             m.column(column)  # an unknown column: InputError with a did-you-mean
