@@ -118,8 +118,8 @@ def _coord_text(names, values) -> str:
               help="Column to plot: a grid's heat map (default disp_z, else kt_min), or one panel along a "
                    "path (default: disp_x, disp_y, disp_z).")
 @click.option("--at", "at", multiple=True, metavar="COORD=VALUE",
-              help="Grid maps: hold a coordinate at its nearest grid value (m, rad; or 1100mm, 5deg). "
-                   "Default: the middle value of the coordinates not plotted.")
+              help="Grid maps: hold a coordinate at its nearest grid value, within half a step (m, rad; "
+                   "or 1100mm, 5deg). Default: the middle value of the coordinates not plotted.")
 @click.option("--title", default=None, help="Title of the picture.")
 @_guard
 def plot(results, out, column, at, title) -> None:
