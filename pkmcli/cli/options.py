@@ -9,6 +9,7 @@ import math
 import os
 import sys
 import traceback
+import warnings
 
 import click
 
@@ -108,12 +109,19 @@ def report(exc: PkmError) -> None:
 
 def guard(fn):
     """Map pkmcli's errors to messages on stderr and exit codes (2 input,
-    1 analysis); a bug prints one line (``PKM_DEBUG=1``: the traceback)."""
+    1 analysis); a bug prints one line (``PKM_DEBUG=1``: the traceback).
+    Python warnings of the libraries are silenced (``PKM_DEBUG=1`` shows
+    them)."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         try:
-            return fn(*args, **kwargs)
+            with warnings.catch_warnings():
+                # a library's Python warning means nothing to a user of pkm:
+                # where one does, pkm says so in its own words (warning: ...)
+                if not os.environ.get("PKM_DEBUG"):
+                    warnings.simplefilter("ignore")
+                return fn(*args, **kwargs)
         except PkmError as exc:
             report(exc)
             sys.exit(exc.exit_code)
