@@ -34,6 +34,7 @@ import numpy as np
 
 from pkmcli.fem.frames import extent
 from pkmcli.errors import AnalysisError, InputError, PkmError
+from pkmcli.io.limits import check_json_nesting
 
 FORMAT = "pkm-check-baseline"
 FORMAT_VERSION = 1
@@ -484,6 +485,7 @@ def _numbers(v: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
 
 def from_json(text: str, name: str = "baseline") -> Baseline:
     """Parse a baseline file; InputError (exit 2) naming what is wrong."""
+    check_json_nesting(text, name)
     try:
         doc = json.loads(text)
     except ValueError as exc:

@@ -25,6 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from pkmcli.errors import InputError, Problem
+from pkmcli.io.limits import check_json_nesting
 
 #: Task coordinate names, positions first.
 COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
@@ -113,6 +114,7 @@ def _read_jsonl(p: Path, name: str) -> list[dict]:
         for i, line in enumerate(f, 1):
             if not line.strip():
                 continue
+            check_json_nesting(line, name, i)
             try:
                 obj = json.loads(line)
             except json.JSONDecodeError as exc:

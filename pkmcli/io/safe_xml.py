@@ -4,18 +4,46 @@ A URDF is parsed with lxml and ``resolve_entities=False, no_network=True,
 load_dtd=False, huge_tree=False``; any DOCTYPE is refused outright (it is
 the carrier of entity expansion bombs, external entities reading local
 files, and external DTDs), and so is a file larger than
-:data:`MAX_XML_BYTES`. What other code (yourdfpy) gets is the tree
-re-serialised from this parse, never the original bytes.
+:data:`MAX_XML_BYTES` or one nesting elements deeper than
+:data:`pkmcli.io.limits.MAX_NESTING` levels. What other code (yourdfpy)
+gets is the tree re-serialised from this parse, never the original bytes.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
+from pkmcli.io.limits import MAX_NESTING, location, too_deep
 
 MAX_XML_BYTES = 8 * 1024 * 1024
+
+# the markup that opens and closes elements, and what may hide a '<' or a
+# '>' (comments, CDATA, processing instructions, quoted attribute values)
+_MARKUP = re.compile(rb"""<!--.*?-->|<!\[CDATA\[.*?\]\]>|<[?!].*?>|</[^>]*>
+                         |<[^>"']*(?:(?:"[^"]*"|'[^']*')[^>"']*)*>""", re.S | re.X)
+
+
+def _check_nesting(data: bytes, name: str) -> None:
+    """Refuse elements nested deeper than :data:`MAX_NESTING`, located at
+    the start tag of the first level too many, before lxml builds the tree
+    (libxml2's own bound, 256 levels, reports another number elsewhere)."""
+    if data.count(b"<") <= MAX_NESTING:
+        return  # too few tags to nest that deep: no scan
+    depth = 0
+    for m in _MARKUP.finditer(data):
+        tag = m.group()
+        if tag.startswith((b"<!", b"<?")) or tag.endswith(b"/>"):
+            continue
+        if tag.startswith(b"</"):
+            depth -= 1
+            continue
+        depth += 1
+        if depth > MAX_NESTING:
+            head = data[: m.start()].decode("utf-8", "replace")
+            raise too_deep(location(name, head, len(head)))
 
 
 def read_xml(path: str | Path):
@@ -30,6 +58,7 @@ def read_xml(path: str | Path):
         line = data[: max(data.find(b"<!DOCTYPE"), data.find(b"<!ENTITY"), 0)].count(b"\n") + 1
         raise InputError(Problem("", "a DOCTYPE or entity declaration is not allowed in a robot file "
                                      "(entities and DTDs are refused for safety)", Location(name, line, 1)))
+    _check_nesting(data, name)
     parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False,
                              remove_comments=False, dtd_validation=False)
     try:

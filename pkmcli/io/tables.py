@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pkmcli.errors import InputError, Problem
+from pkmcli.io.limits import check_json_nesting
 
 FORMATS = {".csv": "csv", ".jsonl": "jsonl", ".parquet": "parquet"}
 
@@ -99,7 +100,12 @@ def completed_rows(path: str | Path, columns: list[str]) -> int:
             raise InputError(Problem("--resume", f"{path} has other columns than this run"))
         return len(lines) - 1
     for line in lines[:1]:
-        if list(json.loads(line)) != columns:
+        check_json_nesting(line, str(target))
+        try:
+            header = json.loads(line)
+        except ValueError:
+            header = None
+        if not isinstance(header, dict) or list(header) != columns:
             raise InputError(Problem("--resume", f"{path} has other columns than this run"))
     return len(lines)
 
