@@ -6,11 +6,18 @@
   YAML 1.1 resolver would read them as strings).
 * Duplicate mapping keys are errors (PyYAML silently keeps the last).
 * Alias expansion and file size are bounded, so a "billion laughs" file is
-  refused instead of exhausting memory.
+  refused instead of exhausting memory; so is nesting
+  (:data:`pkmcli.io.limits.MAX_NESTING` levels, aliases and merge keys
+  counted as the node they name), so a deep file is refused, located,
+  instead of exhausting the stack.
+* NEL, LS and PS (U+0085, U+2028, U+2029) are characters, as in YAML 1.2,
+  not line breaks as in YAML 1.1: a comment goes on past them, and lines
+  are those of a text editor.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +27,7 @@ import yaml
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
+from pkmcli.io.limits import MAX_NESTING, TOO_DEEP
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
 MAX_VALUES = 1_000_000
@@ -35,7 +43,41 @@ _FLOAT = re.compile(
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader whose float resolver also accepts ``210e9``."""
+    """SafeLoader whose float resolver also accepts ``210e9``, and whose
+    composer refuses nodes nested deeper than :data:`MAX_NESTING`, aliases
+    included, before it (and the builder after it) recurses that deep."""
+
+    def compose_document(self):
+        self._open = 0  # collections being composed around the next node
+        self._levels_of: dict[yaml.Node, float] = {}  # composed collections' levels
+        return super().compose_document()
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            # an alias nests its anchor's node here: a few short lines of
+            # aliases of aliases nest as deep as they like
+            node = super().compose_node(parent, index)
+            if self._open + self._levels(node) > MAX_NESTING:
+                raise yaml.composer.ComposerError(None, None, TOO_DEEP, event.start_mark)
+            return node
+        if not isinstance(event, yaml.CollectionStartEvent):
+            return super().compose_node(parent, index)
+        self._open += 1
+        if self._open > MAX_NESTING:
+            raise yaml.composer.ComposerError(None, None, TOO_DEEP, event.start_mark)
+        node = super().compose_node(parent, index)
+        self._open -= 1
+        children = node.value if isinstance(node, yaml.SequenceNode) else [n for kv in node.value for n in kv]
+        self._levels_of[node] = 1 + max(map(self._levels, children), default=0)
+        return node
+
+    def _levels(self, node: yaml.Node) -> float:
+        """How many levels ``node`` nests; infinite for a collection still
+        being composed (an alias inside its own anchor nests forever)."""
+        if isinstance(node, yaml.ScalarNode):
+            return 0
+        return self._levels_of.get(node, math.inf)
 
 
 _Loader.yaml_implicit_resolvers = {
@@ -51,6 +93,23 @@ _SCALARS = {
 }
 
 Path_ = tuple[Any, ...]
+
+# PyYAML reads YAML 1.1, to which NEL, LS and PS are line breaks: its reader
+# counts a line at each, its scanner ends a comment there. To YAML 1.2 (§5.4:
+# "non-break characters") and to text editors they are none: a comment goes
+# on past them, in a value they are characters, and lines are counted at LF
+# and CR only. So they reach PyYAML as stand-ins, printable characters of the
+# private use area that the text does not hold, put back in values and
+# messages: a file reads as YAML 1.2 and is located at an editor's lines.
+_UNICODE_BREAKS = "\x85\u2028\u2029"
+
+
+def _stand_ins(text: str) -> dict[int, str]:
+    """``str.translate`` table from each of :data:`_UNICODE_BREAKS` that
+    ``text`` holds to its stand-in (empty, the usual case, for none)."""
+    held = [b for b in _UNICODE_BREAKS if b in text]
+    free = (chr(c) for c in range(0xE000, 0xF900) if chr(c) not in text)
+    return {ord(b): next(free) for b in held}
 
 
 @dataclass
@@ -90,14 +149,15 @@ def dotted(path: Path_) -> str:
 
 
 class _Builder:
-    def __init__(self, file: str, loader: _Loader):
+    def __init__(self, file: str, loader: _Loader, restore: dict[int, str]):
         self.file = file
         self.loader = loader
+        self.restore = restore  # stand-in → the Unicode line break it hides
         self.map = SourceMap(file)
         self.count = 0
 
     def fail(self, node: Any, path: Path_, message: str) -> None:
-        raise InputError(Problem(dotted(path), message, _loc(self.file, node.start_mark)))
+        raise InputError(Problem(dotted(path), message.translate(self.restore), _loc(self.file, node.start_mark)))
 
     def build(self, node: Any, path: Path_, record: bool = True) -> Any:
         self.count += 1
@@ -126,11 +186,12 @@ class _Builder:
         if node.tag not in _SCALARS:
             self.fail(node, path, f"unsupported tag {_tag(node.tag)}")
         try:
-            return self.loader.construct_object(node, deep=True)
+            value = self.loader.construct_object(node, deep=True)
         except yaml.YAMLError as exc:  # e.g. a malformed number
             self.fail(node, path, str(exc).splitlines()[0])
         except (ValueError, OverflowError):  # e.g. an integer of thousands of digits
             self.fail(node, path, "a number beyond floating point")
+        return value.translate(self.restore) if self.restore and isinstance(value, str) else value
 
 
 def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:
@@ -149,13 +210,15 @@ def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:
 
 def parse_yaml(text: str, name: str) -> tuple[Any, SourceMap]:
     """Parse YAML ``text`` (named ``name`` in messages)."""
+    hide = _stand_ins(text)
+    restore = {ord(s): chr(b) for b, s in hide.items()}
     try:
-        loader = _Loader(text)  # its reader refuses control characters here
+        loader = _Loader(text.translate(hide) if hide else text)  # its reader refuses control characters here
     except yaml.YAMLError as exc:
-        raise InputError(Problem("", str(exc).splitlines()[0], Location(name, 1, 1))) from None
+        raise InputError(Problem("", str(exc).splitlines()[0].translate(restore), Location(name, 1, 1))) from None
     try:
         node = loader.get_single_node()
-        builder = _Builder(name, loader)
+        builder = _Builder(name, loader, restore)
         if node is None:
             return None, builder.map
         return builder.build(node, ()), builder.map
@@ -163,10 +226,8 @@ def parse_yaml(text: str, name: str) -> tuple[Any, SourceMap]:
         mark = exc.problem_mark or exc.context_mark
         where = _loc(name, mark) if mark else Location(name, 1, 1)
         msg = " ".join(x for x in (exc.context, exc.problem) if x) or str(exc)
-        raise InputError(Problem("", msg, where)) from None
+        raise InputError(Problem("", msg.translate(restore), where)) from None
     except yaml.YAMLError as exc:
-        raise InputError(Problem("", str(exc).splitlines()[0], Location(name, 1, 1))) from None
-    except RecursionError:
-        raise InputError(Problem("", "nesting too deep", Location(name, 1, 1))) from None
+        raise InputError(Problem("", str(exc).splitlines()[0].translate(restore), Location(name, 1, 1))) from None
     finally:
         loader.dispose()

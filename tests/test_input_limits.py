@@ -1,0 +1,200 @@
+"""Inputs nested too deep, and YAML's Unicode line breaks, through the CLI.
+
+Every reader refuses a value nested deeper than ``MAX_NESTING`` levels as
+``FILE:LINE:COL: nesting deeper than N levels`` (exit 2), located at the
+bracket, node or tag that opens the first level too many, however deep the
+file goes (100,000 levels was a ``RecursionError``, "internal error").
+
+NEL, LS and PS (U+0085, U+2028, U+2029) are line breaks to YAML 1.1 and to
+PyYAML's reader and scanner (``yaml/reader.py`` counts a line at
+``'\\n\\x85\\u2028\\u2029'``, ``yaml/scanner.py`` ends a comment there) but
+"non-break characters" to YAML 1.2 (§5.4, "Line Break Characters") and
+to text editors, which count lines at LF and CR only.
+"""
+
+import json
+
+import pytest
+
+from helpers import ROBOTS, run
+from pkmcli.io.limits import MAX_NESTING
+
+TOO_DEEP = f"nesting deeper than {MAX_NESTING} levels"
+DEEP = 100_000
+
+
+def refused(r, where: str) -> None:
+    """``r`` is the located nesting error at ``where`` (FILE:LINE:COL), exit 2."""
+    assert r.exit_code == 2, r.output
+    assert r.stderr.strip() == f"{where}: {TOO_DEEP}"
+    assert "Traceback" not in r.output and "internal error" not in r.output
+
+
+# --- JSON: pkm check's baseline, pkm plot's JSON lines, map --resume --------
+
+def test_a_baseline_nested_100000_deep_is_located(tmp_path):
+    base = tmp_path / "deep.json"
+    base.write_text("[" * DEEP + "]" * DEEP)
+    # the 65th bracket opens level 65
+    refused(run("check", ROBOTS / "delta.yaml", "--baseline", base), f"{base}:1:{MAX_NESTING + 1}")
+
+
+def test_a_baseline_nested_on_a_later_line_is_located_there(tmp_path):
+    doc = json.loads((ROBOTS / "baselines" / "delta.json").read_text())
+    text = json.dumps(doc, indent=1)
+    # brackets inside strings do not nest
+    text = text.replace('"format"', '"note": "' + "[{" * 100 + '",\n "deep": ' + "[" * 80 + "]" * 80 + ',\n "format"', 1)
+    base = tmp_path / "base.json"
+    base.write_text(text)
+    head = ' "deep": '
+    line = next(k for k, li in enumerate(text.split("\n"), 1) if li.startswith(head))
+    # level 1 is the document's object: the 64th '[' after the key opens level 65
+    refused(run("check", ROBOTS / "delta.yaml", "--baseline", base), f"{base}:{line}:{len(head) + MAX_NESTING}")
+
+
+def test_a_baseline_at_the_limit_is_not_refused_for_nesting(tmp_path):
+    base = tmp_path / "base.json"
+    base.write_text("[" * MAX_NESTING + "]" * MAX_NESTING)
+    r = run("check", ROBOTS / "delta.yaml", "--baseline", base)
+    assert r.exit_code == 2 and "not a pkm check baseline" in r.stderr and TOO_DEEP not in r.stderr
+
+
+def test_a_map_json_line_nested_too_deep_is_located(tmp_path):
+    rows = tmp_path / "map.jsonl"
+    head = '{"x": '
+    rows.write_text('{"x": 0.0, "y": 0.0, "z": -1.0, "status": "ok"}\n' + head + "[" * DEEP + "]" * DEEP + "}\n")
+    refused(run("plot", rows, "-o", tmp_path / "p.png"), f"{rows}:2:{len(head) + MAX_NESTING}")
+
+
+def test_a_resumed_json_lines_map_nested_too_deep_is_located(tmp_path):
+    out = tmp_path / "map.jsonl"
+    out.write_text("[" * DEEP + "]" * DEEP + "\n")
+    r = run("map", ROBOTS / "delta.yaml", "--line", "0,0,-1", "0.1,0.1,-1.1", "--count", "3", "-o", out, "--resume")
+    refused(r, f"{out}:1:{MAX_NESTING + 1}")
+
+
+# --- YAML robot files ---------------------------------------------------------
+
+def _validate(tmp_path, text: str):
+    p = tmp_path / "robot.yaml"
+    p.write_text(text, encoding="utf-8")
+    return p, run("validate", p)
+
+
+def test_deep_flow_yaml_is_located(tmp_path):
+    p, r = _validate(tmp_path, "name: x\nbodies: " + "[" * DEEP + "]" * DEEP + "\n")
+    # level 1 is the document's mapping, level 2 the first '[' (column 9)
+    refused(r, f"{p}:2:{9 + MAX_NESTING - 1}")
+
+
+def test_deep_block_sequences_are_located(tmp_path):
+    p, r = _validate(tmp_path, "name: x\nbodies:\n  " + "- " * DEEP + "1\n")
+    refused(r, f"{p}:3:{3 + 2 * (MAX_NESTING - 1)}")
+
+
+def test_deep_block_mappings_are_located(tmp_path):
+    # key k<i> on line 3 + i opens level i + 2
+    text = "name: x\nbodies:\n" + "".join(" " * (i + 1) + f"k{i}:\n" for i in range(100)) + " " * 101 + "1\n"
+    p, r = _validate(tmp_path, text)
+    i = MAX_NESTING - 1
+    refused(r, f"{p}:{3 + i}:{i + 2}")
+
+
+def test_aliases_of_aliases_nest_and_are_located_at_the_alias(tmp_path):
+    # each line nests the previous one a level deeper: a<i> has i + 1 levels
+    lines = ["name: x", "a0: &a0 [1]"] + [f"a{i}: &a{i} [*a{i - 1}]" for i in range(1, 5000)]
+    p, r = _validate(tmp_path, "\n".join(lines) + "\n")
+    i = MAX_NESTING - 1  # under the document's mapping, a<i> reaches level i + 2
+    refused(r, f"{p}:{2 + i}:{len(f'a{i}: &a{i} [') + 1}")
+
+
+def test_an_alias_inside_its_own_anchor_is_located_at_the_alias(tmp_path):
+    p, r = _validate(tmp_path, "name: x\na: &a [1, *a]\n")
+    refused(r, f"{p}:2:11")
+
+
+def test_yaml_at_the_limit_is_not_refused_for_nesting(tmp_path):
+    # the document's mapping and 63 lists: 64 levels
+    p, r = _validate(tmp_path, "name: x\nbodies: " + "[" * (MAX_NESTING - 1) + "]" * (MAX_NESTING - 1) + "\n")
+    assert r.exit_code == 2 and TOO_DEEP not in r.stderr and "bodies" in r.stderr
+
+
+# --- URDF XML -----------------------------------------------------------------
+
+def test_deep_urdf_elements_are_located(tmp_path):
+    p = tmp_path / "deep.urdf"
+    # a '<' and '>' in a comment and an attribute value are no tags
+    p.write_text('<?xml version="1.0"?>\n<!-- <not a tag> -->\n<robot name="r">\n'
+                 '  <link name="a" note="a &lt; b > c">\n' + "<g>" * DEEP + "</g>" * DEEP + "\n  </link>\n</robot>\n")
+    # robot is level 1, link 2, the first <g> 3: the 63rd <g> opens level 65
+    refused(run("validate", p), f"{p}:5:{1 + 3 * (MAX_NESTING - 2)}")
+
+
+def test_a_urdf_at_the_limit_is_not_refused_for_nesting(tmp_path):
+    p = tmp_path / "deep.urdf"
+    p.write_text('<robot name="r"><link name="a">' + "<g>" * (MAX_NESTING - 2) + "</g>" * (MAX_NESTING - 2)
+                 + "</link></robot>\n")
+    r = run("validate", p)
+    assert r.exit_code == 0, r.stderr  # unknown elements are ignored, as URDF readers do
+
+
+def test_deep_yaml_in_a_urdf_is_located_at_the_files_line(tmp_path):
+    text = (ROBOTS / "delta.urdf").read_text()
+    start = text.index("<![CDATA[", text.index("<pkm:structure")) + len("<![CDATA[")
+    text = text[:start] + "\nextra: " + "[" * DEEP + "]" * DEEP + text[start:]
+    p = tmp_path / "deep.urdf"
+    p.write_text(text)
+    line = text[:start].count("\n") + 2
+    refused(run("validate", p), f"{p}:{line}:{len('extra: ') + MAX_NESTING}")
+
+
+# --- Unicode line breaks in YAML comments ---------------------------------------
+
+BREAKS = pytest.mark.parametrize("char", ["\u2028", "\u2029", "\x85"], ids=["LS", "PS", "NEL"])
+
+
+def _with_comment(char: str, extra: str = "") -> tuple[str, int]:
+    """robots/delta.yaml with a comment holding ``char`` on its ``name:``
+    line (and what follows it looks like YAML: a break would make it a
+    bad line), and ``extra`` two lines below; and that line's number."""
+    lines = (ROBOTS / "delta.yaml").read_text(encoding="utf-8").split("\n")
+    i = next(k for k, li in enumerate(lines) if li.startswith("name:"))
+    lines[i] += f"  # a note{char}  bodies: [ still the comment"
+    if extra:
+        lines.insert(i + 2, extra)
+    return "\n".join(lines), i + 3
+
+
+@BREAKS
+def test_a_comment_with_a_unicode_line_break_is_a_comment(tmp_path, char):
+    text, _ = _with_comment(char)
+    p = tmp_path / "delta.yaml"
+    p.write_text(text, encoding="utf-8")
+    assert run("validate", p).exit_code == 0
+    args = ("--tcp", "0.1,-0.05,-1.05", "--wrench", "0,0,-200,0,0,0", "--format", "json")
+    with_it = run("solve", p, *args)
+    without = run("solve", ROBOTS / "delta.yaml", *args)
+    assert with_it.exit_code == 0, with_it.stderr
+    assert json.loads(with_it.stdout) == json.loads(without.stdout)
+
+
+@BREAKS
+def test_an_error_after_such_a_comment_is_on_the_editors_line(tmp_path, char):
+    text, line = _with_comment(char, "bogus_key: 1")
+    p = tmp_path / "delta.yaml"
+    p.write_text(text, encoding="utf-8")
+    r = run("validate", p)
+    assert r.exit_code == 2
+    assert r.stderr.strip() == f"{p}:{line}:1: bogus_key: unknown key 'bogus_key'"
+
+
+@BREAKS
+def test_a_unicode_line_break_in_a_value_is_a_character(tmp_path, char):
+    # YAML 1.2 §5.4: a non-break character, part of the scalar; the error
+    # two lines below is on its editor's line
+    text = f'name: "the{char}Delta"\nbogus: 1\n'
+    p, r = _validate(tmp_path, text)
+    assert f"{p}:2:1: bogus: unknown key 'bogus'" in r.stderr
+    from pkmcli.io.yaml_source import parse_yaml
+
+    assert parse_yaml(text, "t")[0]["name"] == f"the{char}Delta"
