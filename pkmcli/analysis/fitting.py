@@ -64,6 +64,10 @@ IDENTIFIABLE = 0.1
 #: Singular values of the scaled Jacobian below this fraction of the
 #: largest are null directions: the data do not see them.
 NULL_SINGULAR = 1e-6
+#: Largest weighted residual or sensitivity (standard deviations) a fit
+#: takes: their squares and products stay far inside the floating-point
+#: range (1e308), and no honest reading is this far off.
+WEIGHTED_LIMIT = 1e50
 #: Standard deviation assumed where none is given: 1 µm, 1 µrad (their
 #: common scale is then estimated from the residuals).
 DEFAULT_STD = 1e-6
@@ -323,6 +327,158 @@ def _rms(res: np.ndarray, mask: np.ndarray) -> dict[str, float]:
     return out
 
 
+def _box(names: Sequence[str], start: np.ndarray, bounds: dict[str, tuple[float, float]] | None
+         ) -> tuple[np.ndarray, np.ndarray]:
+    """The lower and upper bounds (n,) of the parameters ``names``, file
+    units, ±inf where unbounded; InputError for a bound of no parameter, an
+    empty interval or one that excludes the start."""
+    lo = np.full(len(names), -np.inf)
+    hi = np.full(len(names), np.inf)
+    for name, (a, b) in (bounds or {}).items():
+        if name not in names:
+            raise InputError(Problem("--bounds", f"{name!r} is not one of --params ({', '.join(names)})"))
+        j = list(names).index(name)
+        if math.isnan(a) or math.isnan(b) or not (a < b):
+            raise InputError(Problem("--bounds", f"{name}: the lower bound must be a number below the upper one"))
+        if not (a <= start[j] <= b):
+            raise InputError(Problem("--bounds", f"{name}: its start {start[j]:g} is outside {a:g}:{b:g}"))
+        lo[j], hi[j] = a, b
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Scale:
+    """The optimiser's coordinates x of the parameters p: ``log`` (n,)
+    marks those fitted as x = log p (positive and not bounded below 0),
+    the others are x = p."""
+
+    log: np.ndarray
+
+    def to_x(self, p: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):  # a lower bound 0 is x = -inf: no bound
+            return np.where(self.log, np.log(np.where(self.log, np.maximum(p, 0.0), 1.0)), p)
+
+    def to_p(self, x: np.ndarray) -> np.ndarray:
+        with np.errstate(over="ignore"):  # a wild trial step: inf, refused by the model
+            return np.where(self.log, np.exp(np.where(self.log, x, 0.0)), x)
+
+
+class Model:
+    """The weighted least-squares problem of a fit: the measured points'
+    displacements as functions of the parameters (``paths``) of ``file``
+    with ``overrides``, over the cases of ``m``; ``poses`` (one per case,
+    or None to pose each solve) when the parameters leave the kinematics
+    unchanged."""
+
+    def __init__(self, file, overrides, paths, m: Measurements, scale: Scale, poses):
+        self.file, self.overrides, self.paths, self.m, self.scale, self.poses = file, overrides, paths, m, scale, poses
+        self.penalty: np.ndarray | None = None  # the residual of a step the model cannot be solved at
+        self._last: tuple[bytes, np.ndarray] | None = None
+
+    def predict(self, p: np.ndarray) -> np.ndarray:
+        """Displacements (N, 6), m and rad, of the measured points at the
+        parameters ``p`` (n,); AnalysisError where the model cannot be
+        solved there."""
+        from pkmcli.analysis.robot import load
+
+        if not np.isfinite(p).all():
+            raise AnalysisError("the parameters left the finite numbers")
+        try:
+            robot = load(self.file, with_values(self.overrides, self.paths, p))
+        except InputError as exc:  # e.g. a negative stiffness out of a linear-scale step
+            raise AnalysisError(f"the parameters left their valid range: {exc.problems[0].message}") from None
+        out = np.empty((len(self.m.cases), 6))
+        for i, case in enumerate(self.m.cases):
+            try:
+                res = case.solve(robot, None if self.poses is None else self.poses[i])
+            except AnalysisError as exc:
+                raise AnalysisError(f"{self.m.cells[i][0].file}:{self.m.cells[i][0].line}: {exc}") from None
+            out[i] = _at_offset(displacement(res), self.m.offset[i])
+        return out
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        """The measured readings' residuals over their standard deviations
+        (n_obs,) at optimiser coordinates ``x``."""
+        try:
+            r = ((self.predict(self.scale.to_p(x)) - self.m.measured) / self.m.std)[self.m.mask]
+        except AnalysisError:
+            r = None
+        # a trial step the model cannot be solved at (a joint so soft the
+        # structure is a mechanism, a pose out of reach) or beyond the
+        # floating-point range: rejected by a residual larger than at the start
+        return r if r is not None and np.isfinite(r).all() else self.penalty
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """∂residuals/∂x (n_obs, n): analytic for stiffness parameters."""
+        key = np.asarray(x, dtype=float).tobytes()
+        if self._last is not None and self._last[0] == key:  # the start's, computed for its check
+            return self._last[1]
+        p = self.scale.to_p(x)
+        ders = case_derivatives(self.file, self.overrides, self.paths, p, self.m.cases, self.poses)
+        J = np.empty((len(self.m.cases), 6, len(self.paths)))
+        for i, d in enumerate(ders):
+            for j, du in enumerate(d.d_displacement):
+                J[i, :, j] = _at_offset(du, self.m.offset[i])
+        J *= np.where(self.scale.log, p, 1.0)[None, None, :]  # d/d(log p) = p d/dp
+        J /= self.m.std[:, :, None]
+        self._last = (key, J[self.m.mask])
+        return self._last[1]
+
+
+def _check_range(m: Measurements, predicted: np.ndarray, J: np.ndarray, names: Sequence[str], scale: Scale) -> None:
+    """InputError, located at the readings, when the weighted problem at
+    the start (``predicted`` (N, 6), ``J`` (n_obs, n) in the optimiser's
+    coordinates) is beyond what least squares can square in floating
+    point: a residual or a sensitivity of more than
+    :data:`WEIGHTED_LIMIT` standard deviations (readings not in m and rad,
+    a standard deviation or a load off by many orders of magnitude)."""
+    rows, cols = np.nonzero(m.mask)
+    r = ((predicted - m.measured) / m.std)[m.mask]
+    problems = []
+    for a, (i, k) in enumerate(zip(rows, cols)):
+        unit = "m" if k < 3 else "rad"
+        where, name = m.cells[i][k], MEASURED[k]
+        if not abs(r[a]) <= WEIGHTED_LIMIT:
+            problems.append(Problem(name, f"reads {m.measured[i, k]:.4g} {unit} where the model predicts "
+                                          f"{predicted[i, k]:.4g} {unit} under its load, {abs(r[a]):.3g} standard "
+                                          f"deviations ({m.std[i, k]:.3g} {unit}) apart: too far to fit; are the "
+                                          "readings, loads and standard deviations in m, rad, N, N·m?", where))
+        elif not (np.abs(J[a]) <= WEIGHTED_LIMIT).all():
+            j = int(np.argmax(np.where(np.isfinite(J[a]), np.abs(J[a]), np.inf)))
+            per = f"a relative change of {names[j]}" if scale.log[j] else f"a unit of {names[j]}"
+            problems.append(Problem(name, f"moves by {abs(J[a, j]):.3g} standard deviations ({m.std[i, k]:.3g} "
+                                          f"{unit}) for {per}: too many to fit; are its standard deviation and "
+                                          "load in m, rad, N, N·m?", where))
+    if problems:
+        raise InputError(problems)
+
+
+def _uncertainty(J: np.ndarray, scale: Scale, p: np.ndarray, s2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """From the weighted Jacobian ``J`` (n_obs, n) at the estimate ``p``
+    (n,) and the variance factor ``s2``: the relative standard errors (n,)
+    (inf for a parameter along a null direction, or one the readings do
+    not see at all), the correlations (n, n) (NaN where they overflow) and the
+    singular values of the Jacobian in relative units, largest first, not
+    normalised."""
+    # the columns in relative units: d/d(log p), or p·d/dp
+    Js = J * np.where(scale.log, 1.0, np.abs(p))[None, :]
+    U, sv, Vt = np.linalg.svd(Js, full_matrices=False)
+    top = sv[0] if sv.size and sv[0] > 0 else 1.0
+    null = sv < NULL_SINGULAR * top
+    # readings whose standard deviations dwarf any change of the parameters
+    # make tiny singular values: their inverse squares overflow to an
+    # infinite standard error, which is the answer, not an accident
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        inv_sv2 = np.where(null, 0.0, 1.0 / np.where(null, 1.0, sv) ** 2)
+        cov_rel = s2 * (Vt.T * inv_sv2) @ Vt  # covariance of the relative coordinates
+        rel_se = np.sqrt(np.maximum(np.diagonal(cov_rel), 0.0))
+        rel_se = np.where((np.abs(Vt[null]) > 0.5).any(axis=0) | ~np.isfinite(rel_se), np.inf, rel_se)
+        d = np.where(rel_se > 0, rel_se, 1.0)
+        corr = cov_rel / d[:, None] / d[None, :]
+    np.fill_diagonal(corr, 1.0)
+    return rel_se, corr, sv
+
+
 def fit(
     file: str | Path,
     measurements: Measurements,
@@ -341,121 +497,80 @@ def fit(
     paths, start = resolve_parameters(file, overrides, params, "--params")
     names = list(params)
     m = measurements
-    mask = m.mask
-    cases = m.cases
-    if int(mask.sum()) < len(paths):
-        raise InputError(Problem("--measurements", f"{int(mask.sum())} readings cannot determine {len(paths)} parameters"))
-    lo = np.full(len(paths), -np.inf)
-    hi = np.full(len(paths), np.inf)
-    for name, (a, b) in (bounds or {}).items():
-        if name not in names:
-            raise InputError(Problem("--bounds", f"{name!r} is not one of --params ({', '.join(names)})"))
-        j = names.index(name)
-        if math.isnan(a) or math.isnan(b) or not (a < b):
-            raise InputError(Problem("--bounds", f"{name}: the lower bound must be a number below the upper one"))
-        if not (a <= start[j] <= b):
-            raise InputError(Problem("--bounds", f"{name}: its start {start[j]:g} is outside {a:g}:{b:g}"))
-        lo[j], hi[j] = a, b
+    if int(m.mask.sum()) < len(paths):
+        raise InputError(Problem("--measurements", f"{int(m.mask.sum())} readings cannot determine {len(paths)} parameters"))
     start = np.asarray(start)
-    log = (start > 0) & ~(np.isfinite(lo) & (lo < 0))  # positive and not bounded below 0: log scale
-    to_x = lambda p: np.where(log, np.log(np.where(log, p, 1.0)), p)  # noqa: E731
-    with np.errstate(divide="ignore"):
-        x_lo = np.where(log, np.log(np.maximum(lo, 0.0)), lo)
-        x_hi = np.where(log, np.log(hi), hi)
-
-    def to_p(x):
-        with np.errstate(over="ignore"):
-            return np.where(log, np.exp(np.where(log, x, 0.0)), x)
-
+    lo, hi = _box(names, start, bounds)
+    scale = Scale((start > 0) & ~(np.isfinite(lo) & (lo < 0)))  # positive and not bounded below 0: log scale
+    x_lo, x_hi = scale.to_x(lo), scale.to_x(hi)
     # the poses, kept when every fitted parameter is a stiffness one (the
     # kinematics do not depend on them: the methods of the derivatives)
-    first = case_derivatives(file, overrides, paths, start, cases[:1])[0]
+    first = case_derivatives(file, overrides, paths, start, m.cases[:1])[0]
     fixed_kinematics = all(mt is Method.ANALYTIC for mt in first.methods)
-    poses = [case.solve(load(file, overrides)).pose for case in cases] if fixed_kinematics else None
-
-    def predict(p) -> np.ndarray:
-        """Displacements (N, 6) of the measured points at parameters ``p``;
-        AnalysisError where the model cannot be solved there."""
-        if not np.isfinite(p).all():
-            raise AnalysisError("the parameters left the finite numbers")
+    poses = [case.solve(load(file, overrides)).pose for case in m.cases] if fixed_kinematics else None
+    model = Model(file, overrides, paths, m, scale, poses)
+    predicted = model.predict(start)  # at the start the model must solve: else the error says why
+    _check_range(m, predicted, model.jacobian(scale.to_x(start)), names, scale)
+    raw_before = predicted - m.measured
+    r0 = (raw_before / m.std)[m.mask]
+    model.penalty = np.full(r0.size, 1e3 * max(float(np.abs(r0).max()), 1.0))
+    # within the range checked above, what overflows is a trial step's
+    # (rejected by its penalty): the optimiser's floating-point warnings say nothing more
+    with np.errstate(all="ignore"):
         try:
-            robot = load(file, with_values(overrides, paths, p))
-        except InputError as exc:  # e.g. a negative stiffness out of a linear-scale step
-            raise AnalysisError(f"the parameters left their valid range: {exc.problems[0].message}") from None
-        out = np.empty((len(cases), 6))
-        for i, case in enumerate(cases):
-            try:
-                res = case.solve(robot, None if poses is None else poses[i])
-            except AnalysisError as exc:
-                raise AnalysisError(f"measurement row {i + 2}: {exc}") from None
-            out[i] = _at_offset(displacement(res), m.offset[i])
-        return out
-
-    penalty = None
-
-    def residuals(x) -> np.ndarray:
-        try:
-            return ((predict(to_p(x)) - m.measured) / m.std)[mask]
-        except AnalysisError:
-            # a trial step the model cannot be solved at (a joint so soft the
-            # structure is a mechanism, a pose out of reach): rejected by a
-            # residual larger than at the start
-            return penalty
-
-    def jacobian(x) -> np.ndarray:
-        p = to_p(x)
-        ders = case_derivatives(file, overrides, paths, p, cases, poses)
-        J = np.empty((len(cases), 6, len(paths)))
-        for i, d in enumerate(ders):
-            for j, du in enumerate(d.d_displacement):
-                J[i, :, j] = _at_offset(du, m.offset[i])
-        J *= np.where(log, p, 1.0)[None, None, :]  # d/d(log p) = p d/dp
-        J /= m.std[:, :, None]
-        return J[mask]
-
-    raw_before = predict(start) - m.measured  # at the start the model must solve: else the error says why
-    r0 = (raw_before / m.std)[mask]
-    penalty = np.full(r0.size, 1e3 * max(float(np.abs(r0).max()), 1.0))
-    sol = least_squares(residuals, to_x(start), jac=jacobian, bounds=(x_lo, x_hi), method="trf",
-                        x_scale="jac", xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=100)
-    p_hat = to_p(sol.x)
+            sol = least_squares(model.residuals, scale.to_x(start), jac=model.jacobian, bounds=(x_lo, x_hi),
+                                method="trf", x_scale="jac", xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=100)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            raise AnalysisError(f"the fit diverged: the optimiser stopped ({exc})") from None
+    p_hat = scale.to_p(sol.x)
     try:
-        raw_after = predict(p_hat) - m.measured
+        raw_after = model.predict(p_hat) - m.measured
     except AnalysisError as exc:
         raise AnalysisError(f"the fit diverged: {exc}") from None
-    J = jacobian(sol.x)
+    J = model.jacobian(sol.x)
+    if not np.isfinite(J).all():
+        raise AnalysisError("the fit diverged: the derivatives at its estimate are not finite numbers")
     r = sol.fun
     n_obs, n_par = r.size, len(paths)
-    dof = n_obs - n_par
     chi2 = float(r @ r)
-    s2 = 1.0 if m.std_given else (chi2 / dof if dof > 0 else math.nan)
-    # the Jacobian in relative units (columns: d/d(log p) or p·d/dp)
-    col = np.where(log, 1.0, np.abs(p_hat))
-    Js = J * col[None, :]
-    U, sv, Vt = np.linalg.svd(Js, full_matrices=False)
+    s2 = 1.0 if m.std_given else (chi2 / (n_obs - n_par) if n_obs > n_par else math.nan)
+    rel_se, corr, sv = _uncertainty(J, scale, p_hat, s2)
     top = sv[0] if sv.size and sv[0] > 0 else 1.0
-    null = sv < NULL_SINGULAR * top
-    inv_sv2 = np.where(null, 0.0, 1.0 / np.where(null, 1.0, sv) ** 2)
-    cov_rel = s2 * (Vt.T * inv_sv2) @ Vt  # covariance of the relative coordinates
-    rel_se = np.sqrt(np.maximum(np.diagonal(cov_rel), 0.0))
-    rel_se = np.where((np.abs(Vt[null]) > 0.5).any(axis=0), np.inf, rel_se)
-    d = np.where(rel_se > 0, rel_se, 1.0)
-    corr = cov_rel / d[:, None] / d[None, :]
-    np.fill_diagonal(corr, 1.0)
     fitted = []
     for j, path in enumerate(paths):
         # the scaled columns are d/d(log p) = p·d/dp: relative coordinates
         rse = float(rel_se[j])
-        se = rse * abs(p_hat[j])
         at_bound = bool(np.isclose(sol.x[j], x_lo[j]) or np.isclose(sol.x[j], x_hi[j]))
-        fitted.append(FittedParameter(dotted(path), float(start[j]), float(p_hat[j]), float(se), float(rse),
-                                      bool(log[j]), bool(rse <= IDENTIFIABLE), at_bound))
+        fitted.append(FittedParameter(dotted(path), float(start[j]), float(p_hat[j]), rse * abs(float(p_hat[j])),
+                                      rse, bool(scale.log[j]), bool(rse <= IDENTIFIABLE), at_bound))
     return FitResult(
-        parameters=tuple(fitted), correlation=corr, rms_before=_rms(raw_before, mask),
-        rms_after=_rms(raw_after, mask), singular_values=sv / top, chi2=chi2, dof=dof, measurements=n_obs,
-        success=bool(sol.success), message=str(sol.message), evaluations=int(sol.nfev),
+        parameters=tuple(fitted), correlation=corr, rms_before=_rms(raw_before, m.mask),
+        rms_after=_rms(raw_after, m.mask), singular_values=sv / top, chi2=chi2, dof=n_obs - n_par,
+        measurements=n_obs, success=bool(sol.success), message=str(sol.message), evaluations=int(sol.nfev),
         overrides=with_values(overrides, paths, p_hat),
     )
+
+
+def identify(file: str | Path, measurements: str | Path, params: Sequence[str], overrides: Sequence[Override] = (),
+             bounds: dict[str, tuple[float, float]] | None = None, wrench: Sequence[float] | None = None,
+             out: str | Path | None = None) -> FitResult:
+    """``pkm fit``: read the ``measurements`` CSV for the robot or
+    structure of ``file`` with ``overrides`` (``wrench`` (6,) N, N·m: the
+    load of rows without load columns), fit ``params`` (see :func:`fit`)
+    and, with ``out``, write the fitted robot there (see
+    :func:`fitted_document`); InputError when ``out`` is a file the robot
+    is read from."""
+    from pkmcli.analysis.robot import load
+    from pkmcli.io.atomic import write_text
+    from pkmcli.io.robot_file import source_files
+
+    if out and Path(out).resolve() in source_files(file):
+        raise InputError(Problem("-o", f"{out} is a file the robot is read from: write the fitted robot elsewhere"))
+    data = read_measurements(load(file, overrides), measurements, wrench)
+    result = fit(file, data, params, overrides, bounds)
+    if out:
+        write_text(out, fitted_document(file, out, result, str(measurements)))
+    return result
 
 
 def fitted_document(file: str | Path, out: str | Path, result: FitResult, measurements_file: str) -> str:

@@ -1,6 +1,6 @@
 """``pkm fit FILE --measurements M.csv --params P1,P2,... [--bounds P=LO:HI]
-[-o FITTED.yaml]``: identify parameters of a robot file from measured
-deflections (:mod:`pkmcli.analysis.fitting` does the work). Exit 0 when
+[-o FITTED.yaml]``: identify parameters of a robot (or structure) file from
+measured deflections (:mod:`pkmcli.analysis.fitting` does the work). Exit 0 when
 the fit converged, 1 when it did not (the results so far are printed)."""
 
 from __future__ import annotations
@@ -92,12 +92,13 @@ def fit_table(res, file: str, out: str | None) -> str:
 @click.command("fit")
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--measurements", "measurements", required=True, type=click.Path(dir_okay=False),
-              help="CSV: pose columns, fx..mz, measured disp_x..rot_z (any subset), optional std_*, point, offset_*.")
+              help="CSV: pose columns (none for a structure), fx..mz, measured disp_x..rot_z (any subset), "
+                   "optional std_*, point, offset_*.")
 @click.option("--params", required=True, metavar="P1,P2,...", help="Parameters to fit: dotted paths or parameter names.")
 @click.option("--bounds", "bounds", multiple=True, callback=_bounds, metavar="P=LO:HI",
               help="Bounds of a parameter, file units; repeatable.")
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"),
-              help="Load of the rows without load columns, N and N·m, world axes.")
+              help="Load of every row of a file without load columns, N and N·m, world axes.")
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
               help="Write the fitted robot: a file extending FILE with the fitted values.")
 @format_option
@@ -106,24 +107,13 @@ def fit_table(res, file: str, out: str | None) -> str:
 def fit(file, measurements, params, bounds, wrench, out, fmt, overrides) -> None:
     """Fit parameters of a robot file to measured displacements (bounded
     least squares, stiffnesses in log scale), with standard errors,
-    correlations and identifiability."""
-    from pkmcli.analysis import fitting
-    from pkmcli.analysis.robot import load
-    from pkmcli.io.atomic import write_text
+    correlations and identifiability. A structure (no actuated joints) is
+    measured at its one configuration: no pose columns, one row per load
+    case."""
+    from pkmcli.analysis.fitting import identify
 
-    from pathlib import Path
-
-    from pkmcli.errors import InputError, Problem
-    from pkmcli.io.robot_file import source_files
-
-    if out and Path(out).resolve() in source_files(file):
-        raise InputError(Problem("-o", f"{out} is a file the robot is read from: write the fitted robot elsewhere"))
-    robot = load(file, overrides)
-    data = fitting.read_measurements(robot, measurements, wrench)
     names = [p.strip() for p in params.split(",") if p.strip()]
-    res = fitting.fit(file, data, names, overrides, bounds)
-    if out:
-        write_text(out, fitting.fitted_document(file, out, res, measurements))
+    res = identify(file, measurements, names, overrides, bounds, wrench, out)
     click.echo(json_text(fit_json(res, out)) if fmt == "json" else fit_table(res, file, out))
     weak = [p.path for p in res.parameters if not p.identifiable]
     if weak:
