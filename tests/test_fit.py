@@ -163,3 +163,180 @@ def test_too_few_readings_for_the_parameters(tmp_path):
     p.write_text("x,y,z,fz,disp_z\n0,0,-1,-200,-1e-4\n")
     r = run("fit", FILE, "--measurements", p, "--params", "K_r,K_rr")
     assert r.exit_code == 2 and "cannot determine 2 parameters" in r.stderr
+
+
+# --- structures: no actuated joint, one configuration, rows = load cases ---
+# The reference values below are the model's own forward solution: `pkm
+# solve --format json` at the set parameter values, so a fit of the same
+# model from a wrong start must return the set values (to the optimiser's
+# tolerance, 1e-8 in log scale).
+
+FOUR_BAR = ROBOTS / "four-bar.yaml"
+#: the elastic variant: the locked input's clamp and the hinge at B as
+#: torsion springs (N·mm/rad, the file being in mm)
+SPRINGS = """\
+extends: four-bar.yaml
+parameters:
+  K_in: 1.0e7
+  K_B: 3.0e5
+joints:
+  input: {axis: [0, 0, 1], stiffness: {rx: K_in}}
+  B: {stiffness: {rx: K_B}}
+"""
+LOADS = ([100, 0, 0, 0, 0, 0], [0, -100, 0, 0, 0, 0], [0, 0, 0, 0, 0, 20], [50, 50, 0, 0, 0, -10])
+READ = ("disp_x", "disp_y", "rot_z")  # the planar four-bar moves in its plane under in-plane loads
+
+
+def _springs(tmp_path):
+    import shutil
+
+    shutil.copy(FOUR_BAR, tmp_path / "four-bar.yaml")
+    (tmp_path / "springs.yaml").write_text(SPRINGS)
+    return tmp_path / "springs.yaml"
+
+
+def _readings(file, loads, sets, path, wrench_columns=True):
+    """A measurements CSV of ``file``'s point under each of ``loads`` with
+    ``--set`` values ``sets``, from pkm solve: the model's own answer."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow((["fx", "fy", "fz", "mx", "my", "mz"] if wrench_columns else []) + list(READ))
+        for load in loads:
+            r = run("solve", file, "--wrench", ",".join(map(str, load)), "--format", "json",
+                    *[a for k, v in sets.items() for a in ("--set", f"{k}={v!r}")])
+            assert r.exit_code == 0, r.stderr
+            d = dict(zip(MEASURED_COLUMNS, json.loads(r.stdout)["displacement"]))
+            w.writerow((list(load) if wrench_columns else []) + [repr(d[c]) for c in READ])
+    return path
+
+
+MEASURED_COLUMNS = ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")
+
+
+def test_a_structure_s_support_and_joint_stiffness_from_its_load_cases(tmp_path):
+    file = _springs(tmp_path)
+    true = {"K_in": 1.0e7, "K_B": 3.0e5}
+    meas = _readings(file, LOADS, true, tmp_path / "m.csv")
+    fitted = tmp_path / "fitted.yaml"
+    r = run("fit", file, "--measurements", meas, "--params", "K_in,K_B", "--set", "K_in=1e8", "--set", "K_B=6e4",
+            "-o", fitted, "--format", "json")
+    assert r.exit_code == 0, r.stderr
+    out = json.loads(r.stdout)
+    est = {p["path"]: p for p in out["parameters"]}
+    assert est["parameters.K_in"]["start"] == 1e8 and est["parameters.K_B"]["start"] == 6e4
+    assert est["parameters.K_in"]["estimate"] == pytest.approx(true["K_in"], rel=1e-6)
+    assert est["parameters.K_B"]["estimate"] == pytest.approx(true["K_B"], rel=1e-6)
+    assert out["measurements"] == len(LOADS) * len(READ) and out["success"]
+    assert out["rms_before"]["translation"] > 1e-5 and out["rms_after"]["translation"] < 1e-11
+    # the fitted file is a structure file of the same kind: it solves to the readings
+    row = next(csv.DictReader(open(meas)))
+    again = json.loads(run("solve", fitted, "--wrench", "100,0,0,0,0,0", "--format", "json").stdout)
+    assert again["displacement"][0] == pytest.approx(float(row["disp_x"]), rel=1e-6)
+
+
+def test_a_structure_s_section_under_one_wrench_for_every_row(tmp_path):
+    # one load case through --wrench (no load columns): 3 readings, 1 parameter
+    meas = _readings(FOUR_BAR, LOADS[1:2], {"sections.link.width": 30}, tmp_path / "m.csv", wrench_columns=False)
+    r = run("fit", FOUR_BAR, "--measurements", meas, "--params", "sections.link.width",
+            "--set", "sections.link.width=20", "--wrench", "0,-100,0,0,0,0", "--format", "json")
+    assert r.exit_code == 0, r.stderr
+    (p,) = json.loads(r.stdout)["parameters"]
+    assert p["path"] == "sections.link.width" and p["start"] == 20
+    assert p["estimate"] == pytest.approx(30.0, rel=1e-6) and p["identifiable"]
+    # the load given twice, in the file and with --wrench: which one? a usage error
+    both = _readings(FOUR_BAR, LOADS[1:2], {}, tmp_path / "both.csv")
+    r = run("fit", FOUR_BAR, "--measurements", both, "--params", "sections.link.width", "--wrench", "0,-100,0,0,0,0")
+    assert r.exit_code == 2 and "not both" in r.stderr
+
+
+#: the README's example (section "Identification and compensation"):
+#: readings of robots/four-bar.yaml's point M whose links are 31 mm wide and
+#: 14.5 mm high (pkm solve --set sections.link.width=31 --set
+#: sections.link.height=14.5, 6 digits), the file saying 30 and 15
+FOUR_BAR_READINGS = """\
+fx,fy,fz,mz,disp_x,disp_y,disp_z,rot_x,rot_z
+100,0,0,0,0.00282171,-0.00033161,,,0.00193982
+0,-100,0,0,0.00033161,-0.000317671,,,0.000200507
+0,0,20,0,,,0.00206683,0.00392395,
+0,0,0,5,9.69908e-05,-1.00254e-05,,,0.000184241
+"""
+
+
+def test_the_four_bar_example_recovers_its_link_section(tmp_path):
+    meas = tmp_path / "four-bar-readings.csv"
+    meas.write_text(FOUR_BAR_READINGS)
+    fitted = tmp_path / "four-bar-fitted.yaml"
+    r = run("fit", FOUR_BAR, "--measurements", meas, "--params", "sections.link.width,sections.link.height",
+            "-o", fitted)
+    assert r.exit_code == 0, r.stderr
+    assert "11 readings, 2 parameters" in r.stdout and "converged" in r.stdout and r.stderr == ""
+    doc = yaml.safe_load(fitted.read_text())
+    assert set(doc) == {"extends", "sections"}
+    # the readings have 6 digits: the section comes back to about 1e-6
+    assert doc["sections"]["link"]["width"] == pytest.approx(31.0, rel=1e-5)
+    assert doc["sections"]["link"]["height"] == pytest.approx(14.5, rel=1e-5)
+
+
+def test_pose_columns_for_a_structure_are_located_errors(tmp_path):
+    p = tmp_path / "m.csv"
+    p.write_text("x,y,z,fy,disp_x\n0.55,0.65,0,-100,1e-4\n")
+    r = run("fit", FOUR_BAR, "--measurements", p, "--params", "sections.link.width")
+    assert r.exit_code == 2, r.stderr
+    lines = r.stderr.splitlines()
+    assert [line.split(": ")[:2] for line in lines] == [[f"{p}:1:1", "x"], [f"{p}:1:3", "y"], [f"{p}:1:5", "z"]]
+    assert all("no actuated joints" in line for line in lines) and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("text, where, message", [
+    # blank lines count, as an editor counts them; the column is the cell's
+    ("fy,disp_x\n\n-100,abc\n", "3:6: disp_x", "'abc' is not a number"),
+    ("fy,disp_x,std_disp_x\n-100,1e-4,0\n", "2:11: std_disp_x", "must be positive"),
+    ('fy,"a,b",disp_x\n-100,"1,2",nan\n', "2:12: disp_x", "must be finite"),
+    ("fy,disp_x,point\n-100,1e-4,coupler.Q\n", "2:11: point", "unknown point 'coupler.Q'"),
+    ("fy,disp_x\n", "1:1", "no rows below the header"),
+    ("fy\n-100\n", "1:1", "no measured column"),
+    ("disp_x\n1e-4\n", "1:1", "no load"),
+])
+def test_bad_measurement_files_of_a_structure_are_located(tmp_path, text, where, message):
+    p = tmp_path / "m.csv"
+    p.write_text(text)
+    r = run("fit", FOUR_BAR, "--measurements", p, "--params", "sections.link.width")
+    assert r.exit_code == 2 and f"{p}:{where}" in r.stderr and message in r.stderr, r.stderr
+    assert "Traceback" not in r.output and "internal error" not in r.stderr
+
+
+def test_a_bad_pose_cell_of_a_robot_is_located(tmp_path):
+    p = tmp_path / "m.csv"
+    p.write_text("x,y,z,fz,disp_z\n0,0,-1.4,-200,-1e-4\n0,0.1,,-200,-1e-4\n")
+    r = run("fit", FILE, "--measurements", p, "--params", "K_r")
+    assert r.exit_code == 2 and f"{p}:3:7: z: is empty" in r.stderr, r.stderr
+
+
+def _pkm(*args):
+    """pkm in a fresh interpreter: stderr as a user sees it, Python's
+    warnings included (pytest records them in its own process)."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "pkmcli", *map(str, args)], capture_output=True, text=True, timeout=300)
+    return p.returncode, p.stdout, p.stderr
+
+
+@pytest.mark.parametrize("rows, code, message", [
+    # readings 1e300 m: the squares of the residuals overflow
+    ("-100,1e300,-2e-4,\n-50,1e-4,1e300,\n", 2, "standard deviations (1e-06 m) apart: too far to fit"),
+    # standard deviations of 1e-300 m: the same, through the weights
+    ("-100,1e-4,-2e-4,1e-300\n-50,1e-4,-1e-4,1e-300\n", 2, "too far to fit"),
+    # a load of 1e300 N: the model's own prediction is out of range
+    ("-1e300,1e-4,-2e-4,\n-50,1e-4,-1e-4,\n", 2, "where the model predicts 6.775e+294 m"),
+    # loads of 1e-300 N: the readings see no parameter (tiny singular values)
+    ("1e-300,1e-4,-2e-4,\n-1e-300,1e-4,-1e-4,\n", 0, "warning: poorly identifiable"),
+])
+def test_extreme_readings_give_a_message_not_a_python_warning(tmp_path, rows, code, message):
+    file = _springs(tmp_path)
+    p = tmp_path / "m.csv"
+    p.write_text("fy,disp_x,disp_y,std_disp_x\n" + rows)
+    rc, out, err = _pkm("fit", file, "--measurements", p, "--params", "K_in,K_B")
+    assert rc == code and message in err, err
+    assert "Warning" not in err and "Traceback" not in err and "internal error" not in err, err
+    assert all(line.startswith((f"{p}:", "warning: ")) for line in err.splitlines()), err
