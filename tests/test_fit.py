@@ -305,20 +305,29 @@ def test_bad_measurement_files_of_a_structure_are_located(tmp_path, text, where,
     assert "Traceback" not in r.output and "internal error" not in r.stderr
 
 
-def test_a_bad_pose_cell_of_a_robot_is_located(tmp_path):
+def test_a_robot_s_pose_errors_are_located(tmp_path):
     p = tmp_path / "m.csv"
     p.write_text("x,y,z,fz,disp_z\n0,0,-1.4,-200,-1e-4\n0,0.1,,-200,-1e-4\n")
     r = run("fit", FILE, "--measurements", p, "--params", "K_r")
     assert r.exit_code == 2 and f"{p}:3:7: z: is empty" in r.stderr, r.stderr
+    # a robot's readings need their poses: the header is wrong
+    p.write_text("fz,disp_z\n-200,-1e-4\n")
+    r = run("fit", FILE, "--measurements", p, "--params", "K_r")
+    assert r.exit_code == 2 and f"{p}:1:1: no columns named after the task coordinates" in r.stderr, r.stderr
 
 
 def _pkm(*args):
-    """pkm in a fresh interpreter: stderr as a user sees it, Python's
-    warnings included (pytest records them in its own process)."""
+    """pkm in a fresh interpreter with PKM_DEBUG=1: stderr with every
+    Python warning fit's own computation raises (pytest records them in its
+    own process, and without PKM_DEBUG the command line silences library
+    warnings: clean here is clean for a user too)."""
+    import os
     import subprocess
     import sys
 
-    p = subprocess.run([sys.executable, "-m", "pkmcli", *map(str, args)], capture_output=True, text=True, timeout=300)
+    env = {**os.environ, "PKM_DEBUG": "1"}
+    p = subprocess.run([sys.executable, "-m", "pkmcli", *map(str, args)], capture_output=True, text=True, timeout=300,
+                       env=env)
     return p.returncode, p.stdout, p.stderr
 
 
@@ -331,6 +340,8 @@ def _pkm(*args):
     ("-1e300,1e-4,-2e-4,\n-50,1e-4,-1e-4,\n", 2, "where the model predicts 6.775e+294 m"),
     # loads of 1e-300 N: the readings see no parameter (tiny singular values)
     ("1e-300,1e-4,-2e-4,\n-1e-300,1e-4,-1e-4,\n", 0, "warning: poorly identifiable"),
+    # readings of 1e300 m, as uncertain: within range, but their RMS squares to overflow unless scaled
+    ("-100,1e300,-2e-4,1e300\n-50,1e300,-1e-4,1e300\n", 0, "warning: poorly identifiable"),
 ])
 def test_extreme_readings_give_a_message_not_a_python_warning(tmp_path, rows, code, message):
     file = _springs(tmp_path)

@@ -199,11 +199,12 @@ def _poses(robot, table: Table, problems: list[Problem]) -> list[tuple[np.ndarra
 
     try:
         poses = from_csv(robot, table.path, "--measurements")
-    except InputError as exc:  # a bad cell: say where it is
+    except InputError as exc:  # a bad cell: say where it is; else the header is wrong
         cells: list[Problem] = []
         for name in dict.fromkeys(robot.task_names + robot.actuated):
             _numbers(table, name, cells, "a pose needs all its coordinates")
-        raise InputError(cells or list(exc.problems)) from None
+        header = [Problem("", p.message.removeprefix(f"{table.path}: "), table.at(table.header)) for p in exc.problems]
+        raise InputError(cells or header) from None
     if poses.kind is PoseKind.TASK and len(poses.names) != len(robot.task_names):
         problems.append(Problem("", f"give every task coordinate ({', '.join(robot.task_names)}), or every "
                                     f"actuated joint ({', '.join(robot.actuated)})", table.at(table.header)))
@@ -319,11 +320,14 @@ class FitResult:
 
 
 def _rms(res: np.ndarray, mask: np.ndarray) -> dict[str, float]:
+    """RMS of the raw residuals ``res`` (N, 6) where ``mask`` (N, 6):
+    translations (m) and rotations (rad), each when measured."""
     out = {}
     for name, cols in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
         r = res[:, cols][mask[:, cols]]
         if r.size:
-            out[name] = float(np.sqrt(np.mean(r**2)))
+            big = float(np.abs(r).max())  # scaled: readings of 1e300 m square to no overflow
+            out[name] = big * float(np.sqrt(np.mean((r / big) ** 2))) if big > 0 else 0.0
     return out
 
 
@@ -507,7 +511,8 @@ def fit(
     # kinematics do not depend on them: the methods of the derivatives)
     first = case_derivatives(file, overrides, paths, start, m.cases[:1])[0]
     fixed_kinematics = all(mt is Method.ANALYTIC for mt in first.methods)
-    poses = [case.solve(load(file, overrides)).pose for case in m.cases] if fixed_kinematics else None
+    robot = load(file, overrides) if fixed_kinematics else None
+    poses = [case.solve(robot).pose for case in m.cases] if fixed_kinematics else None  # None for a structure
     model = Model(file, overrides, paths, m, scale, poses)
     predicted = model.predict(start)  # at the start the model must solve: else the error says why
     _check_range(m, predicted, model.jacobian(scale.to_x(start)), names, scale)
