@@ -8,6 +8,7 @@ traceback (set ``PKM_DEBUG=1`` to see one for an internal error).
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 
@@ -208,10 +209,14 @@ def _grid_axis(text: str):
         if not sep or len(parts) not in (1, 3):
             raise ValueError
         if len(parts) == 1:
+            if not math.isfinite(float(parts[0])):
+                raise click.BadParameter(f"{text!r}: the value must be a finite number")
             return name.strip(), [float(parts[0])]
         start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
         if count < 1:
             raise ValueError
+        if not (math.isfinite(start) and math.isfinite(stop)):
+            raise click.BadParameter(f"{text!r}: the grid's ends must be finite numbers")
     except ValueError:
         raise click.BadParameter(f"expected C=START:STOP:COUNT or C=VALUE, got {text!r}") from None
     import numpy as np

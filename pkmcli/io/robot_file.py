@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import typing
 from pathlib import Path
 from typing import Any
@@ -159,6 +160,8 @@ def _parameters(data: dict, source: SourceMap) -> dict[str, float]:
         try:
             if isinstance(value, bool) or not isinstance(value, (int, float, str)):
                 raise ExpressionError("a parameter must be a number or an expression")
+            if isinstance(value, int) and abs(value) > sys.float_info.max:
+                raise ExpressionError("number too large (beyond 1.8e308)")
             values[str(name)] = float(evaluate(value, values) if isinstance(value, str) else value)
             if not math.isfinite(values[str(name)]):
                 raise ExpressionError("a parameter must be finite")

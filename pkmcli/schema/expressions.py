@@ -47,6 +47,19 @@ def evaluate(text: str, names: Mapping[str, float]) -> float:
         raise ExpressionError("expression nested too deeply") from None
 
     def ev(node: ast.AST) -> float:
+        return _real(_ev(node), node)
+
+    def _real(value, node) -> float:
+        # every step must be a finite real number: a complex power
+        # ((-8)**0.5) or an overflow must not vanish in a later step
+        # (abs((-1)**0.5), 1/(1e308*10))
+        if isinstance(value, complex):
+            raise ExpressionError(f"{ast.unparse(node)!r} is not a real number")
+        if not math.isfinite(value):
+            raise ExpressionError(f"{ast.unparse(node)!r} is not finite")
+        return float(value)
+
+    def _ev(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
             return ev(node.body)
         if isinstance(node, ast.Constant) and type(node.value) in (int, float):
@@ -81,6 +94,4 @@ def evaluate(text: str, names: Mapping[str, float]) -> float:
         raise ExpressionError(f"{text!r} cannot be evaluated: {exc}") from None
     except RecursionError:
         raise ExpressionError("expression nested too deeply") from None
-    if not math.isfinite(value):
-        raise ExpressionError(f"{text!r} is not finite")
     return value

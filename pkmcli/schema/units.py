@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import math
+import sys
 from typing import Annotated, Any
 
 from pydantic import (
@@ -101,14 +102,20 @@ def parameters_of(info: ValidationInfo) -> dict[str, float]:
 
 
 def expression(value: Any, info: ValidationInfo) -> Any:
-    """A string in a number field is an expression over the parameters."""
+    """A string in a number field is an expression over the parameters;
+    an integer beyond the range of doubles is refused (not an overflow)."""
     if isinstance(value, str):
         return evaluate(value, parameters_of(info))
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > sys.float_info.max:
+        raise ValueError("number too large (beyond 1.8e308)")
     return value
 
 
 def to_si(value: float, dim: Dim, info: ValidationInfo) -> float:
-    return value * units_of(info).factor(dim)
+    si = value * units_of(info).factor(dim)
+    if not math.isfinite(si):
+        raise ValueError(f"{value!r} is beyond the range of numbers in SI units")
+    return si
 
 
 def quantity(dim: Dim, **constraints: Any) -> Any:
