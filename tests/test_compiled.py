@@ -304,8 +304,8 @@ def _finish_both(kin, robot, values, spoil=None):
     target = np.tile(kin.task_ref, (P, 1))
     target[:, list(robot.structure.task_coordinates)] = values
     s0 = kin.tk.reference(P)
-    state, ok, last = kin._continue(s0, np.tile(kin.task_ref, (P, 1)), target, kin._ik, 0.1 * kin.L,
-                                    kin.tk.placements(s0)[0])
+    state, ok, last, _, _ = kin._continue(s0, np.tile(kin.task_ref, (P, 1)), target, kin._ik, 0.1 * kin.L,
+                                          kin.tk.placements(s0)[0])
     if spoil is not None:
         spoil(last)
     q_near = np.tile(kin.q_ref, (P, 1))

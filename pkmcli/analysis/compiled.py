@@ -306,6 +306,9 @@ class CompiledRobot:
             if kin is not None:
                 kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
             try:
+                stopped = None if poses is None else kin.unreachable(poses, i, values[i])
+                if stopped is not None:  # what the exact solver would say, without its time
+                    raise stopped
                 # no wrench: no load case either (the batched rows have none)
                 res = robot.solve(point=self.point_name, wrench=np.zeros(6) if w is None else w, **kwargs)
             except AnalysisError as exc:

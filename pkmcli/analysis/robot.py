@@ -92,15 +92,24 @@ class Robot:
 
     def _quick_pose(self, q=None, tcp=None) -> SolvedPose | None:
         """The pose by the batched solver from the file's configuration, or
-        None when it cannot certify it (the exact solver then decides)."""
+        None when it cannot certify it (the exact solver then decides);
+        a pose its continuation stops short of is unreachable
+        (:class:`~pkmcli.model.posing.PoseError`), as the exact solver
+        would say, in a fraction of its time."""
         batch = self.batch_pose_solver
         if not batch.certifies:
             return None
+        values = np.asarray(q if q is not None else tcp, dtype=float)
         if q is not None:
-            bp = batch.forward(np.asarray(q, dtype=float).reshape(1, -1))
+            bp = batch.forward(values.reshape(1, -1))
         else:
-            bp = batch.inverse(np.asarray(tcp, dtype=float).reshape(1, -1), self.structure.task_coordinates)
-        return batch.solved(bp, 0) if bp.ok[0] else None
+            bp = batch.inverse(values.reshape(1, -1), self.structure.task_coordinates)
+        if bp.ok[0]:
+            return batch.solved(bp, 0)
+        error = batch.unreachable(bp, 0, values)
+        if error is not None:
+            raise error
+        return None
 
     def kinematic_condition(self, pose: SolvedPose | None) -> float:
         """How near ``pose`` is to a singularity: the largest condition

@@ -225,13 +225,20 @@ class TreeKinematics:
                 ma=below[:, [je.a for je in group]].astype(float), mb=below[:, [je.b for je in group]].astype(float),
             ))
         rows: list[bool] = []
-        for g in self._closure_groups:  # the order of closure()'s rows
-            rows += [True] * (3 * g.a.size if g.full else 0) + [True] * (g.a.size * len(g.trans))
-            rows += [False] * (g.a.size * len(g.rots))
+        names: list[str] = []
+        for (full, trans, rots), group in kinds.items():  # the order of closure()'s rows
+            k = len(group)
+            rows += [True] * (3 * k if full else 0) + [True] * (k * len(trans)) + [False] * (k * len(rots))
+            joint_names = [je.name for je in group]
+            names += [n for n in joint_names for _ in range(3)] if full else []
+            names += joint_names * (len(trans) + len(rots))
         # then one row per mimic coupling: value − k · value(master) − c
         self._mimics = [je for je in mech.joints if je.mimic is not None]
         rows += [je.type is JointType.PRISMATIC for je in self._mimics]
+        names += [je.name for je in self._mimics]
         self._closure_row_lengths = np.array(rows, dtype=bool)
+        #: the joint of each row of closure() (for messages)
+        self.closure_row_names = names
         # per coordinate, for the twists: carrier body, axis, sign, pivot
         self._carrier = np.array([c.carrier for c in coords], dtype=int)
         self._axis = np.array([c.axis for c in coords]).reshape(-1, 3)
@@ -509,24 +516,30 @@ class BatchPose:
     #: (P,) kinematic condition (see BatchPoseSolver._condition), NaN where
     #: Newton did not converge
     condition: np.ndarray | None = None
+    #: (P,) for a pose the continuation stopped short of (unreachable), the
+    #: fraction of the way it reached, else NaN; (P, m) the scaled
+    #: residuals of its last try (see BatchPoseSolver.unreachable)
+    reached: np.ndarray | None = None
+    stop_residual: np.ndarray | None = None
 
     def take(self, index) -> "BatchPose":
         pick = lambda a: None if a is None else a[index]  # noqa: E731
         return BatchPose(self.state.take(index), self.R[index], self.t[index], self.q[index],
                          pick(self.task), self.ok[index], pick(self.jacobian), pick(self.closure), self.ik,
-                         pick(self.condition))
+                         pick(self.condition), pick(self.reached), pick(self.stop_residual))
 
     def empty(self, count: int) -> "BatchPose":
         """A batch of ``count`` unsolved poses shaped like this one."""
         z = lambda a: None if a is None else np.zeros((count,) + a.shape[1:])  # noqa: E731
+        nan = lambda a: None if a is None else np.full((count,) + a.shape[1:], np.nan)  # noqa: E731
         return BatchPose(State(z(self.state.theta), z(self.state.balls)), z(self.R), z(self.t), z(self.q),
                          z(self.task), np.zeros(count, dtype=bool), z(self.jacobian), z(self.closure), self.ik,
-                         None if self.condition is None else np.full(count, np.nan))
+                         nan(self.condition), nan(self.reached), nan(self.stop_residual))
 
     def put(self, index, other: "BatchPose") -> None:
         self.state.put(index, other.state)
         self.R[index], self.t[index], self.q[index], self.ok[index] = other.R, other.t, other.q, other.ok
-        for name in ("task", "jacobian", "closure", "condition"):
+        for name in ("task", "jacobian", "closure", "condition", "reached", "stop_residual"):
             mine = getattr(self, name)
             if mine is not None:
                 mine[index] = getattr(other, name)
@@ -551,6 +564,7 @@ class BatchPoseSolver:
         self.q_ref = q_ref
         self.task_ref = task_ref
         self.tolerance, self.max_turn = posing.TOLERANCE, posing.MAX_BODY_TURN
+        self.min_step, self.max_steps = posing.MIN_STEP, posing.MAX_STEPS
         self.actuated = [je.name for je in mech.actuated]
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
         self._closure_lengths = self.tk.closure(*self._frame(self.tk.reference(1)))[2]
@@ -766,18 +780,73 @@ class BatchPoseSolver:
         steps of at most ``max_step``; poses that fail are tried again with
         four times as many steps, ``retries`` times. Returns the state,
         which poses got there, and the last evaluation (see :meth:`_newton`)."""
+        # a target further than MAX_STEPS steps is left where it starts, not
+        # solved: the exact solver says why (see PoseSolver._continue)
+        far = ~(np.abs(v1 - v0).max(axis=1, initial=0.0) <= self.max_steps * max_step)
+        if far.any():
+            v1 = np.where(far[:, None], v0, v1)
         state, ok, last = self._march(start, v0, v1, system, max_step, R0, warm)
+        step = max_step
         for _ in range(retries):
             bad = np.flatnonzero(~ok)
             if bad.size == 0:
                 break
-            max_step /= 4.0
-            sub, good, sub_last = self._march(start.take(bad), v0[bad], v1[bad], system, max_step, R0[bad])
+            step /= 4.0
+            sub, good, sub_last = self._march(start.take(bad), v0[bad], v1[bad], system, step, R0[bad])
             state.put(bad, sub)
             ok[bad] = good
             for full, part in zip(last, sub_last):
                 full[bad] = part
-        return state, ok, last
+        reached = np.full(len(ok), np.nan)
+        stop = np.full(last[3].shape, np.nan)
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            sub, good, sub_last, s, rs = self._adapt(start.take(bad), v0[bad], v1[bad], system, max_step, R0[bad])
+            state.put(bad, sub)
+            ok[bad] = good
+            for full, part in zip(last, sub_last):
+                full[bad] = part
+            reached[bad], stop[bad] = s, rs
+        ok &= ~far
+        return state, ok, last, reached, stop
+
+    def _adapt(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
+        """The exact solver's continuation (:meth:`PoseSolver._continue
+        <pkmcli.model.posing.PoseSolver._continue>`) over a batch: a pose's
+        step doubles (up to ``max_step``) after a success and halves after a
+        failure; below ``MIN_STEP`` of the way it has stopped short of its
+        target. Returns the state, which poses got there, the last
+        evaluation (see :meth:`_newton`), and per pose the fraction of the
+        way reached where it stopped (NaN where it got there) and the scaled
+        residuals of its last try (P, m)."""
+        P = v0.shape[0]
+        span = np.abs(v1 - v0).max(axis=1, initial=0.0)
+        h0 = np.where(span <= max_step, 1.0, max_step / np.maximum(span, 1e-300))
+        h, s = h0.copy(), np.zeros(P)
+        state, R_prev = start.copy(), R0.copy()
+        active = np.ones(P, dtype=bool)
+        done = np.zeros(P, dtype=bool)
+        last = stop = None
+        while active.any():
+            idx = np.flatnonzero(active)
+            s_try = np.minimum(1.0, s[idx] + h[idx])
+            sub, conv, ev = self._newton(state.take(idx), system, v0[idx] + (v1[idx] - v0[idx]) * s_try[:, None])
+            if last is None:
+                last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
+                stop = np.full((P,) + ev[3].shape[1:], np.nan)
+            R = ev[0][:, :-1]
+            cos = (np.einsum("pbij,pbij->pb", R, R_prev[idx]) - 1.0) / 2.0
+            good = conv & (np.arccos(np.clip(cos, -1.0, 1.0)).max(axis=1, initial=0.0) <= self.max_turn)
+            g, b = idx[good], idx[~good]
+            state.put(g, sub.take(good))
+            R_prev[g], s[g], h[g] = R[good], s_try[good], np.minimum(2.0 * h[g], h0[g])
+            for full, part in zip(last, ev):
+                full[idx] = part
+            done[g[s[g] >= 1.0]] = True
+            h[b] *= 0.5
+            stop[b] = ev[3][~good]
+            active = ~done & (h >= self.min_step)
+        return state, done, last, np.where(done, np.nan, s), np.where(done[:, None], np.nan, stop)
 
     def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
                warm: BatchPose | None = None):
@@ -824,7 +893,7 @@ class BatchPoseSolver:
                 R_prev[idx] = R
         return state, ok, last
 
-    def _finish(self, state: State, ok, q_near, last, ik: bool) -> BatchPose:
+    def _finish(self, state: State, ok, q_near, last, ik: bool, reached=None, stop=None) -> BatchPose:
         """The solved poses, certified regular: the Jacobians of the FK and
         IK systems at the final state come from the last Newton evaluation
         (its own system) and the rows of the other system; on the compiled
@@ -851,7 +920,7 @@ class BatchPoseSolver:
             if ok.any():
                 condition[ok] = self._condition(J_fk[ok], None if J_ik is None else J_ik[ok][:, self._task_rows])
         return BatchPose(state, R[:, :-1], t[:, :-1], q, task, ok & regular & self.certifies,
-                         Js, rs[:, :e], ik, condition)
+                         Js, rs[:, :e], ik, condition, reached, stop)
 
     def _systems(self, R, t, Js, q_near, ik: bool):
         """Actuated values (P, na), task (P, 6) or None, and the scaled FK
@@ -904,6 +973,24 @@ class BatchPoseSolver:
         return out
 
     # -- public ---------------------------------------------------------------------
+    def unreachable(self, bp: BatchPose, i: int, values: np.ndarray):
+        """The :class:`~pkmcli.model.posing.PoseError` of pose ``i`` if its
+        continuation stopped short of its target ``values`` (the actuated
+        values for a forward batch, the file's task coordinates for an
+        inverse one), as the exact solver words it; else None (the pose
+        converged, or failed otherwise: the exact solver decides)."""
+        from pkmcli.model import posing
+
+        if bp.reached is None or not np.isfinite(bp.reached[i]):
+            return None
+        if bp.ik:
+            what = posing.describe_task(values, self.mech.structure.task_coordinates)
+            names = self.tk.closure_row_names + ["tcp"] * 6
+        else:
+            what = posing.describe_q(values, self.mech.actuated)
+            names = self.tk.closure_row_names + self.actuated
+        return posing.unreachable(what, float(bp.reached[i]), bp.stop_residual[i], names, self.L)
+
     def solved(self, bp: BatchPose, i: int):
         """Pose ``i`` of a batch as a :class:`~pkmcli.model.posing.SolvedPose`
         (the exact solver's result type)."""
@@ -930,8 +1017,8 @@ class BatchPoseSolver:
         q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start if start is not None and start.jacobian is not None and not start.ik else None
-        state, ok, last = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0, warm=warm)
-        return self._finish(state, ok, q, last, ik=False)
+        state, ok, last, reached, stop = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0, warm=warm)
+        return self._finish(state, ok, q, last, ik=False, reached=reached, stop=stop)
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
         """Poses whose TCP task ``coordinates`` take the values ``task``
@@ -943,8 +1030,8 @@ class BatchPoseSolver:
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start if start is not None and start.jacobian is not None and start.ik else None
-        state, ok, last = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm)
+        state, ok, last, reached, stop = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm)
         # actuated angles unwrapped next to the file's configuration, as the
         # exact solver does from there, wherever the continuation started
         q_near = np.tile(self.q_ref, (P, 1))
-        return self._finish(state, ok, q_near, last, ik=True)
+        return self._finish(state, ok, q_near, last, ik=True, reached=reached, stop=stop)

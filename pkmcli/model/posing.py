@@ -28,8 +28,50 @@ SINGULAR_TOL = 1e-7
 MAX_BODY_TURN = 0.3
 
 
+#: The continuation gives up on a pose when its step falls below this
+#: fraction of the way.
+MIN_STEP = 1e-3
+#: A target more continuation steps away than this is not tried.
+MAX_STEPS = 10_000
+
+
 class PoseError(AnalysisError):
     """An unreachable pose or a singular configuration (exit code 1)."""
+
+
+def describe_q(q: np.ndarray, actuated) -> str:
+    """``q = (15°, 0.2 m)``: actuated values (rad, m) as people read them."""
+    return "q = (" + ", ".join(
+        f"{np.degrees(v):.6g}°" if je.type is JointType.REVOLUTE else f"{v:.6g} m" for v, je in zip(q, actuated)
+    ) + ")"
+
+
+def describe_task(task: np.ndarray, coordinates) -> str:
+    """``the TCP pose (0.1 m, 0 m, -1 m)``: task values (m, rad)."""
+    return "the TCP pose (" + ", ".join(
+        f"{np.degrees(v):.6g}°" if c >= 3 else f"{v:.6g} m" for v, c in zip(task, coordinates)
+    ) + ")"
+
+
+def unreachable(what: str, reached: float, rs: np.ndarray, names: list[str], length: float) -> PoseError:
+    """The error of a pose that continuation stopped short of, at fraction
+    ``reached`` of the way, with scaled residuals ``rs`` (one per equation,
+    of joint ``names[k]`` or ``"tcp"``) at its last try: it names the
+    joint that cannot close rather than the target where a joint's residual
+    is not negligible."""
+    k = int(np.argmax(np.abs(rs)))
+    joints = [i for i, n in enumerate(names) if n != "tcp"]
+    if names[k] == "tcp" and joints:
+        k2 = joints[int(np.argmax(np.abs(rs[joints])))]
+        k = k2 if abs(rs[k2]) > 1e-3 * abs(rs[k]) else k
+    who = names[k]
+    chain = f" (chain {who.rsplit('.', 1)[0]!r})" if "." in who else ""
+    where = "in the TCP's equations" if who == "tcp" else f"in the equations of joint {who!r}{chain}"
+    return PoseError(
+        f"{what} is unreachable: the pose solver stops at {100 * reached:.1f}% of the way "
+        f"from the file's configuration with a residual of {abs(rs[k]) * length:.3g} m {where}",
+        Failure.UNREACHABLE,
+    )
 
 
 @dataclass(frozen=True)
@@ -174,6 +216,9 @@ class PoseSolver:
     ) -> Pose:
         pose = (start or self.ref).copy()
         span = float(np.abs(v1 - v0).max(initial=0.0))
+        if not span <= MAX_STEPS * max_step:
+            raise PoseError(f"{what} is unreachable: it is more than {MAX_STEPS} continuation steps "
+                            f"({max_step:.3g} each) from the file's configuration", Failure.UNREACHABLE)
         h = 1.0 if span <= max_step else max_step / span
         s = 0.0
         while s < 1.0:
@@ -184,24 +229,9 @@ class PoseSolver:
                 pose, s = trial, s_try
                 h = min(2.0 * h, 1.0 if span <= max_step else max_step / span)
                 continue
-            last = (norm, rs, names)
             h *= 0.5
-            if h < 1e-3:
-                norm, rs, names = last
-                k = int(np.argmax(np.abs(rs)))
-                joints = [i for i, n in enumerate(names) if n != "tcp"]
-                if names[k] == "tcp" and joints:  # the joint that cannot close, rather than the target
-                    k2 = joints[int(np.argmax(np.abs(rs[joints])))]
-                    k = k2 if abs(rs[k2]) > 1e-3 * abs(rs[k]) else k
-                who = names[k]
-                chain = f" (chain {who.rsplit('.', 1)[0]!r})" if "." in who else ""
-                where = "in the TCP's equations" if who == "tcp" else f"in the equations of joint {who!r}{chain}"
-                raise PoseError(
-                    f"{what} is unreachable: the pose solver stops at {100 * s:.1f}% of the way "
-                    f"from the file's configuration with a residual of {abs(rs[k]) * self.mech.length:.3g} m "
-                    f"{where}",
-                    Failure.UNREACHABLE,
-                )
+            if h < MIN_STEP:
+                raise unreachable(what, s, rs, names, self.mech.length)
         return pose
 
     # -- public -------------------------------------------------------------------------
@@ -238,10 +268,7 @@ class PoseSolver:
         continuation from the file's configuration or from ``start`` (a
         solved pose on the same assembly branch, e.g. a neighbour in a map)."""
         q = np.asarray(q, dtype=float)
-        what = "q = (" + ", ".join(
-            f"{np.degrees(v):.6g}°" if je.type is JointType.REVOLUTE else f"{v:.6g} m"
-            for v, je in zip(q, self.mech.actuated)
-        ) + ")"
+        what = describe_q(q, self.mech.actuated)
         q0 = self.q_ref if start is None else start.q
         # angles are unwrapped next to their targets
         pose = self._continue(q0, q, lambda t: self._fk_system(t, t), np.radians(10.0), what,
@@ -258,9 +285,7 @@ class PoseSolver:
             raise AnalysisError("inverse kinematics needs a tcp")
         target = self.task_ref.copy()
         target[list(coordinates)] = task
-        what = "the TCP pose (" + ", ".join(
-            f"{np.degrees(v):.6g}°" if c >= 3 else f"{v:.6g} m" for v, c in zip(task, coordinates)
-        ) + ")"
+        what = describe_task(task, coordinates)
         t0 = self.task_ref if start is None else start.task
         pose = self._continue(t0, target, lambda t: self._ik_system(t), 0.1 * self.mech.length, what,
                               None if start is None else start.pose)
