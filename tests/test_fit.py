@@ -291,7 +291,7 @@ def test_pose_columns_for_a_structure_are_located_errors(tmp_path):
     # blank lines count, as an editor counts them; the column is the cell's
     ("fy,disp_x\n\n-100,abc\n", "3:6: disp_x", "'abc' is not a number"),
     ("fy,disp_x,std_disp_x\n-100,1e-4,0\n", "2:11: std_disp_x", "must be positive"),
-    ('fy,"a,b",disp_x\n-100,"1,2",nan\n', "2:12: disp_x", "must be finite"),
+    ('fy,"offset_x",disp_x\n-100,"1,2",nan\n', "2:12: disp_x", "must be finite"),
     ("fy,disp_x,point\n-100,1e-4,coupler.Q\n", "2:11: point", "unknown point 'coupler.Q'"),
     ("fy,disp_x\n", "1:1", "no rows below the header"),
     ("fy\n-100\n", "1:1", "no measured column"),

@@ -107,14 +107,15 @@ def test_bad_grid_is_a_usage_error(tmp_path):
 
 def test_bad_pose_file_cell_is_located(tmp_path):
     """A pose file's bad cell is an input error with its line (blank lines
-    counted, and skipped) and column; a short row's missing cell too."""
+    counted, and skipped) and column; a short row's missing cell too (at
+    the row's end: FILE:LINE:COL: column: message)."""
     poses = tmp_path / "p.csv"
-    for text, where in (("x,y,z\n0,0,-1.1\n\n0.1,oops,-1.1\n", ":4: column 'y': 'oops'"),
-                        ("z,x,y\n-1.1,0,0\n-1.1,0.1\n", ":3: column 'y': None")):
+    for text, where in (("x,y,z\n0,0,-1.1\n\n0.1,oops,-1.1\n", ":4:5: y: 'oops' is not a number"),
+                        ("z,x,y\n-1.1,0,0\n-1.1,0.1\n", ":3:9: y: missing cell")):
         poses.write_text(text)
         r = run("map", DELTA, "--poses", poses, "-o", tmp_path / "m.csv")
         assert r.exit_code == 2, r.output
-        assert f"{poses}{where} is not a number" in r.stderr and "Traceback" not in r.stderr
+        assert f"{poses}{where}" in r.stderr and "Traceback" not in r.stderr
 
 
 GRID = ["--grid", "x=-0.2:0.2:5", "--grid", "y=-0.2:0.2:5", "--grid", "z=-1.15:-1.05:3"]  # 75 poses

@@ -241,11 +241,17 @@ def test_plot_refuses_columns_without_a_value_along_a_path_and_over_a_grid(tmp_p
     assert not out.exists()
 
 
-def test_plot_refuses_infinite_values_as_empty(tmp_path):
+def test_plot_refuses_infinite_values_where_they_stand(tmp_path):
+    """A CSV cell 'inf' is a located error (FILE:LINE:COL: column:
+    message), as every non-finite cell of a CSV pkm reads; a map never
+    writes one (a cell without a value is empty)."""
     out = tmp_path / "x.png"
     rows = [r | {"kt_min": "inf"} for r in path_rows()]
-    e = raised_input_error(invoke(plot, write_rows(tmp_path / "inf.csv", rows), "--column", "kt_min", "-o", out))
-    assert "no ok rows with a value of kt_min" in str(e)
+    path = write_rows(tmp_path / "inf.csv", rows)
+    e = raised_input_error(invoke(plot, path, "--column", "kt_min", "-o", out))
+    col = next(csv.reader(open(path))).index("kt_min")
+    start = 1 + sum(len(c) + 1 for c in next(csv.reader(open(path).readlines()[1:2]))[:col])
+    assert f"{path}:2:{start}: kt_min: 'inf': must be finite" in str(e)
     assert not out.exists()
 
 

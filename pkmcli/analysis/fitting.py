@@ -19,8 +19,9 @@ Measurements are rows of a CSV file:
   disp_z`` (m) and ``rot_x, rot_y, rot_z`` (rad), an empty cell meaning
   not measured; optional standard deviations ``std_disp_x``, … .
 
-A bad cell is reported at its line and column (``FILE:LINE:COL:``), every
-one of them at once.
+The file is read strictly (:mod:`pkmcli.io.csv_input`): a column of
+another name is an error. A bad cell is reported at its line and column
+(``FILE:LINE:COL:``), every one of them at once.
 
 The fit is a bounded nonlinear least-squares problem
 (:func:`scipy.optimize.least_squares`, trust region reflective) on the
@@ -37,7 +38,6 @@ singular value of the scaled Jacobian.
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from dataclasses import dataclass
@@ -49,6 +49,7 @@ import numpy as np
 from pkmcli.analysis.compiled import PoseKind
 from pkmcli.analysis.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
 from pkmcli.errors import AnalysisError, InputError, Location, Problem
+from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
 from pkmcli.io.overrides import Override
 from pkmcli.io.yaml_source import dotted
 from pkmcli.schema.robot import TaskCoordinate
@@ -92,93 +93,16 @@ class Measurements:
         return np.isfinite(self.measured)
 
 
-@dataclass(frozen=True)
-class Row:
-    """One non-blank row of a CSV file: its 1-based ``line``, the 1-based
-    column at which each cell starts, and the cells."""
-
-    line: int
-    starts: tuple[int, ...]
-    cells: tuple[str, ...]
-
-    def cell(self, k: int | None) -> str:
-        """Cell ``k`` stripped; "" for a missing cell or column."""
-        return self.cells[k].strip() if k is not None and k < len(self.cells) else ""
-
-
-@dataclass(frozen=True)
-class Table:
-    """A CSV file as read: its ``header`` row and its other non-blank rows."""
-
-    path: str
-    header: Row
-    rows: tuple[Row, ...]
-
-    def index(self, name: str) -> int | None:
-        """The column called ``name`` (its last one if repeated, as the
-        pose reader takes it), or None."""
-        return max((k for k, h in enumerate(self.header.cells) if h.strip() == name), default=None)
-
-    def at(self, row: Row, k: int | None = None) -> Location:
-        """Where cell ``k`` of ``row`` starts (the row's start for None)."""
-        col = row.starts[k] if k is not None and k < len(row.starts) else 1
-        return Location(self.path, row.line, col)
-
-
-def _starts(text: str) -> tuple[int, ...]:
-    """The 1-based columns at which the comma-separated cells of ``text``
-    start; a comma inside double quotes separates nothing."""
-    starts, quoted = [1], False
-    for i, ch in enumerate(text):
-        if ch == '"':
-            quoted = not quoted
-        elif ch == "," and not quoted:
-            starts.append(i + 2)
-    return tuple(starts)
-
-
-def read_table(path: str | Path) -> Table:
-    """The CSV at ``path`` with the line and column of every cell (blank
-    lines counted, as an editor counts them); InputError when it cannot be
-    read or has no row below its header."""
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            lines = f.read().splitlines(keepends=True)
-        reader, records, done = csv.reader(lines), [], 0
-        for cells in reader:  # a record starts on the line after the previous one's last
-            records.append((done + 1, cells))
-            done = reader.line_num
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(Problem("--measurements", f"cannot read {path}: {exc}")) from None
-    rows = [Row(first, _starts(lines[first - 1]), tuple(cells)) for first, cells in records if cells]
-    if len(rows) < 2:
-        raise InputError(Problem("", "no rows below the header", Location(str(path), rows[0].line if rows else 1, 1)))
-    return Table(str(path), rows[0], tuple(rows[1:]))
-def _numbers(table: Table, name: str, problems: list[Problem], required: str = "") -> np.ndarray:
-    """Column ``name`` as numbers (N,), NaN where empty or absent. Each bad
-    cell appends a located Problem to ``problems``: not a number, not
-    finite, or empty when ``required`` (which then says why a value is
-    needed)."""
-    k = table.index(name)
-    out = np.full(len(table.rows), np.nan)
-    if k is None:
-        return out
-    for r, row in enumerate(table.rows):
-        text = row.cell(k)
-        if not text:
-            if required:
-                problems.append(Problem(name, f"is empty: {required}", table.at(row, k)))
-            continue
-        try:
-            v = float(text)
-        except ValueError:
-            problems.append(Problem(name, f"{text!r} is not a number", table.at(row, k)))
-            continue
-        if not math.isfinite(v):
-            problems.append(Problem(name, f"{text!r}: must be finite", table.at(row, k)))
-            continue
-        out[r] = v
-    return out
+def measurements_table(robot, path: str | Path) -> Table:
+    """The measurements CSV at ``path`` read strictly
+    (:mod:`pkmcli.io.csv_input`): its columns are the pose's (for a
+    structure, a task coordinate or a joint is known, to be refused as a
+    pose column with its reason) and :data:`READING_COLUMNS`."""
+    if robot.actuated:
+        pose = robot.task_names + tuple(robot.actuated)
+    else:
+        pose = tuple(c.value for c in TaskCoordinate) + tuple(robot.structure.joints)
+    return read_table(path, "--measurements", Columns.of(optional=set(pose) | READING_COLUMNS))
 
 
 def _poses(robot, table: Table, problems: list[Problem]) -> list[tuple[np.ndarray | None, np.ndarray | None]]:
@@ -195,19 +119,13 @@ def _poses(robot, table: Table, problems: list[Problem]) -> list[tuple[np.ndarra
                                               "readings are all at the file's configuration; remove the column",
                                         table.at(table.header, k)))
         return [(None, None)] * len(table.rows)
-    from pkmcli.analysis.maps import from_csv
+    from pkmcli.analysis.maps import poses_from_table
 
     try:
-        poses = from_csv(robot, table.path, "--measurements")
-    except InputError as exc:  # a bad cell: say where it is; else the header is wrong
-        cells: list[Problem] = []
-        for name in dict.fromkeys(robot.task_names + robot.actuated):
-            _numbers(table, name, cells, "a pose needs all its coordinates")
-        header = [Problem("", p.message.removeprefix(f"{table.path}: "), table.at(table.header)) for p in exc.problems]
-        raise InputError(cells or header) from None
-    if poses.kind is PoseKind.TASK and len(poses.names) != len(robot.task_names):
-        problems.append(Problem("", f"give every task coordinate ({', '.join(robot.task_names)}), or every "
-                                    f"actuated joint ({', '.join(robot.actuated)})", table.at(table.header)))
+        poses = poses_from_table(robot, table, complete="a reading's pose")
+    except InputError as exc:  # located: reported with the file's other problems
+        problems.extend(exc.problems)
+        return [(None, None)] * len(table.rows)
     joints = poses.kind is PoseKind.JOINTS
     return [(v, None) if joints else (None, v) for v in poses.values]
 
@@ -226,7 +144,7 @@ def _wrenches(table: Table, wrench: Sequence[float] | None, problems: list[Probl
                                     table.at(table.header)))
             return np.zeros((len(table.rows), 6))
         return np.tile(np.asarray(wrench, dtype=float), (len(table.rows), 1))
-    return np.nan_to_num(np.column_stack([_numbers(table, c, problems) for c in WRENCH]), nan=0.0)
+    return np.nan_to_num(np.column_stack([table.numbers(c, problems) for c in WRENCH]), nan=0.0)
 
 
 def _readings(table: Table, problems: list[Problem]) -> tuple[np.ndarray, np.ndarray]:
@@ -234,8 +152,8 @@ def _readings(table: Table, problems: list[Problem]) -> tuple[np.ndarray, np.nda
     measured, and their standard deviations (N, 6), NaN where not given."""
     if not any(table.index(c) is not None for c in MEASURED):
         problems.append(Problem("", f"no measured column ({', '.join(MEASURED)})", table.at(table.header)))
-    measured = np.column_stack([_numbers(table, c, problems) for c in MEASURED])
-    std = np.column_stack([_numbers(table, f"std_{c}", problems) for c in MEASURED])
+    measured = np.column_stack([table.numbers(c, problems) for c in MEASURED])
+    std = np.column_stack([table.numbers(f"std_{c}", problems) for c in MEASURED])
     std = np.where(np.isfinite(measured), std, np.nan)  # that of a reading not taken is not used
     for r, k in zip(*np.nonzero(std <= 0)):
         name = f"std_{MEASURED[k]}"
@@ -250,7 +168,7 @@ def _points(robot, table: Table, problems: list[Problem]) -> list[str | None]:
     k = table.index("point")
     out = []
     for row in table.rows:
-        name = row.cell(k) or None
+        name = (row.cells[k] if k is not None else "") or None
         try:
             robot.point(name)
         except InputError as exc:
@@ -265,15 +183,14 @@ def read_measurements(robot, path: str | Path, wrench: Sequence[float] | None = 
     """Read a measurements CSV (see the module's docstring) for ``robot``;
     ``wrench`` (6,) N, N·m: the load of every row of a file without load
     columns. InputError with every problem of the file, located."""
-    table = read_table(path)
+    table = measurements_table(robot, path)
     problems: list[Problem] = []
     poses = _poses(robot, table, problems)
     loads = _wrenches(table, wrench, problems)
-    offset = np.nan_to_num(np.column_stack([_numbers(table, c, problems) for c in OFFSET]), nan=0.0)
+    offset = np.nan_to_num(np.column_stack([table.numbers(c, problems) for c in OFFSET]), nan=0.0)
     measured, std = _readings(table, problems)
     points = _points(robot, table, problems)
-    if problems:
-        raise InputError(problems)
+    raise_problems(problems)
     cases = tuple(Case(q=q, tcp=tcp, point=pt, wrench=w) for (q, tcp), pt, w in zip(poses, points, loads))
     cells = tuple(tuple(table.at(row, table.index(c)) for c in MEASURED) for row in table.rows)
     given = bool(np.isfinite(std[np.isfinite(measured)]).all())

@@ -12,7 +12,6 @@ configuration) calls unreachable.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import numpy as np
 
 from pkmcli.analysis.compiled import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
+from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
 
 #: Poses per chunk: the unit of work and of writing, two batches.
 CHUNK = 2 * BATCH
@@ -84,51 +84,55 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
     return Poses(PoseKind.TASK, ("x", "y", "z"), a + s * (b - a))
 
 
+#: A map's own output columns: known in a pose file and ignored there, so
+#: that a map's CSV can be fed back as poses (or as targets).
+OUTPUT_COLUMNS = frozenset(["status", "message"] + DISPLACEMENT_COLUMNS + INDEX_COLUMNS + MATRIX_COLUMNS)
+
+
 def from_csv(robot, path: str | Path, option: str = "--poses",
-             kinds: tuple[PoseKind, ...] = (PoseKind.JOINTS, PoseKind.TASK)) -> Poses:
+             kinds: tuple[PoseKind, ...] = (PoseKind.JOINTS, PoseKind.TASK), complete: str = "") -> Poses:
     """Poses from a CSV whose columns are task coordinates or actuated
-    joints (SI: m, rad); other columns are ignored, and blank lines. ``option``
-    names the source in messages, which give the line of a bad cell.
+    joints (SI: m, rad), read strictly (:mod:`pkmcli.io.csv_input`): a
+    map's output columns are known and ignored, any other column is an
+    error. ``option`` names the source in messages; see
+    :func:`poses_from_table` for ``kinds`` and ``complete``."""
+    columns = Columns.of(optional=_task_names(robot) + tuple(robot.actuated), ignored=OUTPUT_COLUMNS)
+    return poses_from_table(robot, read_table(path, option, columns), kinds, complete)
+
+
+def poses_from_table(robot, table: Table, kinds: tuple[PoseKind, ...] = (PoseKind.JOINTS, PoseKind.TASK),
+                     complete: str = "") -> Poses:
+    """The poses of the rows of ``table``: its columns of all actuated
+    joints or of task coordinates. InputError, located, for a table without
+    them and for every cell that is not a finite number.
 
     ``kinds`` are the kinds of pose read, preferred first: a map's own file
     has both kinds of column, and is read by default at its actuated values
     (the exact values it was solved at); targets (``pkm compensate``) are
-    task coordinates only, ``kinds=(PoseKind.TASK,)``."""
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            reader = csv.reader(f)
-            header = next(reader, [])
-            rows = [(reader.line_num, row) for row in reader if row]
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(Problem(option, f"cannot read {path}: {exc}")) from None
-    if not rows:
-        raise InputError(Problem(option, f"{path} has no rows"))
-    column = {name: k for k, name in enumerate(header)}  # a repeated name: its last column
-    found = {PoseKind.JOINTS: tuple(robot.actuated) if robot.actuated and all(n in column for n in robot.actuated) else (),
-             PoseKind.TASK: tuple(n for n in _task_names(robot) if n in column)}
+    task coordinates only, ``kinds=(PoseKind.TASK,)``. Task coordinates
+    not given keep the file's values, unless ``complete`` (what the pose is
+    for, e.g. "a target") asks for every one of them."""
+    where = table.at(table.header)
+    if not robot.actuated:
+        raise InputError(Problem("", "this structure has no actuated joints: it has no poses to map", where))
+    task = _task_names(robot)
+    found = {PoseKind.JOINTS: tuple(robot.actuated) if all(n in table.names for n in robot.actuated) else (),
+             PoseKind.TASK: tuple(n for n in task if n in table.names)}
+    wanted = {PoseKind.TASK: f"the task coordinates ({', '.join(task)})",
+              PoseKind.JOINTS: f"all actuated joints ({', '.join(robot.actuated)})"}
     kind = next((k for k in kinds if found[k]), None)
     if kind is None:
-        wanted = {PoseKind.TASK: f"the task coordinates ({', '.join(_task_names(robot))})",
-                  PoseKind.JOINTS: f"all actuated joints ({', '.join(robot.actuated)})"}
-        raise InputError(Problem(option, f"{path}: no columns named after "
-                                 + " or ".join(w for k, w in wanted.items() if k in kinds)))
+        raise InputError(Problem("", "no columns named after " + " or ".join(
+            w for k, w in wanted.items() if k in kinds and (k is PoseKind.JOINTS or task)), where))
     names = found[kind]
-    if kind is PoseKind.TASK:
-        _check_task(robot, names, option)
-    values = np.empty((len(rows), len(names)))
-    for j, n in enumerate(names):
-        k = column[n]
-        try:
-            values[:, j] = [float(row[k]) for _, row in rows]
-        except (IndexError, ValueError):
-            for line, row in rows:  # the first bad cell, for the message
-                cell = row[k] if k < len(row) else None
-                try:
-                    float(cell)
-                except (TypeError, ValueError):
-                    raise InputError(Problem(option, f"{path}:{line}: column {n!r}: {cell!r} is not a number")) from None
-    if not np.isfinite(values).all():
-        raise InputError(Problem(option, f"{path}: values must be finite"))
+    missing = [n for n in task if n not in names]
+    if complete and kind is PoseKind.TASK and missing:
+        either = f" or every actuated joint ({', '.join(robot.actuated)})" if PoseKind.JOINTS in kinds else ""
+        raise InputError(Problem("", f"{complete} needs every task coordinate ({', '.join(task)}){either}; "
+                                     f"no column {', '.join(missing)}", where))
+    problems: list[Problem] = []
+    values = np.column_stack([table.numbers(n, problems, "a pose needs all its coordinates") for n in names])
+    raise_problems(problems)
     return Poses(kind, names, values)
 
 

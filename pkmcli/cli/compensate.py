@@ -93,22 +93,18 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
 def _many(robot, poses_file, w, out, run) -> None:
     from pkmcli.analysis.compiled import PoseKind
     from pkmcli.analysis.maps import from_csv
-    from pkmcli.errors import AnalysisError, InputError, Problem
+    from pkmcli.errors import AnalysisError
     from pkmcli.io.tables import TableWriter, table_format
 
     table_format(out)
     # the targets are the task columns, read as `pkm map --poses` reads them:
     # a map's own file gives them next to its actuated values and results,
     # which are that map's output, not targets, and are ignored
-    poses = from_csv(robot, poses_file, kinds=(PoseKind.TASK,))
+    poses = from_csv(robot, poses_file, kinds=(PoseKind.TASK,), complete="a target")
     names = robot.task_names
-    missing = [n for n in names if n not in poses.names]
-    if missing:
-        raise InputError(Problem("--poses", f"{poses_file}: a target needs every task coordinate "
-                                 f"({', '.join(names)}); no column {', '.join(missing)}"))
     cols = (list(names) + [f"cmd_{n}" for n in names] + list(robot.actuated)
             + ["error", "iterations", "status", "message"])
-    writer = TableWriter(out, cols, append=False)
+    writer = TableWriter(out, cols)
     failed = 0
     complete = False
     try:

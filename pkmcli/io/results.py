@@ -15,7 +15,6 @@ a path (a straight line, or an ordered curve) or on a grid.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from dataclasses import dataclass
@@ -24,13 +23,16 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pkmcli.errors import InputError, Problem
+from pkmcli.errors import InputError, Location, Problem
+from pkmcli.io.csv_input import Columns, Others, parse_number, raise_problems, read_table
 from pkmcli.io.limits import check_json_nesting
 
 #: Task coordinate names, positions first.
 COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
 POSITIONS = ("x", "y", "z")
 SUFFIXES = (".csv", ".jsonl", ".ndjson", ".parquet")
+#: Columns of a map (or a compensation) that hold text, not numbers.
+TEXT_COLUMNS = ("status", "message")
 
 
 def _did_you_mean(word: str, choices) -> str:
@@ -39,15 +41,18 @@ def _did_you_mean(word: str, choices) -> str:
     return did_you_mean(word, choices)
 
 
-def _cell(text: str) -> Any:
-    """A CSV cell: a number when it reads as one, None when empty, else text."""
-    s = text.strip()
-    if s == "":
+def _cell(column: str, text: str, where: Location, problems: list[Problem]) -> Any:
+    """A stripped CSV cell of ``column``: text in a text column, else a
+    finite number, or None when empty; a bad cell appends its Problem."""
+    if column in TEXT_COLUMNS:
+        return text
+    if not text:
         return None
     try:
-        return float(s)
-    except ValueError:
-        return s
+        return parse_number(text)
+    except ValueError as exc:
+        problems.append(Problem(column, str(exc), where))
+        return None
 
 
 def read_rows(path: str | Path) -> list[dict]:
@@ -80,31 +85,17 @@ def read_rows(path: str | Path) -> list[dict]:
 
 
 def _read_csv(p: Path, name: str) -> list[dict]:
-    with p.open(newline="", encoding="utf-8-sig") as f:
-        reader = csv.reader(f)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise InputError(Problem(name, "empty file: no header row")) from None
-        except csv.Error as exc:
-            raise InputError(Problem(name, f"line 1: {exc}")) from None
-        header = [h.strip() for h in header]
-        if not any(header):
-            raise InputError(Problem(name, "line 1: empty header row"))
-        dupes = sorted({h for h in header if header.count(h) > 1})
-        if dupes:
-            raise InputError(Problem(name, f"line 1: duplicate column(s) {', '.join(map(repr, dupes))}"))
-        rows = []
-        try:
-            for cells in reader:
-                if not cells or all(not c.strip() for c in cells):
-                    continue
-                if len(cells) != len(header):
-                    raise InputError(Problem(name, f"line {reader.line_num}: {len(cells)} cells, "
-                                                   f"the header has {len(header)}"))
-                rows.append({h: _cell(c) for h, c in zip(header, cells)})
-        except csv.Error as exc:
-            raise InputError(Problem(name, f"line {reader.line_num}: {exc}")) from None
+    """The rows of a map's CSV, read strictly (:mod:`pkmcli.io.csv_input`):
+    its columns are a map's (or a compensation's), those of any name
+    before ``status`` being the robot's actuated joints."""
+    from pkmcli.analysis.maps import OUTPUT_COLUMNS  # named where maps are made
+
+    columns = Columns.of(optional=set(COORDINATES) | OUTPUT_COLUMNS, others=Others.BEFORE_STATUS)
+    table = read_table(p, "plot", columns)
+    problems: list[Problem] = []
+    rows = [{h: _cell(h, text, where, problems) for h, text, where in zip(table.names, row.cells, row.where)}
+            for row in table.rows]
+    raise_problems(problems)
     return rows
 
 
