@@ -128,3 +128,10 @@ class OutputClosed(OutputError):
 
     def __init__(self):
         super().__init__("")
+
+
+class Interrupted(PkmError):
+    """The user interrupted the run (Ctrl-C, SIGINT): exit code 130, as
+    shells report a process ended by SIGINT (128 + 2)."""
+
+    exit_code = 130

@@ -246,9 +246,9 @@ def blas():
 
 run_local = batch._run_local
 
-def counted(bounds):  # in the worker: its threads and BLAS after the chunk
-    rows = run_local(bounds)
-    with open(os.path.join(sys.argv[2], str(bounds[0])), "w") as f:
+def counted(chunk):  # in the worker: its threads and BLAS after the chunk
+    rows = run_local(chunk)
+    with open(os.path.join(sys.argv[2], str(chunk * batch.CHUNK)), "w") as f:
         json.dump({"pid": os.getpid(), "threads": len(os.listdir("/proc/self/task")),
                    "blas": [n for _, n in blas()]}, f)
     return rows

@@ -4,6 +4,8 @@ Dask cluster, rows written as they complete, resumable."""
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -12,7 +14,9 @@ from typing import Callable, Iterator
 
 from pkmcli.analysis.maps import CHUNK, Poses, columns, evaluate_chunk
 from pkmcli.errors import InputError, MachineryError, Problem
-from pkmcli.io.tables import TableWriter, completed_rows, format_rows, keep_rows, warm_up
+from pkmcli.io.map_output import MapOutput, output_format, write_part
+from pkmcli.io.run_record import RunRecord, digest_files, digest_poses
+from pkmcli.io.tables import format_rows, warm_up
 
 
 @dataclass(frozen=True)
@@ -29,23 +33,29 @@ class MapSummary:
         return sum(self.failed.values())
 
 
-def _chunks(n: int, first: int) -> list[tuple[int, int]]:
-    """Fixed chunk boundaries (multiples of CHUNK), from row ``first``."""
-    out = []
-    start = first
-    while start < n:
-        stop = min(n, (start // CHUNK + 1) * CHUNK)
-        out.append((start, stop))
-        start = stop
-    return out
+def _bounds(chunk: int, n: int) -> tuple[int, int]:
+    """Rows ``[start, stop)`` of chunk ``chunk`` of a map of ``n`` rows
+    (chunks of CHUNK rows: fixed, so that a resumed run cuts the same)."""
+    return chunk * CHUNK, min(n, (chunk + 1) * CHUNK)
 
 
-def _run_chunk(args) -> tuple[list[str], str]:
-    """One chunk: its statuses and its rows formatted for the output (the
-    worker formats, the writer only appends)."""
-    robot, poses, start, stop, wrench, point, matrix, fmt = args
+def _run_chunk(args) -> tuple[int, list[str], object]:
+    """One chunk: its index, its statuses and its rows for the output, done
+    by the worker: text formatted for a text map, the columns for a
+    Parquet map, or written as a part of a dataset by the worker itself
+    (``parts``: the dataset's folder; then None)."""
+    robot, poses, chunk, wrench, point, matrix, fmt, parts = args
+    start, stop = _bounds(chunk, len(poses))
     table = evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
-    return table["status"], format_rows(fmt, columns(robot, wrench is not None, matrix), table)
+    cols = columns(robot, wrench is not None, matrix)
+    if fmt in ("csv", "jsonl"):
+        payload = format_rows(fmt, cols, table)
+    elif parts is None:
+        payload = table
+    else:
+        write_part(parts, chunk, cols, table)
+        payload = None
+    return chunk, table["status"], payload
 
 
 def _run_remote(args) -> tuple[list[str], str]:
@@ -90,14 +100,15 @@ _LIMITS: list = []  # a worker's own BLAS limits (see _run_local), kept for its 
 _CHECKED = 0  # chunks of this worker whose BLAS threads were checked
 
 
-def _init_worker(robot, poses, wrench, point, matrix, fmt) -> None:
+def _init_worker(robot, poses, wrench, point, matrix, fmt, parts) -> None:
     """A local worker process receives the compiled robot and the poses
-    once, then chunk boundaries only."""
+    once, then chunk indices only."""
     global _WORK
-    _WORK = (robot, poses, wrench, point, matrix, fmt)
+    _WORK = (robot, poses, wrench, point, matrix, fmt, parts)
+    _die_with_parent()
 
 
-def _run_local(bounds):
+def _run_local(chunk: int):
     """A chunk in a local worker, with one BLAS thread: a forked worker
     inherits it (:func:`_one_blas_thread`) and sets nothing; one started
     afresh (the forkserver or spawn start methods) loads its BLAS libraries
@@ -110,8 +121,8 @@ def _run_local(bounds):
         many = _blas_above_one()
         if many is not None:
             _LIMITS.append(many.limit(limits=1))
-    robot, poses, wrench, point, matrix, fmt = _WORK
-    return _run_chunk((robot, poses, bounds[0], bounds[1], wrench, point, matrix, fmt))
+    robot, poses, wrench, point, matrix, fmt, parts = _WORK
+    return _run_chunk((robot, poses, chunk, wrench, point, matrix, fmt, parts))
 
 
 class _Lost(Exception):
@@ -185,8 +196,8 @@ def _connect(scheduler: str):
         raise InputError(Problem("--scheduler", f"cannot reach the Dask scheduler {scheduler}: {exc}")) from None
 
 
-def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
-             scheduler: str | None) -> Iterator[tuple[list[str], str]]:
+def _results(robot, poses, chunks, wrench, point, matrix, fmt, parts, workers: int,
+             scheduler: str | None) -> Iterator[tuple[int, list[str], object]]:
     compiled = robot.compiled(point)  # compiled once, here: workers receive it ready
     if not scheduler:  # the kernels' machine code too, all of it (forked workers inherit it)
         compiled.warm_up(poses.kind)
@@ -195,7 +206,7 @@ def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
         client = _connect(scheduler)
         try:
             [robot_f, poses_f] = client.scatter([robot, poses], broadcast=True)
-            jobs = [(robot_f, poses_f, a, b, wrench, point, matrix, fmt) for a, b in chunks]
+            jobs = [(robot_f, poses_f, c, wrench, point, matrix, fmt, parts) for c in chunks]
             futures = client.map(_run_remote, jobs, pure=False)
             for fut in futures:  # in order: rows stay in the order of the poses
                 yield _remote_result(client, fut)
@@ -206,14 +217,34 @@ def _results(robot, poses, chunks, wrench, point, matrix, fmt, workers: int,
     with _one_blas_thread():
         if workers > 1:
             with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
-                                     initargs=(robot, poses, wrench, point, matrix, fmt)) as pool:
+                                     initargs=(robot, poses, wrench, point, matrix, fmt, parts)) as pool:
                 try:
                     yield from pool.map(_run_local, chunks)
                 except BrokenProcessPool as exc:  # a worker was killed (OOM killer, kill -9)
                     raise _Lost("a local worker process died", exc) from None
             return
-        for a, b in chunks:
-            yield _run_chunk((robot, poses, a, b, wrench, point, matrix, fmt))
+        for c in chunks:
+            yield _run_chunk((robot, poses, c, wrench, point, matrix, fmt, parts))
+
+
+def run_record(robot, poses: Poses, wrench, point: str | None, cols: list[str]) -> RunRecord:
+    """The identity of a map of ``poses`` (see :mod:`pkmcli.io.run_record`):
+    the robot by the bytes of its file and of every file it extends (a
+    robot made in Python by its structure), its ``--set`` values, the
+    poses' values, wrench, point, columns and pkmcli's version."""
+    import hashlib
+
+    from pkmcli import __version__
+    from pkmcli.io.robot_file import source_files
+
+    if robot.origin is not None:
+        path, overrides = robot.origin
+        robot_hash, settings = digest_files(source_files(path)), tuple(o.text for o in overrides)
+    else:
+        robot_hash, settings = hashlib.sha256(repr(robot.structure).encode()).hexdigest(), ()
+    return RunRecord(robot=robot_hash, settings=settings, poses=digest_poses(poses.kind.value, poses.names, poses.values),
+                     pose_count=len(poses), wrench=None if wrench is None else tuple(float(v) for v in wrench),
+                     point=point, columns=tuple(cols), version=__version__)
 
 
 def run_map(
@@ -228,42 +259,72 @@ def run_map(
     resume: bool = False,
     progress: Callable[[int], None] | None = None,
 ) -> MapSummary:
-    """Compute the rows of ``poses`` into ``out``; see the module doc.
-    BLAS runs with one thread in this process while the map runs (its
-    matrices are small; the workers share the cores), restored after."""
+    """Compute the rows of ``poses`` into ``out`` (a CSV, JSON-lines or
+    Parquet file, or a dataset folder: :mod:`pkmcli.io.map_output`); see
+    the module doc. BLAS runs with one thread in this process while the map
+    runs (its matrices are small; the workers share the cores), restored
+    after."""
     robot.point(point)  # a bad point is an input error before any work
     if scheduler is not None and not scheduler.strip():
         raise InputError(Problem("--scheduler", "an empty address: expected tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"))
     cols = columns(robot, wrench is not None, matrix)
-    done = completed_rows(out, cols) if resume else 0
-    if done > len(poses):
-        raise InputError(Problem("--resume", f"{out} has more rows ({done}) than this run has poses ({len(poses)})"))
-    if done < len(poses) and done % CHUNK:
-        # restart an interrupted chunk from its beginning (chunks are written whole)
-        done -= done % CHUNK
-        keep_rows(out, cols, done)
-    writer = TableWriter(out, cols, append=resume)
-    failed: Counter[str] = Counter()
-    written = 0
-    complete = False
-    try:
-        chunks = _chunks(len(poses), done)
-        results = _results(robot, poses, chunks, wrench, point, matrix, writer.fmt, workers, scheduler)
+    fmt = output_format(out)
+    n_chunks = -(-len(poses) // CHUNK)
+    with MapOutput(out, fmt, cols, run_record(robot, poses, wrench, point, cols), n_chunks, CHUNK) as output:
+        output.open(resume, len(poses))
+        failed: Counter[str] = Counter()
+        written = 0
+        complete = False
+        row_fmt = "parquet" if fmt == "dataset" else fmt
+        parts = output.parts if fmt == "dataset" else None
+        finished = 0
         try:
-            for status, text in results:
-                writer.write_text(text)
-                count = len(status)
-                written += count
-                failed.update(st for st in status if st != "ok")
-                if progress:
-                    progress(count)
-        except _Lost as exc:
-            at = done + written  # chunks are written whole and in order: the next one was lost
-            raise MachineryError(
-                f"worker lost at chunk {at // CHUNK + 1} of {-(-len(poses) // CHUNK)} (rows {at + 1}-"
-                f"{min(len(poses), (at // CHUNK + 1) * CHUNK)}: {exc}); the {at} rows so far are kept "
-                f"in {out}: `pkm map ... --resume` continues") from None
-        complete = True
-    finally:
-        writer.close(complete)
-    return MapSummary(rows=written, skipped=done, failed=dict(failed))
+            results = _results(robot, poses, output.pending, wrench, point, matrix, row_fmt, parts, workers, scheduler)
+            try:
+                for chunk, status, payload in results:
+                    if fmt in ("csv", "jsonl"):
+                        output.write_text(payload)
+                    elif fmt == "parquet":
+                        output.write_part_bytes(chunk, payload)
+                    written += len(status)
+                    finished += 1
+                    failed.update(st for st in status if st != "ok")
+                    if progress:
+                        progress(len(status))
+            except _Lost as exc:
+                raise _lost(exc, output, finished, written, len(poses), out) from None
+            complete = True
+        finally:
+            output.close(complete, {"rows": output.kept + written, "failed_in_this_run": dict(failed)})
+    return MapSummary(rows=written, skipped=output.kept, failed=dict(failed))
+
+
+def _lost(exc: "_Lost", output: MapOutput, finished: int, written: int, n: int, out) -> MachineryError:
+    """The error of a map whose machinery failed: which chunk (the first
+    not received: they come in order), and what of the output is kept."""
+    lost = output.pending[min(finished, len(output.pending) - 1)]
+    start, stop = _bounds(lost, n)
+    return MachineryError(
+        f"worker lost at chunk {lost + 1} of {output.n_chunks} (rows {start + 1}-{stop}: {exc}); the "
+        f"{output.kept + written} rows so far are kept in {out}: `pkm map ... --resume` continues")
+
+
+def _die_with_parent() -> None:
+    """Make this worker process end with the map that started it (Linux:
+    ``PR_SET_PDEATHSIG``), so that a map killed with SIGKILL leaves no
+    workers behind holding its pipes; if the map has already gone, end
+    now. Elsewhere workers notice only when their next task never comes
+    (documented)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    parent = os.getppid()
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent or parent == 1:
+        os._exit(1)

@@ -69,6 +69,8 @@ class Robot:
         self._batch: BatchPoseSolver | None = None
         self._mechanism: Mechanism | None = None
         self._compiled: dict = {}
+        #: the file and ``--set`` overrides it was loaded from (see :func:`load`)
+        self.origin: tuple[Path, tuple] | None = None
 
     @property
     def mechanism(self) -> Mechanism:
@@ -286,4 +288,6 @@ def load(path: str | Path, overrides: Sequence[Override] = ()) -> Robot:
     values (:mod:`pkmcli.io.overrides`, ``--set``); raise
     :class:`InputError` with every located problem if it is invalid."""
     spec, source = read_robot_spec(path, tuple(overrides))
-    return Robot(build_structure(spec, source))
+    robot = Robot(build_structure(spec, source))
+    robot.origin = (Path(path), tuple(overrides))
+    return robot

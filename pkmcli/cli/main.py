@@ -23,7 +23,7 @@ from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import json_text as _json_text
 from pkmcli.cli.options import keep_heap as _keep_heap
 from pkmcli.cli.options import set_option as _set_option
-from pkmcli.errors import InputError, Problem
+from pkmcli.errors import InputError, Interrupted, Problem
 
 
 class _LazyGroup(click.Group):
@@ -173,13 +173,9 @@ def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     model, every result preserved)."""
     from pkmcli.analysis.robot import load
     from pkmcli.io.atomic import write_text
+    from pkmcli.io.files import refuse_overwrite
 
-    from pathlib import Path
-
-    from pkmcli.io.robot_file import source_files
-
-    if Path(out).resolve() in source_files(file):
-        raise InputError(Problem("-o", f"{out} is a file the robot is read from: write elsewhere"))
+    refuse_overwrite(out, file)
     robot = load(file, overrides)
     if target in ("urdf", "yaml"):
         from pkmcli.analysis import export as ex
@@ -233,7 +229,7 @@ def _grid_axis(text: str):
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--matrix", is_flag=True, help="Add the 21 independent entries of the 6×6 stiffness.")
-@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="OUT.csv, OUT.jsonl or OUT.parquet.")
+@click.option("-o", "--output", "out", required=True, type=click.Path(), help="OUT.csv, OUT.jsonl, OUT.parquet, or DIR/ for a Parquet dataset (one part per chunk).")
 @click.option("--workers", type=click.IntRange(1, 512), default=1, show_default=True, help="Local worker processes.")
 @click.option("--scheduler", default=None, help="Address of a Dask distributed scheduler to run the chunks on.")
 @click.option("--resume", is_flag=True, help="Continue from the rows already in OUT.")
@@ -249,12 +245,14 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     from pkmcli.analysis import maps
     from pkmcli.analysis.batch import run_map
     from pkmcli.analysis.robot import load
-    from pkmcli.io.tables import table_format
+    from pkmcli.io.files import refuse_overwrite
+    from pkmcli.io.map_output import output_format
 
     given = [bool(grids), line is not None, poses_file is not None]
     if sum(given) != 1:
         raise InputError(Problem("map", "give exactly one of --grid, --line (with --count) or --poses"))
-    fmt = table_format(out)
+    fmt = output_format(out)
+    refuse_overwrite(out, file, [poses_file] if poses_file else [])
     robot = load(file, overrides)
     if grids:
         axes = []
@@ -285,8 +283,8 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     except (KeyboardInterrupt, SystemError) as exc:
         if not _interrupted(exc):
             raise
-        click.echo(f"interrupted: the rows computed so far are in {out}; --resume continues", err=True)
-        sys.exit(1)
+        raise Interrupted(f"interrupted: the rows computed so far are kept in {out}; "
+                          "`pkm map ... --resume` continues") from None
     finally:
         if bar:
             bar.close()
@@ -334,6 +332,9 @@ def main() -> None:
     except PkmError as exc:  # standard output failed in click's own messages (usage, --help)
         report(exc)
         code = exc.exit_code
+    except KeyboardInterrupt:  # before or after a command (its own are the guard's)
+        report(Interrupted("interrupted"))
+        code = Interrupted.exit_code
     if code is None:
         code = 0
     elif not isinstance(code, int):

@@ -13,7 +13,7 @@ import warnings
 
 import click
 
-from pkmcli.errors import OutputClosed, OutputError, PkmError
+from pkmcli.errors import Interrupted, OutputClosed, OutputError, PkmError
 
 
 def floats(n: int | None, what: str):
@@ -55,11 +55,17 @@ def _located(line: str) -> bool:
     return head.count(":") >= 2 and head.rsplit(":", 2)[-1].isdigit()
 
 
-def interrupted(exc: BaseException) -> bool:
-    """Ctrl-C: a KeyboardInterrupt, or the SystemError numba raises when the
-    interrupt arrives inside compiled code."""
-    return isinstance(exc, KeyboardInterrupt) or (
-        isinstance(exc, SystemError) and isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt))
+def interrupted(exc: BaseException | None) -> bool:
+    """Ctrl-C: a KeyboardInterrupt, or an error whose chain of causes holds
+    one (numba wraps an interrupt that arrives in compiled code in one or
+    more SystemErrors)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 class GuardedStdout(io.TextIOWrapper):
@@ -125,11 +131,15 @@ def guard(fn):
         except PkmError as exc:
             report(exc)
             sys.exit(exc.exit_code)
-        except (click.exceptions.Exit, click.ClickException, SystemExit, KeyboardInterrupt):
+        except KeyboardInterrupt:
+            report(Interrupted("interrupted"))
+            sys.exit(Interrupted.exit_code)
+        except (click.exceptions.Exit, click.ClickException, SystemExit):
             raise
         except Exception as exc:  # a bug: say so, without a traceback unless asked
             if interrupted(exc):
-                raise KeyboardInterrupt from exc
+                report(Interrupted("interrupted"))
+                sys.exit(Interrupted.exit_code)
             if os.environ.get("PKM_DEBUG"):
                 traceback.print_exc()
             click.echo(f"pkm: internal error ({type(exc).__name__}: {exc}); "

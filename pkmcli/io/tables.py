@@ -1,11 +1,6 @@
-"""Row tables written as they are computed: CSV, JSON lines, Parquet.
-
-Rows are appended and flushed to disk one chunk at a time, so a killed run
-keeps every completed row; :func:`completed_rows` finds where to resume
-(dropping a half-written last line). Parquet files cannot grow row by row:
-their rows go to a JSON-lines journal beside them (``OUT.partial.jsonl``)
-that becomes the Parquet file, atomically, when the run completes.
-"""
+"""Row tables: CSV and JSON lines formatted as the rows are computed (by
+the workers of a map, see :mod:`pkmcli.io.map_output`), and a small
+writer of whole tables (:class:`TableWriter`)."""
 
 from __future__ import annotations
 
@@ -13,13 +8,11 @@ import csv
 import io
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
 from pkmcli.errors import InputError, Problem
-from pkmcli.io.limits import check_json_nesting
 
 FORMATS = {".csv": "csv", ".jsonl": "jsonl", ".parquet": "parquet"}
 
@@ -34,10 +27,6 @@ def table_format(path: str | Path) -> str:
         except ImportError:
             raise InputError(Problem("-o", "Parquet output needs pyarrow: pip install '.[parquet]'")) from None
     return fmt
-
-
-def journal(path: Path) -> Path:
-    return path.with_name(path.name + ".partial.jsonl")
 
 
 def _cell(v) -> str:
@@ -66,48 +55,6 @@ def _plain(cells: list[str]) -> bool:
 
 def _clean(v):
     return None if isinstance(v, float) and not math.isfinite(v) else v
-
-
-def _truncate_partial(path: Path) -> list[str]:
-    """Complete lines of ``path``; a half-written last line is cut off."""
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1
-    if end < len(data):
-        with open(path, "r+b") as f:
-            f.truncate(end)
-    return data[:end].decode("utf-8").splitlines()
-
-
-def completed_rows(path: str | Path, columns: list[str]) -> int:
-    """How many rows of a run with ``columns`` are already in ``path``."""
-    path = Path(path)
-    fmt = table_format(path)
-    target = journal(path) if fmt == "parquet" else path
-    if fmt == "parquet" and path.exists() and not target.exists():
-        import pyarrow.parquet as pq
-
-        table = pq.read_table(path)
-        if table.column_names != columns:
-            raise InputError(Problem("--resume", f"{path} has other columns than this run"))
-        return table.num_rows
-    if not target.exists():
-        return 0
-    lines = _truncate_partial(target)
-    if fmt == "csv":
-        if not lines:
-            return 0
-        if next(csv.reader([lines[0]])) != columns:
-            raise InputError(Problem("--resume", f"{path} has other columns than this run"))
-        return len(lines) - 1
-    for line in lines[:1]:
-        check_json_nesting(line, str(target))
-        try:
-            header = json.loads(line)
-        except ValueError:
-            header = None
-        if not isinstance(header, dict) or list(header) != columns:
-            raise InputError(Problem("--resume", f"{path} has other columns than this run"))
-    return len(lines)
 
 
 def format_rows(fmt: str, columns: list[str], table: dict[str, list | np.ndarray]) -> str:
@@ -174,72 +121,42 @@ def warm_up(fmt: str) -> None:
 
 
 class TableWriter:
-    """Append rows over ``columns`` to ``path``."""
+    """Rows over ``columns`` for ``path``, written when complete, atomically
+    (a command's table of results, e.g. ``pkm compensate --poses``; maps
+    have their own resumable output, :mod:`pkmcli.io.map_output`)."""
 
-    def __init__(self, path: str | Path, columns: list[str], append: bool):
+    def __init__(self, path: str | Path, columns: list[str]):
         self.path = Path(path)
         self.columns = columns
         self.fmt = table_format(self.path)
-        target = journal(self.path) if self.fmt == "parquet" else self.path
-        fresh = not (append and target.exists() and target.stat().st_size > 0)
-        if self.fmt == "parquet" and append and self.path.exists() and not target.exists():
-            self._from_parquet(target)
-            fresh = False
-        self.file = open(target, "w" if fresh else "a", encoding="utf-8", newline="")
-        if fresh and self.fmt == "csv":
-            self.file.write(self._csv_line(columns))
-            self._sync()
-
-    def _from_parquet(self, target: Path) -> None:
-        """Resume a completed Parquet file: back to a journal."""
-        import pyarrow.parquet as pq
-
-        with open(target, "w", encoding="utf-8") as f:
-            for row in pq.read_table(self.path).to_pylist():
-                f.write(json.dumps(row) + "\n")
-
-    def _csv_line(self, cells) -> str:
-        buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow(cells)
-        return buf.getvalue()
-
-    def _sync(self) -> None:
-        self.file.flush()
-        os.fsync(self.file.fileno())
+        self._rows: list[dict] = []
 
     def write(self, table: dict[str, list]) -> None:
-        """Append rows given as columns (name → values, None for empty)."""
-        self.write_text(format_rows(self.fmt, self.columns, table))
-
-    def write_text(self, text: str) -> None:
-        """Append rows already formatted by :func:`format_rows`."""
-        self.file.write(text)
-        self._sync()
+        """Add rows given as columns (name → values, None for empty)."""
+        n = len(next(iter(table.values()), []))
+        self._rows += [{c: _clean(table[c][i]) if c in table else None for c in self.columns} for i in range(n)]
 
     def close(self, complete: bool) -> None:
-        self.file.close()
-        if self.fmt == "parquet" and complete:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+        """Write the file if ``complete``; else leave nothing."""
+        if not complete:
+            return
+        from pkmcli.io.atomic import atomic_file, write_text
 
-            target = journal(self.path)
-            with open(target, encoding="utf-8") as f:
-                rows = [json.loads(line) for line in f if line.strip()]
-            table = pa.Table.from_pylist(rows) if rows else pa.table({c: [] for c in self.columns})
-            tmp = self.path.with_name("." + self.path.name + ".tmp")
-            pq.write_table(table, tmp)
-            os.replace(tmp, self.path)
-            target.unlink()
+        if self.fmt != "parquet":
+            table = {c: [r[c] for r in self._rows] for c in self.columns}
+            head = csv_header(self.columns) if self.fmt == "csv" else ""
+            write_text(self.path, head + format_rows(self.fmt, self.columns, table))
+            return
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pylist(self._rows) if self._rows else pa.table({c: [] for c in self.columns})
+        with atomic_file(self.path, "wb") as f:
+            pq.write_table(table, f)
 
 
-def keep_rows(path: str | Path, columns: list[str], keep: int) -> None:
-    """Cut the table at ``path`` down to its first ``keep`` rows."""
-    path = Path(path)
-    fmt = table_format(path)
-    target = journal(path) if fmt == "parquet" else path
-    if not target.exists():
-        return
-    lines = _truncate_partial(target)
-    head = 1 if fmt == "csv" else 0
-    text = "".join(line + "\n" for line in lines[: head + keep])
-    target.write_text(text, encoding="utf-8")
+def csv_header(columns: list[str]) -> str:
+    """The header line of a CSV table of ``columns``."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(columns)
+    return buf.getvalue()
