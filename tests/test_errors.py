@@ -176,7 +176,7 @@ def test_maps_carry_the_kinematic_condition(tmp_path):
 
 @pytest.mark.parametrize("old, new, message", [
     ("E: 210e9", "E: " + "9" * 5000, "beyond floating point"),                         # PyYAML's int limit
-    ("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 10000}", None),             # fine as it is
+    ("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 1000}", None),              # fine as it is (the limit)
 ])
 def test_numbers_beyond_floating_point_are_located_usage_errors(tmp_path, old, new, message):
     base = (ROOT / "tests" / "golden" / "base.yaml").read_text()
@@ -192,12 +192,12 @@ def test_numbers_beyond_floating_point_are_located_usage_errors(tmp_path, old, n
 
 
 def test_a_huge_modulus_over_many_elements_is_refused(tmp_path):
-    # 12 E I / l³ with l = L / elements: finite for one element (2.4e297),
-    # beyond floating point for 10,000 (2.4e309)
-    base = (ROOT / "tests" / "golden" / "base.yaml").read_text().replace("E: 210e9", "E: 1e303")
+    # 12 E I / l³ with l = L / elements: finite for one element (2.4e300),
+    # beyond floating point for 1,000 (2.4e309; more are refused by the limit)
+    base = (ROOT / "tests" / "golden" / "base.yaml").read_text().replace("E: 210e9", "E: 1e306")
     p = tmp_path / "r.yaml"
     p.write_text(base)
     assert run("validate", p).exit_code == 0
-    p.write_text(base.replace("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 10000}"))
+    p.write_text(base.replace("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 1000}"))
     r = run("validate", p)
     assert r.exit_code == 2 and "overflows" in r.stderr

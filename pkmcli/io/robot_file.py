@@ -11,6 +11,9 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
+from pkmcli.io.limits import (
+    MAX_BODIES, MAX_ELEMENTS, MAX_ELEMENTS_PER_BEAM, MAX_EXTENDS_DEPTH, MAX_INSTANCES, MAX_JOINTS, MAX_POINTS,
+)
 from pkmcli.io.overrides import Override, apply_overrides, value_at
 from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml
 from pkmcli.schema import RobotSpec
@@ -172,6 +175,61 @@ def _parameters(data: dict, source: SourceMap) -> dict[str, float]:
     return values
 
 
+def _mapping(data: Any, key: str) -> dict:
+    """``data[key]`` if both are mappings, else empty (its validation says
+    what is wrong with it)."""
+    value = data.get(key) if isinstance(data, dict) else None
+    return value if isinstance(value, dict) else {}
+
+
+def _groups(data: dict) -> list[tuple[tuple, dict, int]]:
+    """The mappings holding bodies and joints -- the file itself and each
+    instantiated template -- with their paths and how many times the model
+    holds them (once, or once per instance)."""
+    uses: dict[str, int] = {}
+    for inst in _mapping(data, "instances").values():
+        name = inst.get("template") if isinstance(inst, dict) else None
+        if isinstance(name, str):
+            uses[name] = uses.get(name, 0) + 1
+    templates = _mapping(data, "templates")
+    return [((), data, 1)] + [(("templates", t), templates[t], n) for t, n in uses.items()
+                               if isinstance(templates.get(t), dict)]
+
+
+def check_size(data: dict, source: SourceMap) -> None:
+    """Refuse, located, a model larger than pkm's limits
+    (:mod:`pkmcli.io.limits`: bodies, joints, instances, points, elements
+    per beam and in all), before it is validated and built: no study needs
+    one, and validating, posing and solving it would take minutes and GB."""
+    problems = []
+
+    def over(path: tuple, count: int, limit: int, what: str) -> None:
+        if count > limit:
+            problems.append(Problem(dotted(path), f"{count} {what}: more than pkm's limit of {limit} "
+                                    "(see limits in the README)", source.key(path)))
+
+    over(("instances",), len(_mapping(data, "instances")), MAX_INSTANCES, "instances")
+    totals = {"bodies": 0, "joints": 0, "points": 0, "elements": 0}
+    for base, group, times in _groups(data):
+        totals["joints"] += times * len(_mapping(group, "joints"))
+        for name, body in _mapping(group, "bodies").items():
+            totals["bodies"] += times
+            totals["points"] += times * len(_mapping(body, "points"))
+            beams = body.get("beams") if isinstance(body, dict) else None
+            for k, beam in enumerate(beams if isinstance(beams, list) else []):
+                n = beam.get("elements", 1) if isinstance(beam, dict) else 1
+                n = n if isinstance(n, int) and not isinstance(n, bool) and n >= 1 else 1  # else: validation
+                over(base + ("bodies", name, "beams", k, "elements"), n, MAX_ELEMENTS_PER_BEAM, "elements in one beam")
+                totals["elements"] += times * min(n, MAX_ELEMENTS_PER_BEAM)
+    where = "(templates counted once per instance)"
+    over(("bodies",), totals["bodies"], MAX_BODIES, f"bodies {where}")
+    over(("joints",), totals["joints"], MAX_JOINTS, f"joints {where}")
+    over(("bodies",), totals["points"], MAX_POINTS, f"points of bodies {where}")
+    over(("bodies",), totals["elements"], MAX_ELEMENTS, f"beam elements {where}")
+    if problems:
+        raise InputError(problems)
+
+
 def validate_document(data: Any, source: SourceMap) -> RobotSpec:
     """Validate parsed YAML ``data`` as a robot file (units converted to SI)."""
     if not isinstance(data, dict):
@@ -184,14 +242,13 @@ def validate_document(data: Any, source: SourceMap) -> RobotSpec:
             units = Units.model_validate(data["units"])
         except ValidationError:
             pass  # reported below by the full validation
+    check_size(data, source)
     context = {"units": units, "parameters": _parameters(data, source)}
     try:
         return RobotSpec.model_validate(data, context=context)
     except ValidationError as exc:
         raise InputError(problems_from_validation(exc, data, source)) from None
 
-
-MAX_EXTENDS_DEPTH = 8
 
 
 def merge(base: Any, override: Any) -> Any:

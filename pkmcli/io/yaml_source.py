@@ -1,15 +1,25 @@
 """Safe YAML reading that remembers where every value came from.
 
-* Only ``yaml.SafeLoader`` machinery is used; any tag outside YAML's core
-  schema (``!!python/object`` and the like) is an error.
-* Plain exponent numbers such as ``210e9`` are read as floats (PyYAML's
-  YAML 1.1 resolver would read them as strings).
+* Plain scalars are resolved by YAML 1.2's core schema (YAML 1.2.2
+  §10.3.2), as the YAML language server of an editor reads them, not by
+  PyYAML's YAML 1.1 resolver: ``030`` is the integer 30 (YAML 1.1: octal
+  24), ``0o30`` octal 24, ``0x1F`` hex 31; ``210e9``, ``.5`` and ``1.``
+  are floats (YAML 1.1: ``210e9`` a string); ``1:30`` and ``1_000`` are
+  strings (YAML 1.1: base 60 and digit groups), and so are ``yes``,
+  ``no``, ``on``, ``off`` (YAML 1.1: booleans) and dates; booleans are
+  ``true`` and ``false`` only, null ``null``, ``~`` or nothing. Explicit
+  ``!!int``, ``!!float``, ``!!bool`` and ``!!null`` take those forms only.
+  The one YAML 1.1 type kept is the merge key ``<<``.
+* Only YAML's core tags; any other (``!!python/object`` and the like) is
+  an error.
 * Duplicate mapping keys are errors (PyYAML silently keeps the last).
-* Alias expansion and file size are bounded, so a "billion laughs" file is
-  refused instead of exhausting memory; so is nesting
-  (:data:`pkmcli.io.limits.MAX_NESTING` levels, aliases and merge keys
-  counted as the node they name), so a deep file is refused, located,
-  instead of exhausting the stack.
+* Size is bounded while composing, before any Python object is built: at
+  most :data:`pkmcli.io.limits.MAX_NODES` nodes (an alias counts as the
+  nodes it repeats, so a "billion laughs" file is refused at once) nested
+  at most :data:`pkmcli.io.limits.MAX_NESTING` levels (aliases and merge
+  keys counted as the node they name), both located where the limit is
+  passed. libyaml scans and parses (PyYAML's own scanner takes seconds for
+  a file of a few MB); PyYAML's composer, with these counts, builds nodes.
 * NEL, LS and PS (U+0085, U+2028, U+2029) are characters, as in YAML 1.2,
   not line breaks as in YAML 1.1: a comment goes on past them, and lines
   are those of a text editor.
@@ -24,67 +34,175 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import ConstructorError, SafeConstructor
+from yaml.resolver import BaseResolver
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
-from pkmcli.io.limits import MAX_NESTING, TOO_DEEP
+from pkmcli.io.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_NODES, MAX_TEXT, TOO_DEEP
 
-MAX_FILE_BYTES = 8 * 1024 * 1024
-MAX_VALUES = 1_000_000
+from yaml.parser import Parser
+from yaml.reader import Reader
+from yaml.scanner import Scanner
 
-_FLOAT = re.compile(
-    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-    |\.[0-9_]+(?:[eE][-+][0-9]+)?
-    |[-+]?\.(?:inf|Inf|INF)
-    |\.(?:nan|NaN|NAN))$""",
-    re.X,
-)
+try:  # libyaml's scanner and parser: PyYAML's own wheels always have it
+    from yaml.cyaml import CParser
+except ImportError:  # pragma: no cover - a PyYAML built without libyaml
+    CParser = None
+
+#: Too many nodes: the message after the location.
+TOO_MANY = (f"more than {MAX_NODES} values in the file (pkm's limit; an alias counts as the values it "
+            "repeats: an alias expansion bomb?)")
+#: Too much text: the message after the location.
+TOO_LONG = (f"more than {MAX_TEXT} characters of values in the file (pkm's limit; an alias counts as the "
+            "values it repeats)")
+
+# YAML 1.2.2 §10.3.2, the core schema: the plain scalars of each tag
+_CORE = {
+    "null": (r"~|null|Null|NULL|", "~nN"),
+    "bool": (r"true|True|TRUE|false|False|FALSE", "tTfF"),
+    "int": (r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+", "-+0123456789"),
+    "float": (r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+              r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)", "-+0123456789."),
+}
+_WHAT = {"null": "a null", "bool": "a boolean", "int": "an integer", "float": "a float"}
+_FORM = {tag: re.compile(f"^(?:{rx})$") for tag, (rx, _) in _CORE.items()}
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader whose float resolver also accepts ``210e9``, and whose
-    composer refuses nodes nested deeper than :data:`MAX_NESTING`, aliases
-    included, before it (and the builder after it) recurses that deep."""
+class _CoreResolver(BaseResolver):
+    """Implicit tags of YAML 1.2's core schema (and the merge key ``<<``)."""
+
+    yaml_implicit_resolvers: dict = {}
+
+
+# int before float: a plain "1" matches both, and the first match wins
+for _tag in ("null", "bool", "int", "float"):
+    _CoreResolver.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", _FORM[_tag],
+                                        list(_CORE[_tag][1]) + ([""] if _tag == "null" else []))
+_CoreResolver.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), ["<"])
+
+
+class _CoreConstructor(SafeConstructor):
+    """SafeConstructor whose scalars take YAML 1.2 core forms only, also
+    under an explicit tag (``!!int 1_000`` and ``!!bool yes`` are errors,
+    not YAML 1.1's 1000 and true)."""
+
+    def _core(self, node: yaml.ScalarNode, tag: str) -> str:
+        text = self.construct_scalar(node)
+        if not _FORM[tag].match(text):
+            raise ConstructorError(None, None, f"{text!r} is not {_WHAT[tag]} of YAML 1.2's core schema"
+                                   " (YAML 1.2.2 §10.3.2)", node.start_mark)
+        return text
+
+    def construct_yaml_int(self, node):
+        text = self._core(node, "int")
+        base = {"0o": 8, "0x": 16}.get(text[:2], 10)
+        return int(text[2:] if base != 10 else text, base)
+
+    def construct_yaml_float(self, node):
+        self._core(node, "float")
+        return super().construct_yaml_float(node)
+
+    def construct_yaml_bool(self, node):
+        return self._core(node, "bool").lower() == "true"
+
+    def construct_yaml_null(self, node):
+        self._core(node, "null")
+
+
+for _tag in ("int", "float", "bool", "null"):
+    _CoreConstructor.add_constructor(f"tag:yaml.org,2002:{_tag}", getattr(_CoreConstructor, f"construct_yaml_{_tag}"))
+
+
+class _Composer(Composer, _CoreConstructor, _CoreResolver):
+    """PyYAML's composer over a parser's events, which counts the nodes and
+    their nesting (aliases included) and refuses more than
+    :data:`MAX_NODES` or deeper than :data:`MAX_NESTING` where the limit
+    is passed, before it (and the builder after it) go on."""
+
+    def __init__(self):
+        Composer.__init__(self)
+        _CoreConstructor.__init__(self)
+        _CoreResolver.__init__(self)
 
     def compose_document(self):
         self._open = 0  # collections being composed around the next node
-        self._levels_of: dict[yaml.Node, float] = {}  # composed collections' levels
+        self._size = [0, 0]  # nodes and characters of scalars composed so far, aliases at their size
+        self._shape_of: dict[yaml.Node, tuple[float, float, float]] = {}  # composed collections' shapes
         return super().compose_document()
 
     def compose_node(self, parent, index):
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent):
-            # an alias nests its anchor's node here: a few short lines of
-            # aliases of aliases nest as deep as they like
+            # an alias nests its anchor's node here, and repeats its nodes:
+            # a few short lines of aliases of aliases nest as deep and grow
+            # as large as they like
             node = super().compose_node(parent, index)
-            if self._open + self._levels(node) > MAX_NESTING:
-                raise yaml.composer.ComposerError(None, None, TOO_DEEP, event.start_mark)
+            levels, nodes, chars = self._shape(node)
+            self._refuse(self._open + levels > MAX_NESTING, TOO_DEEP, event)
+            self._grow(nodes, chars, event)
             return node
         if not isinstance(event, yaml.CollectionStartEvent):
+            self._grow(1, len(event.value) if isinstance(event, yaml.ScalarEvent) else 0, event)
             return super().compose_node(parent, index)
+        self._grow(1, 0, event)
         self._open += 1
-        if self._open > MAX_NESTING:
-            raise yaml.composer.ComposerError(None, None, TOO_DEEP, event.start_mark)
+        self._refuse(self._open > MAX_NESTING, TOO_DEEP, event)
+        before = list(self._size)
         node = super().compose_node(parent, index)
         self._open -= 1
         children = node.value if isinstance(node, yaml.SequenceNode) else [n for kv in node.value for n in kv]
-        self._levels_of[node] = 1 + max(map(self._levels, children), default=0)
+        levels = 1 + max((self._shape(c)[0] for c in children), default=0)
+        self._shape_of[node] = (levels, 1 + self._size[0] - before[0], self._size[1] - before[1])
         return node
 
-    def _levels(self, node: yaml.Node) -> float:
-        """How many levels ``node`` nests; infinite for a collection still
-        being composed (an alias inside its own anchor nests forever)."""
+    def _grow(self, nodes: float, chars: float, event: yaml.Event) -> None:
+        """Count ``nodes`` more nodes holding ``chars`` more characters."""
+        self._size[0] += nodes
+        self._size[1] += chars
+        self._refuse(self._size[0] > MAX_NODES, TOO_MANY, event)
+        self._refuse(self._size[1] > MAX_TEXT, TOO_LONG, event)
+
+    @staticmethod
+    def _refuse(cond: bool, message: str, event: yaml.Event) -> None:
+        if cond:
+            raise yaml.composer.ComposerError(None, None, message, event.start_mark)
+
+    def _shape(self, node: yaml.Node) -> tuple[float, float, float]:
+        """How many levels ``node`` nests, how many nodes it holds and how
+        many characters its scalars; infinite for a collection still being
+        composed (an alias inside its own anchor nests forever)."""
         if isinstance(node, yaml.ScalarNode):
-            return 0
-        return self._levels_of.get(node, math.inf)
+            return 0, 1, len(node.value)
+        return self._shape_of.get(node, (math.inf, math.inf, math.inf))
 
 
-_Loader.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:float"]
-    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.copy().items()
-}
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+class _PyLoader(_Composer, Reader, Scanner, Parser):
+    """The counting composer over PyYAML's pure-Python parser."""
+
+    def __init__(self, text: str):
+        Reader.__init__(self, text)
+        Scanner.__init__(self)
+        Parser.__init__(self)
+        _Composer.__init__(self)
+
+
+class _CLoader(_Composer, CParser or object):
+    """The counting composer over libyaml's parser (the same events, some
+    fifty times faster than PyYAML's own scanner)."""
+
+    def __init__(self, text: str):
+        CParser.__init__(self, text)
+        _Composer.__init__(self)
+
+
+_Loader = _CLoader if CParser is not None else _PyLoader
+# libyaml's scanner refuses flow collections nested 1000 deep, scanning
+# ahead of the parser (for simple keys), so before the composer sees the
+# level too many: the text up to there nests that deep, and PyYAML's
+# parser composes it to where MAX_NESTING is passed
+_LIBYAML_TOO_DEEP = "exceeded maximum nesting depth"
 
 _MAP = "tag:yaml.org,2002:map"
 _SEQ = "tag:yaml.org,2002:seq"
@@ -94,11 +212,11 @@ _SCALARS = {
 
 Path_ = tuple[Any, ...]
 
-# PyYAML reads YAML 1.1, to which NEL, LS and PS are line breaks: its reader
-# counts a line at each, its scanner ends a comment there. To YAML 1.2 (§5.4:
-# "non-break characters") and to text editors they are none: a comment goes
-# on past them, in a value they are characters, and lines are counted at LF
-# and CR only. So they reach PyYAML as stand-ins, printable characters of the
+# libyaml and PyYAML read YAML 1.1, to which NEL, LS and PS are line breaks:
+# their readers count a line at each, their scanners end a comment there. To
+# YAML 1.2 (§5.4: "non-break characters") and to text editors they are none:
+# a comment goes on past them, in a value they are characters, and lines are
+# counted at LF and CR only. So they reach the parser as stand-ins, printable characters of the
 # private use area that the text does not hold, put back in values and
 # messages: a file reads as YAML 1.2 and is located at an editor's lines.
 _UNICODE_BREAKS = "\x85\u2028\u2029"
@@ -154,15 +272,11 @@ class _Builder:
         self.loader = loader
         self.restore = restore  # stand-in → the Unicode line break it hides
         self.map = SourceMap(file)
-        self.count = 0
 
     def fail(self, node: Any, path: Path_, message: str) -> None:
         raise InputError(Problem(dotted(path), message.translate(self.restore), _loc(self.file, node.start_mark)))
 
     def build(self, node: Any, path: Path_, record: bool = True) -> Any:
-        self.count += 1
-        if self.count > MAX_VALUES:
-            self.fail(node, path, f"more than {MAX_VALUES} values (alias expansion bomb?)")
         if record:
             self.map.values.setdefault(path, _loc(self.file, node.start_mark))
         if isinstance(node, yaml.MappingNode):
@@ -212,8 +326,14 @@ def parse_yaml(text: str, name: str) -> tuple[Any, SourceMap]:
     """Parse YAML ``text`` (named ``name`` in messages)."""
     hide = _stand_ins(text)
     restore = {ord(s): chr(b) for b, s in hide.items()}
+    return _parse(_Loader, text.translate(hide) if hide else text, name, restore)
+
+
+def _parse(loader_class: type, text: str, name: str, restore: dict[int, str]) -> tuple[Any, SourceMap]:
+    """The document of ``text`` composed by ``loader_class``; InputError,
+    located, for any YAML error."""
     try:
-        loader = _Loader(text.translate(hide) if hide else text)  # its reader refuses control characters here
+        loader = loader_class(text)  # its reader refuses control characters here
     except yaml.YAMLError as exc:
         raise InputError(Problem("", str(exc).splitlines()[0].translate(restore), Location(name, 1, 1))) from None
     try:
@@ -224,6 +344,8 @@ def parse_yaml(text: str, name: str) -> tuple[Any, SourceMap]:
         return builder.build(node, ()), builder.map
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
+        if exc.problem == _LIBYAML_TOO_DEEP and loader_class is not _PyLoader:
+            return _parse(_PyLoader, text[: mark.index + 1], name, restore)
         where = _loc(name, mark) if mark else Location(name, 1, 1)
         msg = " ".join(x for x in (exc.context, exc.problem) if x) or str(exc)
         raise InputError(Problem("", msg.translate(restore), where)) from None

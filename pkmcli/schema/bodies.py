@@ -10,6 +10,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field
 
+from pkmcli.io.limits import MAX_ELEMENTS_PER_BEAM
 from pkmcli.schema.base import Direction, Name, Position, Strict, pair
 
 
@@ -24,7 +25,7 @@ class BeamSpec(Strict):
         description="Direction of the section's local z axis (projected normal "
         "to the beam); required when Iy differs from Iz",
     )
-    elements: Annotated[int, Field(ge=1, le=10000)] = Field(
+    elements: Annotated[int, Field(ge=1, le=MAX_ELEMENTS_PER_BEAM)] = Field(
         default=1, description="Number of equal elements the beam is split into"
     )
 

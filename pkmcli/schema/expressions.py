@@ -13,9 +13,12 @@ from __future__ import annotations
 import ast
 import math
 import operator
+import re
+import tokenize
 from typing import Mapping
 
 from pkmcli.errors import did_you_mean
+from pkmcli.io.limits import MAX_EXPRESSION_LENGTH
 
 FUNCTIONS = {
     "sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan,
@@ -28,7 +31,12 @@ _BINARY = {
     ast.Div: operator.truediv, ast.Pow: operator.pow,
 }
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
-MAX_LENGTH = 1000
+# numbers are spelled as YAML 1.2's core schema spells them (YAML 1.2.2
+# §10.3.2), as in the file around them: Python's own literals also take
+# 1_000, 0b11, 0X1F, which the file refuses as numbers
+_NUMBER = re.compile(r"^(?:(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|0o[0-7]+|0x[0-9a-fA-F]+)$")
+# Python's names and number literals (names first: a digit in a name is no number)
+_TOKEN = re.compile(rf"[^\W\d]\w*|(?P<number>{tokenize.Number})")
 
 
 class ExpressionError(ValueError):
@@ -37,8 +45,12 @@ class ExpressionError(ValueError):
 
 def evaluate(text: str, names: Mapping[str, float]) -> float:
     """The value of expression ``text`` with parameter values ``names``."""
-    if len(text) > MAX_LENGTH:
-        raise ExpressionError(f"expression longer than {MAX_LENGTH} characters")
+    if len(text) > MAX_EXPRESSION_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_EXPRESSION_LENGTH} characters")
+    for m in _TOKEN.finditer(text):
+        if m["number"] and not _NUMBER.match(m["number"]):
+            raise ExpressionError(f"{m['number']!r} is not a number as YAML 1.2 writes one (digits, a point, an "
+                                  "exponent; 0o octal, 0x hex; no '_')")
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError:
