@@ -245,7 +245,8 @@ def _check_header(header: Row, columns: Columns, name: str) -> list[Problem]:
                                          "column names are case-sensitive)", where))
         elif col not in known and not (columns.others is Others.BEFORE_STATUS and k < status):
             hint = did_you_mean(col, known)
-            listed = "" if hint else f"; the columns read here are {', '.join(sorted(columns.read))}"
+            read = sorted(columns.read)  # listed when short enough to read
+            listed = "" if hint or len(read) > 12 else f"; the columns read here are {', '.join(read)}"
             problems.append(Problem(col, f"unknown column{hint}{listed}", where))
         first.setdefault(col, where)
     for col in sorted(columns.required - set(header.cells)):
