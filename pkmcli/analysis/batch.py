@@ -172,11 +172,12 @@ def _remote_result(client, fut):
 
 def _is_machinery(exc: BaseException) -> bool:
     """Whether ``exc`` is Dask's (a killed worker, a closed connection, a
-    cancelled future) or the system's, not the chunk's own error."""
+    cancelled future), not the chunk's own error (a file-system error of a
+    worker writing its part is the user's to fix, and said so)."""
     import asyncio
     import concurrent.futures
 
-    return isinstance(exc, (OSError, asyncio.CancelledError, concurrent.futures.CancelledError, TimeoutError)) \
+    return isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError, TimeoutError)) \
         or type(exc).__module__.split(".")[0] == "distributed"
 
 

@@ -64,12 +64,26 @@ def _check_task(robot, names, where: str) -> None:
                                      f"({', '.join(known)})" + did_you_mean(n, known)))
 
 
+#: The most poses of one map: 20 million (a study of ten million fits; the
+#: poses alone then take some 0.5 GB). A larger grid or line is refused up
+#: front, before anything is allocated.
+MAX_POSES = 20_000_000
+
+
+def check_size(count: int, option: str) -> None:
+    """Refuse (exit 2) a map of more than :data:`MAX_POSES` poses."""
+    if count > MAX_POSES:
+        raise InputError(Problem(option, f"{count:,} poses: a map has at most {MAX_POSES:,} (split the "
+                                 "workspace into several maps)"))
+
+
 def grid(robot, axes: list[tuple[str, np.ndarray]]) -> Poses:
     """The Cartesian product of ``axes`` (name, values in SI); the first
     axis varies slowest."""
     names = tuple(n for n, _ in axes)
     if len(set(names)) != len(names):
         raise InputError(Problem("--grid", "a coordinate is given twice"))
+    check_size(int(np.prod([len(v) for _, v in axes], dtype=object)), "--grid")
     _check_task(robot, names, "--grid")
     mesh = np.meshgrid(*[v for _, v in axes], indexing="ij")
     return Poses(PoseKind.TASK, names, np.stack([m.ravel() for m in mesh], axis=1))
@@ -80,6 +94,7 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
     _check_task(robot, ("x", "y", "z"), "--line")
     if count < 2:
         raise InputError(Problem("--count", "a line needs at least 2 points"))
+    check_size(count, "--count")
     s = np.linspace(0.0, 1.0, count)[:, None]
     return Poses(PoseKind.TASK, ("x", "y", "z"), a + s * (b - a))
 

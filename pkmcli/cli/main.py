@@ -15,6 +15,7 @@ import sys
 import click
 
 from pkmcli.cli.options import compile_notice
+from pkmcli.cli.options import file_error
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import interrupted as _interrupted
@@ -217,6 +218,9 @@ def _grid_axis(text: str):
         raise click.BadParameter(f"expected C=START:STOP:COUNT or C=VALUE, got {text!r}") from None
     import numpy as np
 
+    from pkmcli.analysis.maps import check_size
+
+    check_size(count, "--grid")
     return name.strip(), list(np.linspace(start, stop, count))
 
 
@@ -285,6 +289,12 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
             raise
         raise Interrupted(f"interrupted: the rows computed so far are kept in {out}; "
                           "`pkm map ... --resume` continues") from None
+    except OSError as exc:  # the output's disk, folder or permissions
+        from pathlib import Path
+
+        kept = (f"; the rows written before are kept in {out}: once it is fixed, `pkm map ... --resume` "
+                "continues") if Path(out).exists() else ""
+        raise file_error(exc, kept) from None
     finally:
         if bar:
             bar.close()

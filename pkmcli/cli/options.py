@@ -3,6 +3,7 @@ pose options, and the mapping of pkmcli's errors to exit codes."""
 
 from __future__ import annotations
 
+import errno
 import functools
 import io
 import math
@@ -104,6 +105,22 @@ def describe_os_error(exc: OSError) -> str:
     return reason[:1].lower() + reason[1:]
 
 
+#: Errors of a path as typed (a missing folder, a name too long, a folder
+#: where a file is meant): usage errors (exit 2); the others (no space, no
+#: permission, a read-only disk) are the machine's (exit 1).
+_PATH_ERRNOS = {errno.ENOENT, errno.ENOTDIR, errno.EISDIR, errno.ENAMETOOLONG, errno.EINVAL, errno.ELOOP}
+
+
+def file_error(exc: OSError, kept: str = "") -> PkmError:
+    """One line for a failed file operation: ``cannot write m.csv: no space
+    left on device``, and what of the output is ``kept``."""
+    name = exc.filename if exc.filename is not None else "a file"
+    verb = "write" if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG) else "use"
+    error = PkmError(f"cannot {verb} {name}: {describe_os_error(exc)}{kept}")
+    error.exit_code = 2 if exc.errno in _PATH_ERRNOS else 1
+    return error
+
+
 def report(exc: PkmError) -> None:
     """``exc`` on stderr, one line per problem (nothing if stderr is gone)."""
     try:
@@ -134,6 +151,10 @@ def guard(fn):
         except KeyboardInterrupt:
             report(Interrupted("interrupted"))
             sys.exit(Interrupted.exit_code)
+        except OSError as exc:  # the file system's: the user's to fix, not a bug
+            error = file_error(exc)
+            report(error)
+            sys.exit(error.exit_code)
         except (click.exceptions.Exit, click.ClickException, SystemExit):
             raise
         except Exception as exc:  # a bug: say so, without a traceback unless asked

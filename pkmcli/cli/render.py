@@ -55,9 +55,11 @@ def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
             lines.append("load case: the file's loads")
         lines.append("")
         lines.append(f"{'':13}{'u':>11}{'v':>11}{'w':>11}   {'':7}{'θx':>11}{'θy':>11}{'θz':>11}")
+        # in µm and µrad, unless that would overflow (a load of 1e308 N): then SI
+        scale, units = (1e6, ("µm", "µrad")) if all(abs(c) <= 1e300 for c in d) else (1.0, ("m", "rad"))
         lines.append(
-            f"{'displacement':13}" + "".join(_fmt(1e6 * c, 11, 6) for c in d[:3]) + f"   {'µm':7}"
-            + "".join(_fmt(1e6 * c, 11, 6) for c in d[3:]) + "   µrad"
+            f"{'displacement':13}" + "".join(_fmt(scale * c, 11, 6) for c in d[:3]) + f"   {units[0]:7}"
+            + "".join(_fmt(scale * c, 11, 6) for c in d[3:]) + f"   {units[1]}"
         )
     lines.append("")
     lines.append("stiffness diagonal:")

@@ -26,6 +26,7 @@ import os
 import re
 import shutil
 from pathlib import Path
+from typing import Iterator
 
 from pkmcli.errors import InputError, Problem
 from pkmcli.io.run_record import PARQUET_KEY, RunRecord, check_same_run, read_record, writer_lock
@@ -123,11 +124,21 @@ class MapOutput:
                 self.out.with_name("." + self.out.name + ".lock")
         self._lock = lock
 
+    @contextlib.contextmanager
+    def _named(self) -> Iterator[None]:
+        """File-system errors named after the output, whichever of its
+        files (lock, record, part) failed."""
+        try:
+            yield
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, str(self.out)) from None
+
     # -- opening --------------------------------------------------------------------------
     def __enter__(self) -> "MapOutput":
-        if self.fmt == "dataset":
-            self.out.mkdir(parents=False, exist_ok=True)
-        self._stack.enter_context(writer_lock(self._lock, self.out))
+        with self._named():
+            if self.fmt == "dataset":
+                self.out.mkdir(parents=False, exist_ok=True)
+            self._stack.enter_context(writer_lock(self._lock, self.out))
         return self
 
     def __exit__(self, *exc) -> None:
@@ -136,12 +147,13 @@ class MapOutput:
     def open(self, resume: bool, n_rows: int) -> None:
         """Prepare the output: continue what an earlier run of this same
         run left (``resume``), or start afresh."""
-        if resume and self._has_output():
-            self._resume(n_rows)
-        else:
-            self._fresh()
-        if self.parts is None:
-            self._file = open(self.out, "a", encoding="utf-8", newline="")
+        with self._named():
+            if resume and self._has_output():
+                self._resume(n_rows)
+            else:
+                self._fresh()
+            if self.parts is None:
+                self._file = open(self.out, "a", encoding="utf-8", newline="")
 
     def _has_output(self) -> bool:
         if self.fmt in ("csv", "jsonl"):
@@ -248,17 +260,23 @@ class MapOutput:
     # -- writing -----------------------------------------------------------------------
     def write_text(self, text: str) -> None:
         """Append a chunk's rows, formatted (text layouts)."""
-        self._file.write(text)
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        with self._named():
+            self._file.write(text)
+            self._file.flush()
+            os.fsync(self._file.fileno())
 
     def write_part_bytes(self, chunk: int, table: dict) -> None:
         """Write chunk ``chunk``'s columns as its part (a Parquet map)."""
-        write_part(self.parts, chunk, self.columns, table)
+        with self._named():
+            write_part(self.parts, chunk, self.columns, table)
 
     def close(self, complete: bool, summary: dict | None = None) -> None:
         """Close the output; a complete Parquet map becomes its file, a
         complete dataset gets its manifest's counts."""
+        with self._named():
+            self._finish(complete, summary)
+
+    def _finish(self, complete: bool, summary: dict | None) -> None:
         if self._file is not None:
             self._file.close()
         if not complete:
