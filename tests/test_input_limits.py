@@ -132,10 +132,11 @@ def test_deep_urdf_elements_are_located(tmp_path):
 
 def test_a_urdf_at_the_limit_is_not_refused_for_nesting(tmp_path):
     p = tmp_path / "deep.urdf"
-    p.write_text('<robot name="r"><link name="a">' + "<g>" * (MAX_NESTING - 2) + "</g>" * (MAX_NESTING - 2)
-                 + "</link></robot>\n")
+    # robot, link and visual are 3 levels; what a <visual> holds is not pkm's
+    p.write_text('<robot name="r"><link name="a"><visual>' + "<g>" * (MAX_NESTING - 3) + "</g>" * (MAX_NESTING - 3)
+                 + "</visual></link></robot>\n")
     r = run("validate", p)
-    assert r.exit_code == 0, r.stderr  # unknown elements are ignored, as URDF readers do
+    assert r.exit_code == 0, r.stderr
 
 
 def test_deep_yaml_in_a_urdf_is_located_at_the_files_line(tmp_path):

@@ -256,7 +256,7 @@ def _arm_with(tmp_path, old, new, name="arm.urdf"):
     ('<origin xyz="0 0 0.3"', '<origin xyz="1e-99999999 0 0.3"', "ordinary size"),        # no huge Fraction
     ('<origin xyz="0 0 0.3"', '<origin xyz="' + "1" * 5000 + ' 0 0.3"', "ordinary size"),
     ("points: {root: [0, 0, 0], end: [0.5, 0, 0]}", 'points: {root: [0, 0, 0], end: ["1e400", 0, 0]}', "expected three"),
-    ("    units: {length: m", "    units: {length: m\n\tbad: tab", "cannot start any token"),
+    ("    units: {length: m", "    units: {length: m\n\tbad: tab", "tab character"),           # libyaml's words
     ("    tcp: tool.tip", "    <!-- a comment -->\n    tcp: tool.tip", "no elements or XML comments"),
     ("  <link name=\"tool\"/>", "  <link name=\"tool\"/>\n  <u:link xmlns:u=\"urn:x\" name=\"ghost\"/>", "unknown element"),
     ("  <link name=\"tool\"/>", "  <link name=\"tool\"><loop_joint name=\"x\" type=\"fixed\"/></link>",
@@ -299,7 +299,9 @@ def test_device_files_and_sidecars_of_sidecars(tmp_path):
 
 
 def test_a_long_chain_is_checked_in_linear_time(tmp_path):
-    n = 3000
+    from pkmcli.io.limits import MAX_BODIES
+
+    n = MAX_BODIES
     links = "".join(f'<link name="l{i}"/>' for i in range(n))
     joints = "".join(f'<joint name="j{i}" type="fixed"><parent link="l{i}"/><child link="l{i + 1}"/></joint>'
                      for i in range(n - 1))

@@ -4,8 +4,10 @@ A URDF is parsed with lxml and ``resolve_entities=False, no_network=True,
 load_dtd=False, huge_tree=False``; any DOCTYPE is refused outright (it is
 the carrier of entity expansion bombs, external entities reading local
 files, and external DTDs), and so is a file larger than
-:data:`MAX_XML_BYTES` or one nesting elements deeper than
-:data:`pkmcli.io.limits.MAX_NESTING` levels. What other code (yourdfpy)
+:data:`pkmcli.io.limits.MAX_FILE_BYTES`, one nesting elements deeper than
+:data:`pkmcli.io.limits.MAX_NESTING` levels or holding more than
+:data:`pkmcli.io.limits.MAX_XML_ELEMENTS` elements (counted before lxml
+builds a tree of them). What other code (yourdfpy)
 gets is the tree re-serialised from this parse, never the original bytes.
 """
 
@@ -16,9 +18,7 @@ from pathlib import Path
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
-from pkmcli.io.limits import MAX_NESTING, location, too_deep
-
-MAX_XML_BYTES = 8 * 1024 * 1024
+from pkmcli.io.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_XML_ELEMENTS, location, too_deep
 
 # the markup that opens and closes elements, and what may hide a '<' or a
 # '>' (comments, CDATA, processing instructions, quoted attribute values)
@@ -26,24 +26,29 @@ _MARKUP = re.compile(rb"""<!--.*?-->|<!\[CDATA\[.*?\]\]>|<[?!].*?>|</[^>]*>
                          |<[^>"']*(?:(?:"[^"]*"|'[^']*')[^>"']*)*>""", re.S | re.X)
 
 
-def _check_nesting(data: bytes, name: str) -> None:
-    """Refuse elements nested deeper than :data:`MAX_NESTING`, located at
-    the start tag of the first level too many, before lxml builds the tree
-    (libxml2's own bound, 256 levels, reports another number elsewhere)."""
+def _check_shape(data: bytes, name: str) -> None:
+    """Refuse elements nested deeper than :data:`MAX_NESTING`, or more than
+    :data:`MAX_XML_ELEMENTS` of them, located at the start tag of the first
+    level or element too many, before lxml builds the tree (libxml2's own
+    bound, 256 levels, reports another number elsewhere)."""
     if data.count(b"<") <= MAX_NESTING:
-        return  # too few tags to nest that deep: no scan
-    depth = 0
+        return  # too few tags to nest that deep or be that many: no scan
+    depth = elements = 0
     for m in _MARKUP.finditer(data):
         tag = m.group()
-        if tag.startswith((b"<!", b"<?")) or tag.endswith(b"/>"):
+        if tag.startswith((b"<!", b"<?")):
             continue
         if tag.startswith(b"</"):
             depth -= 1
             continue
-        depth += 1
-        if depth > MAX_NESTING:
+        elements += 1
+        depth += not tag.endswith(b"/>")
+        if depth > MAX_NESTING or elements > MAX_XML_ELEMENTS:
             head = data[: m.start()].decode("utf-8", "replace")
-            raise too_deep(location(name, head, len(head)))
+            where = location(name, head, len(head))
+            if depth > MAX_NESTING:
+                raise too_deep(where)
+            raise InputError(Problem("", f"more than {MAX_XML_ELEMENTS} elements in the file (pkm's limit)", where))
 
 
 def read_xml(path: str | Path):
@@ -53,12 +58,12 @@ def read_xml(path: str | Path):
 
     name = str(path)
     where = Location(name, 1, 1)
-    data = read_capped(path, MAX_XML_BYTES)
+    data = read_capped(path, MAX_FILE_BYTES)
     if b"<!DOCTYPE" in data or b"<!doctype" in data or b"<!ENTITY" in data:
         line = data[: max(data.find(b"<!DOCTYPE"), data.find(b"<!ENTITY"), 0)].count(b"\n") + 1
         raise InputError(Problem("", "a DOCTYPE or entity declaration is not allowed in a robot file "
                                      "(entities and DTDs are refused for safety)", Location(name, line, 1)))
-    _check_nesting(data, name)
+    _check_shape(data, name)
     parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False,
                              remove_comments=False, dtd_validation=False)
     try:

@@ -60,6 +60,7 @@ from typing import Any
 import numpy as np
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
+from pkmcli.io.limits import MAX_BODIES, MAX_DECIMAL_DIGITS, MAX_JOINTS
 from pkmcli.io.yaml_source import SourceMap, parse_yaml
 
 NAMESPACE = "urn:pkmcli:structure:1"
@@ -78,15 +79,12 @@ def _where(file: str, el) -> Location:
 
 
 _DECIMAL = re.compile(r"^[-+]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][-+]?[0-9]{1,3})?$")
-#: Longest number read exactly (characters): a double needs 17 significant
-#: digits; exact decimals of doubles written by pkm export need up to ~770.
-_MAX_DIGITS = 800
 
 
 def _number(text: str) -> Fraction | None:
     """The exact value of a decimal number of bounded size, else None."""
     t = text.strip()
-    if len(t) > _MAX_DIGITS or not _DECIMAL.match(t):
+    if len(t) > MAX_DECIMAL_DIGITS or not _DECIMAL.match(t):
         return None
     x = Fraction(t)
     return x if abs(x) < Fraction(10) ** 300 else None
@@ -188,19 +186,65 @@ def _link_of(file: str, el, tag: str, links, what: str) -> str:
     return link
 
 
+#: The children pkm reads of each element it reads (a child not listed is a
+#: located error: pkm would otherwise ignore it without a word).
+_CHILDREN = {
+    "robot": ("link", "joint", "loop_joint", STRUCTURE_TAG, "material", "transmission", "gazebo", "sensor",
+              "ros2_control"),
+    "link": ("visual", "collision", "inertial"),
+    "joint": ("origin", "parent", "child", "axis", "limit", "mimic", "calibration", "dynamics", "safety_controller"),
+    "loop_joint": ("link1", "link2", "axis", "axis2"),
+}
+#: Standard URDF (and ROS 2 control) elements pkm ignores on purpose, with
+#: all they hold (geometry, meshes, plugins): only other namespaces' elements
+#: are refused in them.
+_IGNORED = ("material", "transmission", "gazebo", "sensor", "ros2_control", "visual", "collision", "inertial",
+            "calibration", "dynamics", "safety_controller")
+_XINCLUDE = "{http://www.w3.org/2001/XInclude}"
+
+
+def _shown(el) -> str:
+    """An element's tag as written (``xi:include``, not ``{uri}include``)."""
+    local = el.tag.rpartition("}")[2]
+    return f"{el.prefix}:{local}" if el.prefix else local
+
+
+def _foreign(file: str, el, parent) -> InputError:
+    """The located error of an element pkm does not read where it stands."""
+    if el.tag in ("loop_joint", "joint", "link"):
+        return InputError(Problem(el.tag, f"<{el.tag}> must be a child of <robot>", _where(file, el)))
+    hint = ""
+    if el.tag.startswith(_XINCLUDE):
+        hint = " (pkm does not process XInclude: write the included elements into the file)"
+    elif el.tag.endswith("structure"):
+        hint = f' (pkm\'s structural data is <pkm:structure xmlns:pkm="{NAMESPACE}"> in <robot>)'
+    return InputError(Problem(_element_path(parent), f"unknown element <{_shown(el)}> in <{_shown(parent)}>{hint}",
+                              _where(file, el)))
+
+
+def _check_elements(file: str, root) -> None:
+    """Every element is one pkm reads (:data:`_CHILDREN`) or ignores on
+    purpose (:data:`_IGNORED`, holding no other namespace's elements)."""
+    for el in root.iter():
+        parent = el.getparent()
+        if not isinstance(el.tag, str) or parent is None or parent.tag == STRUCTURE_TAG:
+            continue  # comments, processing instructions; the structure's YAML is checked with it
+        ignored = any(a.tag in _IGNORED for a in el.iterancestors()) and not el.tag.startswith("{")
+        if not ignored and el.tag not in _CHILDREN.get(parent.tag, ()):
+            raise _foreign(file, el, parent)
+
+
 def _check_tree(file: str, root) -> tuple[str, dict[str, Any], list]:
     """Our own checks of the ``<joint>`` tree (yourdfpy's validate() does
-    not make them): known links, one parent per link, no cycle, one root.
-    Returns the root link, the link elements by name and the loop joints."""
-    for el in root.iter():
-        if not isinstance(el.tag, str):
-            continue
-        if el.tag in ("loop_joint", "joint", "link") and el.getparent() is not root and el.getparent().tag != "transmission":
-            raise InputError(Problem(el.tag, f"<{el.tag}> must be a child of <robot>", _where(file, el)))
-        if el.getparent() is root and (el.tag.startswith("{") and el.tag != STRUCTURE_TAG or el.tag == "structure"):
-            hint = (f' (pkm\'s structural data is <pkm:structure xmlns:pkm="{NAMESPACE}">)'
-                    if el.tag.endswith("structure") else "")
-            raise InputError(Problem("", f"unknown element <{el.tag}>{hint}", _where(file, el)))
+    not make them): known elements, known links, one parent per link, no
+    cycle, one root, sizes within pkm's limits. Returns the root link, the
+    link elements by name and the loop joints."""
+    _check_elements(file, root)
+    for tag, what, limit in (("link", "links", MAX_BODIES), ("joint", "joints", MAX_JOINTS)):
+        found = root.findall(tag) + (root.findall("loop_joint") if tag == "joint" else [])
+        if len(found) > limit:
+            raise InputError(Problem("", f"{len(found)} {what}: more than pkm's limit of {limit} (see limits in "
+                                     "the README)", _where(file, found[limit])))
     links = {}
     for el in root.findall("link"):
         links[_new_name(file, el, set(links), "link")] = el
