@@ -775,7 +775,7 @@ class BatchPoseSolver:
         return state, converged, (R, t, Js, rs)
 
     def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2,
-                  warm: BatchPose | None = None):
+                  warm: BatchPose | None = None, home: tuple | None = None):
         """Continuation from ``start`` (values ``v0``) to ``v1`` in equal
         steps of at most ``max_step``; poses that fail are tried again with
         four times as many steps, ``retries`` times. Returns the state,
@@ -801,7 +801,12 @@ class BatchPoseSolver:
         stop = np.full(last[3].shape, np.nan)
         bad = np.flatnonzero(~ok)
         if bad.size:
-            sub, good, sub_last, s, rs = self._adapt(start.take(bad), v0[bad], v1[bad], system, max_step, R0[bad])
+            # from the file's configuration (``home``: its state, values and
+            # placements), as the exact solver would go: a pose a neighbour's
+            # start does not reach may be reached from there
+            h_state, h_v0, h_R0 = (start.take(bad), v0[bad], R0[bad]) if home is None else \
+                (self.tk.reference(bad.size), np.tile(home[0], (bad.size, 1)), np.repeat(home[1], bad.size, axis=0))
+            sub, good, sub_last, s, rs = self._adapt(h_state, h_v0, v1[bad], system, max_step, h_R0)
             state.put(bad, sub)
             ok[bad] = good
             for full, part in zip(last, sub_last):
@@ -972,6 +977,10 @@ class BatchPoseSolver:
             out = np.maximum(out, np.where(np.isfinite(c), c, np.inf))
         return out
 
+    def _home(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The file's configuration as a start: its values and placements (1, nb, 3, 3)."""
+        return values, self.tk.placements(self.tk.reference(1))[0]
+
     # -- public ---------------------------------------------------------------------
     def unreachable(self, bp: BatchPose, i: int, values: np.ndarray):
         """The :class:`~pkmcli.model.posing.PoseError` of pose ``i`` if its
@@ -1017,7 +1026,8 @@ class BatchPoseSolver:
         q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start if start is not None and start.jacobian is not None and not start.ik else None
-        state, ok, last, reached, stop = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0, warm=warm)
+        state, ok, last, reached, stop = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0, warm=warm,
+                                                        home=self._home(self.q_ref))
         return self._finish(state, ok, q, last, ik=False, reached=reached, stop=stop)
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
@@ -1030,7 +1040,8 @@ class BatchPoseSolver:
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start if start is not None and start.jacobian is not None and start.ik else None
-        state, ok, last, reached, stop = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm)
+        state, ok, last, reached, stop = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm,
+                                                        home=self._home(self.task_ref))
         # actuated angles unwrapped next to the file's configuration, as the
         # exact solver does from there, wherever the continuation started
         q_near = np.tile(self.q_ref, (P, 1))
