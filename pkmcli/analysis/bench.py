@@ -119,6 +119,10 @@ class BenchResult:
     ratio_vs_opensees: float | None
     scaling: tuple[ScalingPoint, ...] | None
     scaling_exponent: float | None
+    #: ms per pose of a batch of poses that cannot be solved (from a box
+    #: FAILING_WIDTH times as wide, those that fail), None if none fails
+    failing_pose_ms: float | None = None
+    failing_poses: int = 0
 
     @property
     def opensees_ms_per_pose(self) -> float | None:
@@ -362,6 +366,35 @@ def scaling_exponent(points: Sequence[ScalingPoint]) -> float:
     return float(np.polyfit(np.log(dof), np.log(ms), 1)[0])
 
 
+#: The box of :func:`time_failing`, as a multiple of the benchmark's.
+FAILING_WIDTH = 6.0
+#: Its poses (of which those that fail are timed).
+FAILING_POSES = 2000
+
+
+def time_failing(robot, compiled, wrench: np.ndarray, n: int = FAILING_POSES) -> tuple[float | None, int]:
+    """ms per pose of diagnosing poses that cannot be solved, and their
+    count: the benchmark's box made FAILING_WIDTH times as wide around
+    the file's configuration (the Delta's then lies some 60 % outside
+    its workspace), and the poses of it that fail evaluated as one batch."""
+    poses = bench_poses(robot, n)
+    if poses is None:
+        return None, 0
+    solver = robot.pose_solver
+    centre = (robot.task_values(solver.task_ref) if poses.kind is PoseKind.TASK
+              else np.asarray(solver.q_ref, dtype=float))
+    wide = centre + (poses.values - centre) * FAILING_WIDTH
+    res = compiled.evaluate(poses.kind, wide, wrench)
+    failing = wide[[s != "ok" for s in res.status]]
+    if not len(failing):
+        return None, 0
+    with quiet_clock():
+        start = time.perf_counter()
+        compiled.evaluate(poses.kind, failing, wrench)
+        elapsed = time.perf_counter() - start
+    return 1e3 * elapsed / len(failing), len(failing)
+
+
 def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH, point: str | None = None,
         with_scaling: bool = False, opensees_poses: int = OPENSEES_POSES,
         single_poses: int = SINGLE_POSES) -> BenchResult:
@@ -376,6 +409,7 @@ def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH,
     pps = P / elapsed
     ratio = None if os_timing.ms_per_pose is None else os_timing.ms_per_pose / (1e3 / pps)
     points = scaling(robot, poses, w, point) if with_scaling else None
+    failing_ms, failing = time_failing(robot, compiled, w)
     return BenchResult(
         robot=robot.name,
         kind=None if poses is None else poses.kind,
@@ -393,4 +427,6 @@ def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH,
         ratio_vs_opensees=ratio,
         scaling=None if points is None else points,
         scaling_exponent=None if points is None else scaling_exponent(points),
+        failing_pose_ms=failing_ms,
+        failing_poses=failing,
     )

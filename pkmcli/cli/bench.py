@@ -111,6 +111,8 @@ def bench_json(result, file: str, map_timing: MapTiming | None = None) -> dict:
         "opensees_note": os_.reason or None,
         "opensees_difference": os_.difference,
         "ratio_vs_opensees": result.ratio_vs_opensees,
+        "failing_pose_ms": result.failing_pose_ms,
+        "failing_poses": result.failing_poses,
     }
     if result.scaling is not None:
         out["scaling"] = [{"elements": p.elements, "dof": p.dof, "ms_per_pose": p.ms_per_pose,
@@ -147,6 +149,9 @@ def bench_table(result, file: str, map_timing: MapTiming | None = None) -> str:
                      else f"n/a: {os_.reason}"),
         ("ratio vs OpenSees", "n/a" if result.ratio_vs_opensees is None
                               else f"{result.ratio_vs_opensees:.3g}× (OpenSees ms/pose ÷ batch ms/pose)"),
+        ("failing pose", "n/a: every pose of the wide box is solved" if result.failing_pose_ms is None
+                         else f"{result.failing_pose_ms:.3g} ms to diagnose (mean of {result.failing_poses} "
+                              "unsolvable poses of a box 6× as wide)"),
     ]
     if map_timing is not None:
         m = map_timing
