@@ -277,7 +277,9 @@ def run_map(
         written = 0
         complete = False
         row_fmt = "parquet" if fmt == "dataset" else fmt
-        parts = output.parts if fmt == "dataset" else None
+        # parts are written by whoever computes them, but a Parquet file's
+        # from a Dask cluster come back (its workers may not see this disk)
+        parts = output.parts if fmt == "dataset" or (fmt == "parquet" and not scheduler) else None
         finished = 0
         try:
             results = _results(robot, poses, output.pending, wrench, point, matrix, row_fmt, parts, workers, scheduler)
@@ -285,7 +287,7 @@ def run_map(
                 for chunk, status, payload in results:
                     if fmt in ("csv", "jsonl"):
                         output.write_text(payload)
-                    elif fmt == "parquet":
+                    elif payload is not None:  # a Parquet map's part, computed on Dask
                         output.write_part_bytes(chunk, payload)
                     written += len(status)
                     finished += 1
