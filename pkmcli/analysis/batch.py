@@ -279,7 +279,7 @@ def run_map(
         row_fmt = "parquet" if fmt == "dataset" else fmt
         # parts are written by whoever computes them, but a Parquet file's
         # from a Dask cluster come back (its workers may not see this disk)
-        parts = output.parts if fmt == "dataset" or (fmt == "parquet" and not scheduler) else None
+        parts = output.parts.resolve() if fmt == "dataset" or (fmt == "parquet" and not scheduler) else None
         finished = 0
         try:
             results = _results(robot, poses, output.pending, wrench, point, matrix, row_fmt, parts, workers, scheduler)
