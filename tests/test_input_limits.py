@@ -199,3 +199,168 @@ def test_a_unicode_line_break_in_a_value_is_a_character(tmp_path, char):
     from pkmcli.io.yaml_source import parse_yaml
 
     assert parse_yaml(text, "t")[0]["name"] == f"the{char}Delta"
+
+
+# --- size: every worst case just under the file cap is refused, located, fast --
+#
+# A resource guard, not a benchmark: each file of nearly MAX_FILE_BYTES is
+# refused (exit 2, located, naming the limit) in a fresh interpreter within
+# a generous 10 s of wall time and 500 MB of peak memory (it was 40 s and
+# more -- 113 s for a flow list -- and up to 2.5 GB before).
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
+from pkmcli.io import limits  # noqa: E402
+
+CAP = limits.MAX_FILE_BYTES - 4096
+_GROUND = "bodies:\n  g: {type: ground, points: {o: [0, 0, 0]}}\n"
+
+
+def _fill(head: str, unit: str, tail: str = "") -> str:
+    """``head``, then ``unit`` repeated to nearly the file cap, then ``tail``."""
+    return head + unit * ((CAP - len(head) - len(tail)) // len(unit)) + tail
+
+
+def _numbered(head: str, unit: str) -> str:
+    """``head`` and ``unit.format(i)`` for i = 0, 1, ... to nearly the cap."""
+    n = (CAP - len(head)) // len(unit.format(10**6))
+    return head + "".join(unit.format(10**6 + i) for i in range(n))
+
+
+WORST = {
+    "flow list": (lambda: _fill("name: x\nbodies: [", "1, ", "1]\n"), limits.MAX_NODES),
+    "block list": (lambda: _fill("name: x\nbodies:\n", "- 1\n"), limits.MAX_NODES),
+    "small mappings": (lambda: _fill("name: x\nbodies:\n", "- {a: 1}\n"), limits.MAX_NODES),
+    "bodies": (lambda: _numbered(_GROUND, "  b{}: {{type: rigid, points: {{p: [0, 0, 0]}}}}\n"), limits.MAX_NODES),
+    "instances": (lambda: _numbered("templates: {t: {bodies: {l: {type: rigid, points: {p: [0, 0, 0]}}}}}\n"
+                                    + _GROUND + "instances:\n", "  i{}: {{template: t}}\n"), limits.MAX_NODES),
+    "joints": (lambda: _numbered(_GROUND + "joints:\n", "  j{}: {{type: fixed, between: [g.o, g.o]}}\n"),
+               limits.MAX_NODES),
+    "long string": (lambda: _fill("name: ", "x", "\nbodies: {}\n"), limits.MAX_TEXT),
+    "many strings": (lambda: _fill("name: x\nbodies:\n", "- " + "x" * 100 + "\n"), limits.MAX_TEXT),
+    "aliases": (lambda: _fill("name: x\na: &a [1, 2, 3, 4, 5, 6, 7, 8]\nbodies:\n", "- *a\n"), limits.MAX_NODES),
+    "deep but allowed": (lambda: _fill("name: x\nbodies: [", "[" * 62 + "1" + "]" * 62 + ", ", "1]\n"),
+                         limits.MAX_NODES),
+    "expressions": (lambda: _numbered("bodies: {g: {type: ground}}\nparameters:\n",
+                                      "  p{}: " + "+".join(["1"] * 499) + "\n"), limits.MAX_TEXT),
+}
+
+# a fresh interpreter runs `pkm validate FILE` as its only child and prints
+# the child's wall time and peak memory (ru_maxrss of its children: KB)
+_MEASURED = """
+import resource, subprocess, sys, time
+start = time.perf_counter()
+pkm = "from pkmcli.cli.main import main; main()"
+r = subprocess.run([sys.executable, "-c", pkm, "validate", sys.argv[1]], capture_output=True, text=True)
+print(r.returncode, time.perf_counter() - start, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+print(r.stderr, end="")
+"""
+
+
+def _validate_measured(path) -> tuple[int, str, float, float]:
+    """``pkm validate PATH`` in a fresh interpreter: exit code, its first
+    message, wall seconds and peak memory (MB)."""
+    r = subprocess.run([sys.executable, "-c", _MEASURED, str(path)], capture_output=True, text=True, timeout=120)
+    head, message = (r.stdout.splitlines() + [""])[:2]
+    code, seconds, kb = head.split()
+    return int(code), message, float(seconds), int(kb) / 1024
+
+
+@pytest.mark.parametrize("case", WORST)
+def test_a_worst_case_under_the_cap_is_refused_quickly(tmp_path, case):
+    make, limit = WORST[case]
+    p = tmp_path / "worst.yaml"
+    p.write_text(make())
+    assert p.stat().st_size <= limits.MAX_FILE_BYTES
+    code, message, seconds, mb = _validate_measured(p)
+    assert code == 2 and message.startswith(f"{p}:") and f"more than {limit} " in message, message
+    assert seconds < 10 and mb < 500, (seconds, mb)
+
+
+def test_too_many_elements_in_a_beam_are_refused_before_the_solve(tmp_path):
+    # 50 beams of 10,000 elements took 2.3 GB and ended in a MemoryError
+    text = (ROBOTS.parent / "tests" / "golden" / "base.yaml").read_text()
+    assert "z_axis: [0, 0, 1]}" in text
+    p = tmp_path / "r.yaml"
+    p.write_text(text.replace("z_axis: [0, 0, 1]}", "z_axis: [0, 0, 1], elements: 10000}"))
+    r = run("solve", p, "--wrench", "100,0,0,0,0,0")
+    assert r.exit_code == 2
+    assert f"10000 elements in one beam: more than pkm's limit of {limits.MAX_ELEMENTS_PER_BEAM}" in r.stderr
+    assert all(line.startswith(f"{p}:") for line in r.stderr.strip().splitlines()), r.stderr
+
+
+@pytest.mark.parametrize("what, limit, make", [
+    ("instances", limits.MAX_INSTANCES, lambda n: "templates: {t: {bodies: {}}}\n" + _GROUND + "instances:\n"
+     + "".join(f"  i{i}: {{template: t}}\n" for i in range(n))),
+    ("bodies", limits.MAX_BODIES, lambda n: _GROUND + "".join(f"  b{i}: {{type: rigid, points: {{p: [0, 0, 0]}}}}\n"
+                                                              for i in range(n - 1))),
+    ("joints", limits.MAX_JOINTS, lambda n: _GROUND + "joints:\n"
+     + "".join(f"  j{i}: {{type: fixed, between: [g.o, g.o]}}\n" for i in range(n))),
+    ("bodies", limits.MAX_BODIES, lambda n: "templates: {t: {bodies: {a: {type: rigid, points: {p: [0, 0, 0]}},"
+     " b: {type: rigid, points: {p: [0, 0, 0]}}}}}\n" + _GROUND + "instances:\n"
+     + "".join(f"  i{i}: {{template: t}}\n" for i in range(n // 2))),
+])
+def test_a_model_beyond_its_size_limits_is_a_located_usage_error(tmp_path, what, limit, make):
+    p = tmp_path / "r.yaml"
+    p.write_text(make(limit + 1))
+    r = run("validate", p)
+    assert r.exit_code == 2
+    assert f": {what}: {limit + 1} {what}" in r.stderr and f"more than pkm's limit of {limit}" in r.stderr, r.stderr
+    key_line = next(k for k, li in enumerate(p.read_text().splitlines(), 1) if li.startswith(f"{what}:"))
+    assert f"{p}:{key_line}:1: {what}:" in r.stderr
+
+
+# --- URDF elements -------------------------------------------------------------
+
+def _urdf_with(tmp_path, old: str, new: str):
+    text = (ROBOTS / "serial-arm.urdf").read_text()
+    assert old in text
+    p = tmp_path / "arm.urdf"
+    p.write_text(text.replace(old, new, 1))
+    return p, text[: text.index(old)].count("\n") + 1
+
+
+@pytest.mark.parametrize("child, message", [
+    ('<xi:include xmlns:xi="http://www.w3.org/2001/XInclude" href="other.urdf"/>',
+     "unknown element <xi:include> in <link> (pkm does not process XInclude"),
+    ('<ext:thing xmlns:ext="urn:other"/>', "unknown element <ext:thing> in <link>"),
+    ("<stiffness k='1'/>", "unknown element <stiffness> in <link>"),
+    ('<visual><xi:include xmlns:xi="http://www.w3.org/2001/XInclude" href="m.urdf"/></visual>',
+     "unknown element <xi:include> in <visual>"),
+])
+def test_a_foreign_element_in_a_link_is_a_located_error(tmp_path, child, message):
+    link = '<link name="upper_arm"/>'
+    p, line = _urdf_with(tmp_path, link, '<link name="upper_arm">\n    ' + child + "</link>")
+    r = run("validate", p)
+    assert r.exit_code == 2 and r.stderr.startswith(f"{p}:{line + 1}:1: links.") and message in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("tag", ["joint", "loop_joint"])
+def test_a_foreign_element_in_a_joint_is_a_located_error(tmp_path, tag):
+    text = (ROBOTS / "delta.urdf").read_text()
+    start = text.index(f"<{tag} ")
+    head = text[start:text.index(">", start) + 1]
+    p = tmp_path / "delta.urdf"
+    p.write_text(text.replace(head, head + '<xi:include xmlns:xi="http://www.w3.org/2001/XInclude" href="x"/>', 1))
+    line = text[:start].count("\n") + 1
+    r = run("validate", p)
+    assert r.exit_code == 2 and r.stderr.startswith(f"{p}:{line}:1: joints.") and f"in <{tag}>" in r.stderr, r.stderr
+
+
+def test_ignored_standard_elements_stay_accepted(tmp_path):
+    p, _ = _urdf_with(tmp_path, '<link name="upper_arm"/>', '<link name="upper_arm"><visual><geometry>'
+                      "<box size='1 1 1'/></geometry></visual><inertial><mass value='1'/></inertial></link>")
+    p.write_text(p.read_text().replace("</robot>", "<gazebo><plugin name='p'><any/></plugin></gazebo>"
+                                                   "<material name='m'/></robot>"))
+    assert run("validate", p).exit_code == 0
+
+
+def test_a_urdf_of_too_many_elements_is_refused_before_lxml_builds_them(tmp_path):
+    p = tmp_path / "many.urdf"
+    p.write_text('<robot name="r"><link name="a"><visual>' + "<g/>" * (limits.MAX_XML_ELEMENTS + 10)
+                 + "</visual></link></robot>\n")
+    r = run("validate", p)
+    col = len('<robot name="r"><link name="a"><visual>') + 4 * (limits.MAX_XML_ELEMENTS - 3) + 1
+    assert r.exit_code == 2 and r.stderr.strip() == (f"{p}:1:{col}: more than {limits.MAX_XML_ELEMENTS} elements "
+                                                    "in the file (pkm's limit)"), r.stderr

@@ -53,10 +53,12 @@ MAX_EXPRESSION_LENGTH = 1000
 MAX_DECIMAL_DIGITS = 800
 
 # -- the model's size, instances expanded, checked before validation --------
-#: Bodies (a template's bodies count once per instance).
-MAX_BODIES = 2_000
+#: Bodies (a template's bodies count once per instance). A PKM has a few
+#: dozen; validating 500 takes about 2 s (posing and solving them, with
+#: the dense kinematics, far longer).
+MAX_BODIES = 500
 #: Joints, loop joints included (a template's once per instance).
-MAX_JOINTS = 4_000
+MAX_JOINTS = 1_000
 #: Instances of templates.
 MAX_INSTANCES = 1_000
 #: Named points of all bodies.

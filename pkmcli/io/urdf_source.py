@@ -218,8 +218,8 @@ def _foreign(file: str, el, parent) -> InputError:
         hint = " (pkm does not process XInclude: write the included elements into the file)"
     elif el.tag.endswith("structure"):
         hint = f' (pkm\'s structural data is <pkm:structure xmlns:pkm="{NAMESPACE}"> in <robot>)'
-    return InputError(Problem(_element_path(parent), f"unknown element <{_shown(el)}> in <{_shown(parent)}>{hint}",
-                              _where(file, el)))
+    path = _element_path(parent) if parent.getparent() is not None else ""  # the robot's name is no path
+    return InputError(Problem(path, f"unknown element <{_shown(el)}> in <{_shown(parent)}>{hint}", _where(file, el)))
 
 
 def _check_elements(file: str, root) -> None:
