@@ -44,6 +44,8 @@ def test_delta_json_has_the_fixed_keys():
     assert out["poses"] == 64 and out["pose_kind"] == "task" and out["coordinates"] == ["x", "y", "z"]
     assert out["failed"] == 0 and 0 <= out["batched"] <= 64
     assert "scaling" not in out
+    # a box 6x as wide lies partly outside the Delta's workspace: those poses are timed
+    assert out["failing_poses"] > 0 and _positive(out["failing_pose_ms"])
     if _has_opensees():
         assert _positive(out["opensees_ms_per_pose"]) and _positive(out["ratio_vs_opensees"])
         assert out["opensees_poses"] == 50
@@ -101,7 +103,7 @@ def test_table_lists_the_same_numbers():
     r = run("bench", ROBOTS / "logan-5-8.yaml")
     assert r.exit_code == 0, r.output + r.stderr
     heads = [line.split("  ")[0] for line in r.stdout.splitlines()]
-    assert heads == ["robot", "poses", "batch path", "single pose", "OpenSees", "ratio vs OpenSees"]
+    assert heads == ["robot", "poses", "batch path", "single pose", "OpenSees", "ratio vs OpenSees", "failing pose"]
 
 
 def test_structure_with_idle_motions_is_not_timed_in_opensees():

@@ -66,11 +66,18 @@ def test_a_map_json_line_nested_too_deep_is_located(tmp_path):
     refused(run("plot", rows, "-o", tmp_path / "p.png"), f"{rows}:2:{len(head) + MAX_NESTING}")
 
 
-def test_a_resumed_json_lines_map_nested_too_deep_is_located(tmp_path):
+def test_a_resumed_json_lines_map_nested_too_deep_is_refused_where_it_is(tmp_path):
+    # a map of this very run whose first row was replaced by JSON nested
+    # deeper than any parser should recurse, with well-formed rows after
+    # it: damage, not an interrupted write (README, Workspace maps)
     out = tmp_path / "map.jsonl"
-    out.write_text("[" * DEEP + "]" * DEEP + "\n")
-    r = run("map", ROBOTS / "delta.yaml", "--line", "0,0,-1", "0.1,0.1,-1.1", "--count", "3", "-o", out, "--resume")
-    refused(r, f"{out}:1:{MAX_NESTING + 1}")
+    args = ("map", ROBOTS / "delta.yaml", "--line", "0,0,-1", "0.1,0.1,-1.1", "--count", "3", "-o", out)
+    assert run(*args).exit_code == 0
+    lines = out.read_text().splitlines(keepends=True)
+    out.write_text("[" * DEEP + "]" * DEEP + "\n" + "".join(lines[1:]))
+    r = run(*args, "--resume")
+    assert r.exit_code == 2 and f"{out}:1: a damaged row amid well-formed ones" in r.stderr
+    assert "internal error" not in r.stderr and "Traceback" not in r.stderr
 
 
 # --- YAML robot files ---------------------------------------------------------

@@ -321,7 +321,7 @@ def test_export_never_writes_over_its_input(tmp_path):
     shutil.copy(ROBOTS / "four-bar.yaml", f)
     before = f.read_text()
     r = run("export", f, "--to", "yaml", "-o", f)
-    assert r.exit_code == 2 and "read from" in r.stderr and f.read_text() == before
+    assert r.exit_code == 2 and "is an input of this run" in r.stderr and f.read_text() == before
 
 
 def _mimic_arm(tmp_path, extra=""):
