@@ -154,7 +154,7 @@ def test_the_fitted_file_never_replaces_what_it_is_read_from(experiment, tmp_pat
     for target in ("delta-joint-stiffness.yaml", "delta.yaml"):  # itself, and the file it extends
         r = run("fit", tmp_path / "delta-joint-stiffness.yaml", "--measurements", meas, "--params", "K_r",
                 "-o", tmp_path / target)
-        assert r.exit_code == 2 and "read from" in r.stderr
+        assert r.exit_code == 2 and "is an input of this run" in r.stderr
     assert {n: (tmp_path / n).read_text() for n in before} == before
 
 

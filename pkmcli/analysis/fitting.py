@@ -480,14 +480,14 @@ def identify(file: str | Path, measurements: str | Path, params: Sequence[str], 
     structure of ``file`` with ``overrides`` (``wrench`` (6,) N, N·m: the
     load of rows without load columns), fit ``params`` (see :func:`fit`)
     and, with ``out``, write the fitted robot there (see
-    :func:`fitted_document`); InputError when ``out`` is a file the robot
-    is read from."""
+    :func:`fitted_document`); InputError when ``out`` is one of the
+    inputs (the robot file, a file it extends, the measurements)."""
     from pkmcli.analysis.robot import load
     from pkmcli.io.atomic import write_text
-    from pkmcli.io.robot_file import source_files
+    from pkmcli.io.files import refuse_overwrite
 
-    if out and Path(out).resolve() in source_files(file):
-        raise InputError(Problem("-o", f"{out} is a file the robot is read from: write the fitted robot elsewhere"))
+    if out:
+        refuse_overwrite(out, file, [measurements])
     data = read_measurements(load(file, overrides), measurements, wrench)
     result = fit(file, data, params, overrides, bounds)
     if out:

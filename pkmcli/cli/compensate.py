@@ -87,6 +87,9 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
         return
     if out is None:
         raise InputError(Problem("-o", "--poses needs -o OUT.csv|.jsonl|.parquet"))
+    from pkmcli.io.files import refuse_overwrite
+
+    refuse_overwrite(out, file, [poses_file])
     _many(robot, poses_file, w, out, run)
 
 
