@@ -282,7 +282,11 @@ def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
     if _depth >= MAX_EXTENDS_DEPTH:
         raise InputError(Problem("extends", f"more than {MAX_EXTENDS_DEPTH} levels of extends (a cycle?)", where))
     parent_path = Path(path).parent / parent
-    if not parent_path.is_file():
+    try:
+        found = parent_path.is_file()
+    except OSError as exc:  # a name too long for the file system, say
+        raise InputError(Problem("extends", f"cannot use {parent!r}: {exc.strerror or exc}", where)) from None
+    if not found:
         raise InputError(Problem("extends", f"no such file {str(parent_path)!r}", where))
     base, base_source = read_document(parent_path, _depth + 1)
     if not isinstance(base, dict):
