@@ -123,9 +123,10 @@ def file_error(exc: OSError, kept: str = "") -> PkmError:
 
 def report(exc: PkmError) -> None:
     """``exc`` on stderr, one line per problem (nothing if stderr is gone)."""
+    head = "" if isinstance(exc, Interrupted) else "error: "  # the user's own doing: no error
     try:
         for line in str(exc).splitlines():
-            click.echo(line if _located(line) else f"error: {line}", err=True)
+            click.echo(line if _located(line) else f"{head}{line}", err=True)
     except OSError:
         pass
 
