@@ -368,7 +368,7 @@ def scaling_exponent(points: Sequence[ScalingPoint]) -> float:
 
 #: The box of :func:`time_failing`, as a multiple of the benchmark's.
 FAILING_WIDTH = 6.0
-#: Its poses (of which those that fail are timed).
+#: Its poses at most (as many as the benchmark's if fewer); those that fail are timed.
 FAILING_POSES = 2000
 
 
@@ -409,7 +409,7 @@ def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH,
     pps = P / elapsed
     ratio = None if os_timing.ms_per_pose is None else os_timing.ms_per_pose / (1e3 / pps)
     points = scaling(robot, poses, w, point) if with_scaling else None
-    failing_ms, failing = time_failing(robot, compiled, w)
+    failing_ms, failing = time_failing(robot, compiled, w, min(n, FAILING_POSES))
     return BenchResult(
         robot=robot.name,
         kind=None if poses is None else poses.kind,
