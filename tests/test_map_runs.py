@@ -352,6 +352,32 @@ def test_sigint_during_a_serial_map_is_exit_130_and_resumable(tmp_path, referenc
     assert len(interrupted) >= 2, f"the map finished before most interrupts (span {reference.span:.2f} s)"
 
 
+def test_ctrl_c_of_a_map_with_workers_is_exit_130_one_line_and_resumable(tmp_path, reference):
+    """Ctrl-C in a terminal signals the whole process group: the map and
+    its `--workers 2`. Exit 130 and one line, 'error: interrupted: ...
+    --resume continues', not the workers' tracebacks; --resume then gives
+    the uninterrupted run's bytes."""
+    interrupted = []
+    for attempt in range(3):
+        out = tmp_path / f"m{attempt}.csv"
+        proc = subprocess.Popen(BIG_MAP + ["--workers", "2", "-o", str(out)], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+        _wait_for_rows(out, 1, proc)
+        time.sleep(random.uniform(0, 0.3))
+        os.killpg(proc.pid, signal.SIGINT)
+        stderr = proc.communicate(timeout=120)[1]
+        if proc.returncode == 0:
+            continue
+        interrupted.append(rows_of(out))
+        assert proc.returncode == 130, stderr
+        line = error_line(stderr)
+        assert line.startswith("error: interrupted") and "--resume" in line, line
+        r = subprocess.run(BIG_MAP + ["-o", str(out), "--resume"], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert out.read_bytes() == reference
+    assert interrupted, "the map finished before each interrupt"
+
+
 # -- the property -----------------------------------------------------------------------------
 
 _X = st.sampled_from(["x=-0.2:0.2:5", "x=-0.1:0.1:3", "x=-0.15:0.2:2"])
