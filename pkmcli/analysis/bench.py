@@ -376,9 +376,12 @@ def time_failing(robot, compiled, wrench: np.ndarray, n: int = FAILING_POSES) ->
     """ms per pose of diagnosing poses that cannot be solved, and their
     count: the benchmark's box made FAILING_WIDTH times as wide around
     the file's configuration (the Delta's then lies some 60 % outside
-    its workspace), and the poses of it that fail evaluated as one batch."""
+    its workspace), and the poses of it that fail evaluated as one batch;
+    None for a robot whose poses the batched solver does not take."""
     poses = bench_poses(robot, n)
-    if poses is None:
+    if poses is None or not robot.batch_pose_solver.certifies:
+        # without the batched pose solver (idle motions) every pose is the
+        # exact solver's, a failing one seconds: nothing to time here
         return None, 0
     solver = robot.pose_solver
     centre = (robot.task_values(solver.task_ref) if poses.kind is PoseKind.TASK

@@ -149,7 +149,8 @@ def bench_table(result, file: str, map_timing: MapTiming | None = None) -> str:
                      else f"n/a: {os_.reason}"),
         ("ratio vs OpenSees", "n/a" if result.ratio_vs_opensees is None
                               else f"{result.ratio_vs_opensees:.3g}× (OpenSees ms/pose ÷ batch ms/pose)"),
-        ("failing pose", "n/a: every pose of the wide box is solved" if result.failing_pose_ms is None
+        ("failing pose", "n/a: no pose of the wide box fails, or the batched pose solver does not take this robot"
+                         if result.failing_pose_ms is None
                          else f"{result.failing_pose_ms:.3g} ms to diagnose (mean of {result.failing_poses} "
                               "unsolvable poses of a box 6× as wide)"),
     ]
