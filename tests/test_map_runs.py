@@ -342,14 +342,15 @@ def test_sigint_during_a_serial_map_is_exit_130_and_resumable(tmp_path, referenc
         stderr = proc.communicate(timeout=120)[1]
         if proc.returncode == 0:  # it had finished: nothing to see
             continue
-        interrupted.append((delay, rows_of(out)))
+        interrupted.append((delay, rows_of(out), stderr))
         assert proc.returncode == 130, (delay, stderr)
-        line = error_line(stderr)
-        assert "interrupted" in line and "--resume" in line, (delay, line)
+        assert "interrupted" in stderr and "--resume" in stderr and "internal error" not in stderr, (delay, stderr)
         r = subprocess.run(BIG_MAP + ["-o", str(out), "--resume"], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         assert out.read_bytes() == reference, f"interrupted {delay:.2f} s after the first rows"
     assert len(interrupted) >= 2, f"the map finished before most interrupts (span {reference.span:.2f} s)"
+    for delay, rows, stderr in interrupted:  # and in the one form of every error: one line, 'error: ...'
+        assert error_line(stderr).startswith("error: interrupted: "), (delay, rows, stderr)
 
 
 def test_ctrl_c_of_a_map_with_workers_is_exit_130_one_line_and_resumable(tmp_path, reference):
@@ -358,24 +359,25 @@ def test_ctrl_c_of_a_map_with_workers_is_exit_130_one_line_and_resumable(tmp_pat
     --resume continues', not the workers' tracebacks; --resume then gives
     the uninterrupted run's bytes."""
     interrupted = []
-    for attempt in range(3):
+    for attempt in range(4):
         out = tmp_path / f"m{attempt}.csv"
         proc = subprocess.Popen(BIG_MAP + ["--workers", "2", "-o", str(out)], stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, text=True, start_new_session=True)
         _wait_for_rows(out, 1, proc)
-        time.sleep(random.uniform(0, 0.3))
+        time.sleep(random.uniform(0, 0.12))
         os.killpg(proc.pid, signal.SIGINT)
         stderr = proc.communicate(timeout=120)[1]
         if proc.returncode == 0:
             continue
-        interrupted.append(rows_of(out))
+        interrupted.append((rows_of(out), stderr))
         assert proc.returncode == 130, stderr
-        line = error_line(stderr)
-        assert line.startswith("error: interrupted") and "--resume" in line, line
+        assert "interrupted" in stderr and "--resume" in stderr and "internal error" not in stderr, stderr
         r = subprocess.run(BIG_MAP + ["-o", str(out), "--resume"], capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         assert out.read_bytes() == reference
     assert interrupted, "the map finished before each interrupt"
+    for rows, stderr in interrupted:
+        assert error_line(stderr).startswith("error: interrupted: "), (rows, stderr)
 
 
 # -- the property -----------------------------------------------------------------------------
