@@ -50,6 +50,15 @@ def map_cmd(robot, *args) -> list[str]:
     return PKM + ["map", str(robot), *[str(a) for a in args]]
 
 
+def interrupt_line(stderr: str) -> str:
+    """The one line of an interrupted run: an interruption is the user's
+    doing, not an error (README, Exit codes: 130)."""
+    assert "internal error" not in stderr and "Traceback" not in stderr, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted"), stderr
+    return lines[0]
+
+
 def error_line(stderr: str) -> str:
     """The one line of a refused or failed run (and nothing else)."""
     assert "internal error" not in stderr and "Traceback" not in stderr, stderr
@@ -350,7 +359,7 @@ def test_sigint_during_a_serial_map_is_exit_130_and_resumable(tmp_path, referenc
         assert out.read_bytes() == reference, f"interrupted {delay:.2f} s after the first rows"
     assert len(interrupted) >= 2, f"the map finished before most interrupts (span {reference.span:.2f} s)"
     for delay, rows, stderr in interrupted:  # and in the one form of every error: one line, 'error: ...'
-        assert error_line(stderr).startswith("error: interrupted: "), (delay, rows, stderr)
+        assert interrupt_line(stderr).startswith("interrupted: "), (delay, rows, stderr)
 
 
 def test_ctrl_c_of_a_map_with_workers_is_exit_130_one_line_and_resumable(tmp_path, reference):
@@ -377,7 +386,7 @@ def test_ctrl_c_of_a_map_with_workers_is_exit_130_one_line_and_resumable(tmp_pat
         assert out.read_bytes() == reference
     assert interrupted, "the map finished before each interrupt"
     for rows, stderr in interrupted:
-        assert error_line(stderr).startswith("error: interrupted: "), (rows, stderr)
+        assert interrupt_line(stderr).startswith("interrupted: "), (rows, stderr)
 
 
 # -- the property -----------------------------------------------------------------------------

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -106,6 +107,10 @@ def _init_worker(robot, poses, wrench, point, matrix, fmt, parts) -> None:
     global _WORK
     _WORK = (robot, poses, wrench, point, matrix, fmt, parts)
     _die_with_parent()
+    # Ctrl-C at a terminal reaches the whole process group: the map says
+    # what is kept; a worker would only print its traceback (it ends with
+    # the map, above)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_local(chunk: int):
@@ -245,7 +250,7 @@ def run_record(robot, poses: Poses, wrench, point: str | None, cols: list[str]) 
         robot_hash, settings = hashlib.sha256(repr(robot.structure).encode()).hexdigest(), ()
     return RunRecord(robot=robot_hash, settings=settings, poses=digest_poses(poses.kind.value, poses.names, poses.values),
                      pose_count=len(poses), wrench=None if wrench is None else tuple(float(v) for v in wrench),
-                     point=point, columns=tuple(cols), version=__version__)
+                     point=".".join(robot.point(point)), columns=tuple(cols), version=__version__)
 
 
 def run_map(
@@ -321,7 +326,6 @@ def _die_with_parent() -> None:
     if not sys.platform.startswith("linux"):
         return
     import ctypes
-    import signal
 
     parent = os.getppid()
     try:

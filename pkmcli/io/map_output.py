@@ -295,14 +295,18 @@ class MapOutput:
         the record in its metadata (one part in memory at a time)."""
         import pyarrow.parquet as pq
 
-        from pkmcli.io.atomic import atomic_file
-
         schema = part_table(self.columns, {c: [] for c in self.columns}, self.record.to_json()).schema
-        with atomic_file(self.out, "wb") as f:
+        # in the parts' folder: a merge killed halfway leaves nothing beside
+        # the output (the folder goes on a resume or a fresh start)
+        tmp = self.parts / ".merged.parquet.tmp"
+        with open(tmp, "wb") as f:
             with pq.ParquetWriter(f, schema) as writer:
                 for c in range(self.n_chunks):
                     part = pq.read_table(self.parts / part_name(c))
                     writer.write_table(part.replace_schema_metadata(schema.metadata))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.out)
         shutil.rmtree(self.parts, ignore_errors=True)
 
 

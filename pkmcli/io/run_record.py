@@ -38,7 +38,7 @@ class RunRecord:
     poses: str  # sha256 of the pose kind, columns and values
     pose_count: int
     wrench: tuple[float, ...] | None
-    point: str | None
+    point: str  # BODY.POINT, as resolved (tcp and its point are one)
     columns: tuple[str, ...]
     version: str
 
@@ -71,7 +71,7 @@ class RunRecord:
         if self.wrench != other.wrench:
             out.append(f"wrench {_wrench(self.wrench)} there, {_wrench(other.wrench)} now")
         if self.point != other.point:
-            out.append(f"point {self.point or 'tcp'} there, {other.point or 'tcp'} now")
+            out.append(f"point {self.point} there, {other.point} now")
         if self.columns != other.columns:
             out.append("other columns (--matrix, --wrench or the file's joints)")
         if self.version != other.version:
