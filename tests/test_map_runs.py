@@ -149,7 +149,7 @@ def test_resume_of_another_runs_file_is_refused_naming_what_differs(tmp_path):
         "grid": (["--wrench", WRENCH, "--set", "R=0.36", *GRID[:-1], "z=-1.16:-1.05:3"], "other poses"),
         "set": (["--wrench", WRENCH, "--set", "R=0.37", *GRID], "--set (R=0.36) there, (R=0.37) now"),
         "no set": (["--wrench", WRENCH, *GRID], "--set (R=0.36) there, none now"),
-        "point": (run_a + ["--point", "c1.lower.mid"], "point tcp there, c1.lower.mid now"),
+        "point": (run_a + ["--point", "c1.lower.mid"], "point platform.P there, c1.lower.mid now"),  # the tcp, resolved
         "matrix": (run_a + ["--matrix"], "other columns"),
     }
     for what, (args, words) in others.items():
