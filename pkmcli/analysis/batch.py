@@ -54,7 +54,7 @@ def _run_chunk(args) -> tuple[int, list[str], object]:
     elif parts is None:
         payload = table
     else:
-        write_part(parts, chunk, cols, table)
+        write_part(parts, chunk, cols, table, compress=fmt == "dataset")
         payload = None
     return chunk, table["status"], payload
 
@@ -281,19 +281,19 @@ def run_map(
         failed: Counter[str] = Counter()
         written = 0
         complete = False
-        row_fmt = "parquet" if fmt == "dataset" else fmt
         # parts are written by whoever computes them, but a Parquet file's
         # from a Dask cluster come back (its workers may not see this disk)
         parts = output.parts.resolve() if fmt == "dataset" or (fmt == "parquet" and not scheduler) else None
         finished = 0
         try:
-            results = _results(robot, poses, output.pending, wrench, point, matrix, row_fmt, parts, workers, scheduler)
+            results = _results(robot, poses, output.pending, wrench, point, matrix, fmt, parts, workers, scheduler)
             try:
                 for chunk, status, payload in results:
                     if fmt in ("csv", "jsonl"):
                         output.write_text(payload)
                     elif payload is not None:  # a Parquet map's part, computed on Dask
                         output.write_part_bytes(chunk, payload)
+                    output.absorb()
                     written += len(status)
                     finished += 1
                     failed.update(st for st in status if st != "ok")

@@ -78,15 +78,16 @@ def part_table(columns: list[str], table: dict, record: str | None = None):
     return pa.Table.from_arrays(arrays, schema=pa.schema(schema, metadata=meta))
 
 
-def write_part(folder: Path, chunk: int, columns: list[str], table: dict, record: str | None = None) -> None:
+def write_part(folder: Path, chunk: int, columns: list[str], table: dict, compress: bool = True) -> None:
     """Write chunk ``chunk`` as a complete part file in ``folder``: to a
     hidden temporary name, synced, then renamed (readers skip names
-    starting with ``.``)."""
+    starting with ``.``). Parts of a Parquet file are not compressed:
+    they are read back once, for the file, which is."""
     import pyarrow.parquet as pq
 
     target = Path(folder) / part_name(chunk)
     tmp = target.with_name("." + target.name + ".tmp")
-    pq.write_table(part_table(columns, table, record), tmp)
+    pq.write_table(part_table(columns, table), tmp, compression="snappy" if compress else "none")
     with open(tmp, "rb") as f:
         os.fsync(f.fileno())
     os.replace(tmp, target)
@@ -111,6 +112,8 @@ class MapOutput:
         self.kept = 0
         self._file = None
         self._merged = False  # a finished Parquet file, resumed: nothing to merge
+        self._writer = self._merge_file = self._arrow_schema = None  # the Parquet file being built
+        self._next = 0  # the next part it takes
         self._stack = contextlib.ExitStack()
         if fmt == "dataset":
             self.parts: Path | None = self.out
@@ -226,6 +229,8 @@ class MapOutput:
     def _resume_parts(self, n_rows: int) -> None:
         import pyarrow.parquet as pq
 
+        for p in self.parts.glob(".part-*.tmp"):  # a part a killed worker was writing
+            p.unlink()
         done = [c for c in self._part_chunks() if c < self.n_chunks]
         for c in done:
             want = min(n_rows, (c + 1) * self.chunk_rows) - c * self.chunk_rows
@@ -268,7 +273,7 @@ class MapOutput:
     def write_part_bytes(self, chunk: int, table: dict) -> None:
         """Write chunk ``chunk``'s columns as its part (a Parquet map)."""
         with self._named():
-            write_part(self.parts, chunk, self.columns, table)
+            write_part(self.parts, chunk, self.columns, table, compress=False)
 
     def close(self, complete: bool, summary: dict | None = None) -> None:
         """Close the output; a complete Parquet map becomes its file, a
@@ -279,34 +284,57 @@ class MapOutput:
     def _finish(self, complete: bool, summary: dict | None) -> None:
         if self._file is not None:
             self._file.close()
-        if not complete:
-            return
         if self.fmt == "parquet" and not self._merged:
-            self._merge()
-        elif self.fmt == "dataset":
+            self._end_merge(complete)
+        if complete and self.fmt == "dataset":
             from pkmcli.io.atomic import write_text
 
             doc = json.loads(self.record.to_json())
             doc["complete"] = dict(summary or {}, parts=self.n_chunks)
             write_text(self._record_path, json.dumps(doc, sort_keys=True) + "\n")
 
-    def _merge(self) -> None:
-        """The parts, in order, as the row groups of one Parquet file with
-        the record in its metadata (one part in memory at a time)."""
+    def absorb(self) -> None:
+        """Append to the Parquet file being built the parts that follow in
+        order (a Parquet map's), one row group each, one part in memory at
+        a time; the map calls this after each chunk, so that the merge
+        runs while the workers compute and the end only closes the file.
+        It is built inside the parts' folder: a run killed halfway leaves
+        nothing beside the output (the folder goes on a resume, which
+        builds it again, or on a fresh start)."""
+        if self.fmt != "parquet" or self._merged:
+            return
         import pyarrow.parquet as pq
 
-        schema = part_table(self.columns, {c: [] for c in self.columns}, self.record.to_json()).schema
-        # in the parts' folder: a merge killed halfway leaves nothing beside
-        # the output (the folder goes on a resume or a fresh start)
-        tmp = self.parts / ".merged.parquet.tmp"
-        with open(tmp, "wb") as f:
-            with pq.ParquetWriter(f, schema) as writer:
-                for c in range(self.n_chunks):
-                    part = pq.read_table(self.parts / part_name(c))
-                    writer.write_table(part.replace_schema_metadata(schema.metadata))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.out)
+        with self._named():
+            if self._writer is None:
+                self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
+                self._writer = pq.ParquetWriter(self._merge_file, self._schema())
+            while self._next < self.n_chunks and (self.parts / part_name(self._next)).exists():
+                part = pq.read_table(self.parts / part_name(self._next))
+                self._writer.write_table(part.replace_schema_metadata(self._schema().metadata))
+                self._next += 1
+
+    def _schema(self):
+        if self._arrow_schema is None:
+            self._arrow_schema = part_table(self.columns, {c: [] for c in self.columns}, self.record.to_json()).schema
+        return self._arrow_schema
+
+    def _end_merge(self, complete: bool) -> None:
+        """Close the file being built: if ``complete``, it becomes the
+        output and the parts go."""
+        if complete:
+            self.absorb()
+        if self._writer is None:
+            return
+        self._writer.close()
+        self._merge_file.flush()
+        os.fsync(self._merge_file.fileno())
+        self._merge_file.close()
+        if not complete:
+            return
+        if self._next != self.n_chunks:
+            raise RuntimeError(f"part {self._next} of {self.out} is missing at the end of its map")
+        os.replace(self.parts / ".merged.parquet.tmp", self.out)
         shutil.rmtree(self.parts, ignore_errors=True)
 
 
