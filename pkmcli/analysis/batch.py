@@ -281,9 +281,9 @@ def run_map(
         failed: Counter[str] = Counter()
         written = 0
         complete = False
-        # parts are written by whoever computes them, but a Parquet file's
-        # from a Dask cluster come back (its workers may not see this disk)
-        parts = output.parts.resolve() if fmt == "dataset" or (fmt == "parquet" and not scheduler) else None
+        # a dataset's parts are written by whoever computes them; a Parquet
+        # file's columns come back, to be its row groups as they arrive
+        parts = output.parts.resolve() if fmt == "dataset" else None
         finished = 0
         try:
             results = _results(robot, poses, output.pending, wrench, point, matrix, fmt, parts, workers, scheduler)
@@ -291,9 +291,8 @@ def run_map(
                 for chunk, status, payload in results:
                     if fmt in ("csv", "jsonl"):
                         output.write_text(payload)
-                    elif payload is not None:  # a Parquet map's part, computed on Dask
-                        output.write_part_bytes(chunk, payload)
-                    output.absorb()
+                    elif fmt == "parquet":
+                        output.write_chunk(chunk, payload)
                     written += len(status)
                     finished += 1
                     failed.update(st for st in status if st != "ok")

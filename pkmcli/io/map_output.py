@@ -87,7 +87,10 @@ def write_part(folder: Path, chunk: int, columns: list[str], table: dict, compre
 
     target = Path(folder) / part_name(chunk)
     tmp = target.with_name("." + target.name + ".tmp")
-    pq.write_table(part_table(columns, table), tmp, compression="snappy" if compress else "none")
+    # float columns are not dictionary-encoded (no repeats to find: twice
+    # as fast); a journal part has no statistics either (no reader filters it)
+    pq.write_table(part_table(columns, table), tmp, compression="snappy" if compress else "none",
+                   use_dictionary=list(TEXT_COLUMNS), write_statistics=compress)
     with open(tmp, "rb") as f:
         os.fsync(f.fileno())
     os.replace(tmp, target)
@@ -270,10 +273,17 @@ class MapOutput:
             self._file.flush()
             os.fsync(self._file.fileno())
 
-    def write_part_bytes(self, chunk: int, table: dict) -> None:
-        """Write chunk ``chunk``'s columns as its part (a Parquet map)."""
+    def write_chunk(self, chunk: int, table: dict) -> None:
+        """A Parquet map's chunk ``chunk`` (its columns, from a worker):
+        its part, the journal a resumed run reads, and its row group of the
+        file being built, straight from memory (the parts before it that an
+        earlier run left are appended first)."""
         with self._named():
             write_part(self.parts, chunk, self.columns, table, compress=False)
+            self._absorb(until=chunk)
+            if self._next == chunk:
+                self._writer.write_table(part_table(self.columns, table, self.record.to_json()))
+                self._next += 1
 
     def close(self, complete: bool, summary: dict | None = None) -> None:
         """Close the output; a complete Parquet map becomes its file, a
@@ -293,26 +303,22 @@ class MapOutput:
             doc["complete"] = dict(summary or {}, parts=self.n_chunks)
             write_text(self._record_path, json.dumps(doc, sort_keys=True) + "\n")
 
-    def absorb(self) -> None:
-        """Append to the Parquet file being built the parts that follow in
-        order (a Parquet map's), one row group each, one part in memory at
-        a time; the map calls this after each chunk, so that the merge
-        runs while the workers compute and the end only closes the file.
-        It is built inside the parts' folder: a run killed halfway leaves
-        nothing beside the output (the folder goes on a resume, which
-        builds it again, or on a fresh start)."""
-        if self.fmt != "parquet" or self._merged:
-            return
+    def _absorb(self, until: int) -> None:
+        """Append to the Parquet file being built the parts on disk that
+        follow in order, up to chunk ``until`` (excluded), one row group
+        each, one part in memory at a time. The file is built inside the
+        parts' folder: a run killed halfway leaves nothing beside the
+        output (the folder goes on a resume, which builds it again from
+        the parts, or on a fresh start)."""
         import pyarrow.parquet as pq
 
-        with self._named():
-            if self._writer is None:
-                self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
-                self._writer = pq.ParquetWriter(self._merge_file, self._schema())
-            while self._next < self.n_chunks and (self.parts / part_name(self._next)).exists():
-                part = pq.read_table(self.parts / part_name(self._next))
-                self._writer.write_table(part.replace_schema_metadata(self._schema().metadata))
-                self._next += 1
+        if self._writer is None:
+            self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
+            self._writer = pq.ParquetWriter(self._merge_file, self._schema(), use_dictionary=list(TEXT_COLUMNS))
+        while self._next < until and (self.parts / part_name(self._next)).exists():
+            part = pq.read_table(self.parts / part_name(self._next))
+            self._writer.write_table(part.replace_schema_metadata(self._schema().metadata))
+            self._next += 1
 
     def _schema(self):
         if self._arrow_schema is None:
@@ -323,7 +329,7 @@ class MapOutput:
         """Close the file being built: if ``complete``, it becomes the
         output and the parts go."""
         if complete:
-            self.absorb()
+            self._absorb(until=self.n_chunks)
         if self._writer is None:
             return
         self._writer.close()
