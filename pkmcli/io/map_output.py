@@ -35,6 +35,9 @@ from pkmcli.io.run_record import PARQUET_KEY, RunRecord, check_same_run, read_re
 TEXT_COLUMNS = ("status", "message")
 _PART = re.compile(r"^part-(\d{6,})\.parquet$")
 MANIFEST = "_pkm_run.json"
+#: Chunks of a row group of a Parquet map's file (64 × 1024 rows, some
+#: 16 MB of a Delta map's columns).
+ROW_GROUP_CHUNKS = 64
 
 
 def is_dataset(out: str | Path) -> bool:
@@ -117,6 +120,7 @@ class MapOutput:
         self._merged = False  # a finished Parquet file, resumed: nothing to merge
         self._writer = self._merge_file = self._arrow_schema = None  # the Parquet file being built
         self._next = 0  # the next part it takes
+        self._buffer: list = []  # chunks of its next row group
         self._stack = contextlib.ExitStack()
         if fmt == "dataset":
             self.parts: Path | None = self.out
@@ -282,8 +286,24 @@ class MapOutput:
             write_part(self.parts, chunk, self.columns, table, compress=False)
             self._absorb(until=chunk)
             if self._next == chunk:
-                self._writer.write_table(part_table(self.columns, table, self.record.to_json()))
+                self._append(part_table(self.columns, table, self.record.to_json()))
                 self._next += 1
+
+    def _append(self, table) -> None:
+        """Add a chunk's table to the file being built: row groups of
+        ROW_GROUP_CHUNKS chunks (a row group a chunk made the file's footer,
+        which the writer keeps in memory, grow by some 30 bytes a row)."""
+        self._buffer.append(table)
+        if len(self._buffer) >= ROW_GROUP_CHUNKS:
+            self._flush()
+
+    def _flush(self) -> None:
+        import pyarrow as pa
+
+        if self._buffer:
+            group = pa.concat_tables(self._buffer)
+            self._writer.write_table(group, row_group_size=group.num_rows)
+            self._buffer = []
 
     def close(self, complete: bool, summary: dict | None = None) -> None:
         """Close the output; a complete Parquet map becomes its file, a
@@ -316,8 +336,7 @@ class MapOutput:
             self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
             self._writer = pq.ParquetWriter(self._merge_file, self._schema(), use_dictionary=list(TEXT_COLUMNS))
         while self._next < until and (self.parts / part_name(self._next)).exists():
-            part = pq.read_table(self.parts / part_name(self._next))
-            self._writer.write_table(part.replace_schema_metadata(self._schema().metadata))
+            self._append(pq.read_table(self.parts / part_name(self._next)).replace_schema_metadata(self._schema().metadata))
             self._next += 1
 
     def _schema(self):
@@ -332,6 +351,8 @@ class MapOutput:
             self._absorb(until=self.n_chunks)
         if self._writer is None:
             return
+        if complete:
+            self._flush()
         self._writer.close()
         self._merge_file.flush()
         os.fsync(self._merge_file.fileno())
