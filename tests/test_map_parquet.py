@@ -242,7 +242,9 @@ def test_a_killed_parquet_map_resumes_to_the_rows_of_an_uninterrupted_run(tmp_pa
     assert table.schema == reference["table"].schema
     assert_same_rows(table_bits(table), table_bits(reference["table"]))
     meta = pq.read_metadata(out)
-    assert meta.num_row_groups == 4
+    from pkmcli.io.map_output import ROW_GROUP_CHUNKS
+
+    assert meta.num_row_groups == -(-4 // ROW_GROUP_CHUNKS)  # 4 chunks, ROW_GROUP_CHUNKS to a row group
     assert meta.metadata[b"pkmcli.run"] == pq.read_metadata(reference["parquet"]).metadata[b"pkmcli.run"]
     assert not (tmp_path / ".m.parquet.parts").exists()
 
