@@ -54,7 +54,7 @@ def _run_chunk(args) -> tuple[int, list[str], object]:
     elif parts is None:
         payload = table
     else:
-        write_part(parts, chunk, cols, table, compress=fmt == "dataset")
+        write_part(parts, chunk, cols, table)
         payload = None
     return chunk, table["status"], payload
 

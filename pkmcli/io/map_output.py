@@ -5,10 +5,13 @@ Four layouts:
 
 * ``OUT.csv``, ``OUT.jsonl``: text appended and synced chunk by chunk, in
   order; the run's record beside it (``OUT.csv.run.json``).
-* ``OUT.parquet``: each chunk a Parquet part in ``.OUT.parquet.parts/``
-  (written whole, then renamed: a part is complete or absent); when every
-  chunk is there the parts become ``OUT.parquet``, one row group each,
-  streamed (memory of one chunk), with the record in its metadata.
+* ``OUT.parquet``: each chunk is appended, as it arrives, to the file being
+  built (``.OUT.parquet.parts/.merged.parquet.tmp``, row groups of
+  ROW_GROUP_CHUNKS chunks: memory of one row group, however large the map),
+  and kept as a journal part in ``.OUT.parquet.parts/`` (Arrow IPC,
+  written whole, then renamed: complete or absent) for ``--resume``, which
+  builds the file again from them; when every chunk is there the file
+  becomes ``OUT.parquet``, with the record in its metadata.
 * ``DIR/`` (a dataset): the parts themselves, ``DIR/part-000000.parquet``
   …, readable by pyarrow, pandas, polars, DuckDB and dask.dataframe, and
   ``DIR/_pkm_run.json``, the record and, once complete, the counts.
@@ -33,7 +36,7 @@ from pkmcli.io.run_record import PARQUET_KEY, RunRecord, check_same_run, read_re
 
 #: The columns of a map that hold text; every other one is a float64.
 TEXT_COLUMNS = ("status", "message")
-_PART = re.compile(r"^part-(\d{6,})\.parquet$")
+_PART = re.compile(r"^part-(\d{6,})\.(parquet|arrow)$")
 MANIFEST = "_pkm_run.json"
 #: Chunks of a row group of a Parquet map's file (64 × 1024 rows, some
 #: 16 MB of a Delta map's columns).
@@ -55,8 +58,10 @@ def output_format(out: str | Path) -> str:
     return table_format(out)
 
 
-def part_name(chunk: int) -> str:
-    return f"part-{chunk:06d}.parquet"
+def part_name(chunk: int, suffix: str = "parquet") -> str:
+    """A dataset's part (``parquet``), or a Parquet map's journal part
+    (``arrow``: Arrow IPC, written and read back at memory speed)."""
+    return f"part-{chunk:06d}.{suffix}"
 
 
 def part_table(columns: list[str], table: dict, record: str | None = None):
@@ -81,19 +86,41 @@ def part_table(columns: list[str], table: dict, record: str | None = None):
     return pa.Table.from_arrays(arrays, schema=pa.schema(schema, metadata=meta))
 
 
-def write_part(folder: Path, chunk: int, columns: list[str], table: dict, compress: bool = True) -> None:
-    """Write chunk ``chunk`` as a complete part file in ``folder``: to a
-    hidden temporary name, synced, then renamed (readers skip names
-    starting with ``.``). Parts of a Parquet file are not compressed:
-    they are read back once, for the file, which is."""
+def write_part(folder: Path, chunk: int, columns: list[str], table: dict) -> None:
+    """Write chunk ``chunk`` of a dataset as a complete Parquet part in
+    ``folder``: to a hidden temporary name, synced, then renamed (readers
+    skip names starting with ``.``)."""
     import pyarrow.parquet as pq
 
     target = Path(folder) / part_name(chunk)
     tmp = target.with_name("." + target.name + ".tmp")
-    # float columns are not dictionary-encoded (no repeats to find: twice
-    # as fast); a journal part has no statistics either (no reader filters it)
-    pq.write_table(part_table(columns, table), tmp, compression="snappy" if compress else "none",
-                   use_dictionary=list(TEXT_COLUMNS), write_statistics=compress)
+    # float columns are not dictionary-encoded: no repeats to find (twice as fast)
+    pq.write_table(part_table(columns, table), tmp, use_dictionary=list(TEXT_COLUMNS))
+    _sync_rename(tmp, target)
+
+
+def write_journal(folder: Path, chunk: int, table) -> None:
+    """Write chunk ``chunk`` of a Parquet map (an Arrow table) as its
+    journal part: Arrow IPC, complete or absent (a hidden temporary name,
+    synced, renamed)."""
+    import pyarrow as pa
+
+    target = Path(folder) / part_name(chunk, "arrow")
+    tmp = target.with_name("." + target.name + ".tmp")
+    with pa.OSFile(str(tmp), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
+        writer.write_table(table)
+    _sync_rename(tmp, target)
+
+
+def read_journal(path: Path):
+    """A journal part's table (memory-mapped)."""
+    import pyarrow as pa
+
+    with pa.memory_map(str(path)) as source:
+        return pa.ipc.open_file(source).read_all()
+
+
+def _sync_rename(tmp: Path, target: Path) -> None:
     with open(tmp, "rb") as f:
         os.fsync(f.fileno())
     os.replace(tmp, target)
@@ -200,10 +227,15 @@ class MapOutput:
             if p.name != ".pkm.lock":
                 p.unlink()
 
+    @property
+    def _suffix(self) -> str:
+        return "parquet" if self.fmt == "dataset" else "arrow"
+
     def _part_chunks(self) -> list[int]:
         if self.parts is None or not self.parts.is_dir():
             return []
-        return sorted(int(m.group(1)) for p in self.parts.iterdir() if (m := _PART.match(p.name)))
+        return sorted(int(m.group(1)) for p in self.parts.iterdir()
+                      if (m := _PART.match(p.name)) and m.group(2) == self._suffix)
 
     # -- resuming ----------------------------------------------------------------------
     def _resume(self, n_rows: int) -> None:
@@ -241,11 +273,15 @@ class MapOutput:
         done = [c for c in self._part_chunks() if c < self.n_chunks]
         for c in done:
             want = min(n_rows, (c + 1) * self.chunk_rows) - c * self.chunk_rows
-            path = self.parts / part_name(c)
+            path = self.parts / part_name(c, self._suffix)
             try:
-                rows, names = pq.read_metadata(path).num_rows, pq.read_schema(path).names
+                if self._suffix == "parquet":
+                    rows, names = pq.read_metadata(path).num_rows, pq.read_schema(path).names
+                else:
+                    part = read_journal(path)
+                    rows, names = part.num_rows, part.schema.names
             except Exception as exc:
-                raise InputError(Problem("--resume", f"{path} is not a Parquet part ({exc})")) from None
+                raise InputError(Problem("--resume", f"{path} is not a part of a map ({exc})")) from None
             if rows != want or names != self.columns:
                 raise InputError(Problem("--resume", f"{path} is not a part of this run ({rows} rows, "
                                          f"{want} expected): remove {self.out} to start again"))
@@ -283,10 +319,11 @@ class MapOutput:
         file being built, straight from memory (the parts before it that an
         earlier run left are appended first)."""
         with self._named():
-            write_part(self.parts, chunk, self.columns, table, compress=False)
+            arrow = part_table(self.columns, table, self.record.to_json())
+            write_journal(self.parts, chunk, arrow)
             self._absorb(until=chunk)
             if self._next == chunk:
-                self._append(part_table(self.columns, table, self.record.to_json()))
+                self._append(arrow)
                 self._next += 1
 
     def _append(self, table) -> None:
@@ -335,8 +372,8 @@ class MapOutput:
         if self._writer is None:
             self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
             self._writer = pq.ParquetWriter(self._merge_file, self._schema(), use_dictionary=list(TEXT_COLUMNS))
-        while self._next < until and (self.parts / part_name(self._next)).exists():
-            self._append(pq.read_table(self.parts / part_name(self._next)).replace_schema_metadata(self._schema().metadata))
+        while self._next < until and (self.parts / part_name(self._next, "arrow")).exists():
+            self._append(read_journal(self.parts / part_name(self._next, "arrow")))
             self._next += 1
 
     def _schema(self):
