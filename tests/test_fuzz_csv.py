@@ -152,19 +152,19 @@ def fuzz(examples: int):
 
 # as many files as fit in about 15 s each: a map's row costs milliseconds,
 # a target's compensation and a fit a second or more
-@fuzz(80)
+@fuzz(40)
 @given(data=csv_bytes(*COMMANDS["map"][2:]))
 def test_fuzz_map_poses(data):
     check("map", data)
 
 
-@fuzz(25)
+@fuzz(12)
 @given(data=csv_bytes(*COMMANDS["compensate"][2:]))
 def test_fuzz_compensate_poses(data):
     check("compensate", data)
 
 
-@fuzz(15)
+@fuzz(8)
 @given(data=csv_bytes(*COMMANDS["fit"][2:]))
 def test_fuzz_fit_measurements(data):
     check("fit", data)

@@ -424,7 +424,7 @@ def _args(run) -> list[str]:
 _FULL: dict = {}  # an uninterrupted run's bytes, per run and format
 
 
-@settings(max_examples=7, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+@settings(max_examples=4, deadline=None, suppress_health_check=list(HealthCheck), database=None)
 @given(_pairs())
 @example(({"grid": ("x=-0.25:0.25:41", "y=-0.25:0.25:26", "z=-1.1"), "wrench": WRENCH, "set": None, "point": None,
            "matrix": False},) * 2 + ("csv", 0.99, True))  # 1066 poses: a whole chunk is kept

@@ -250,12 +250,13 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     from pkmcli.analysis.batch import run_map
     from pkmcli.analysis.robot import load
     from pkmcli.io.files import refuse_overwrite
-    from pkmcli.io.map_output import output_format
+    from pkmcli.io.map_output import check_place, output_format
 
     given = [bool(grids), line is not None, poses_file is not None]
     if sum(given) != 1:
         raise InputError(Problem("map", "give exactly one of --grid, --line (with --count) or --poses"))
     fmt = output_format(out)
+    check_place(out)
     refuse_overwrite(out, file, [poses_file] if poses_file else [])
     robot = load(file, overrides)
     if grids:

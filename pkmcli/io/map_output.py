@@ -48,6 +48,23 @@ def is_dataset(out: str | Path) -> bool:
     return str(out).endswith(("/", os.sep)) or Path(out).is_dir()
 
 
+def check_place(out: str | Path) -> None:
+    """Fail at once, before any work (the kernels' first compilation takes
+    20 s), if ``out`` cannot be where it is asked: its folder missing, its
+    name too long (OSError named after ``out``)."""
+    import errno
+
+    path = Path(out)
+    try:
+        path.stat()
+    except FileNotFoundError:
+        pass
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(out)) from None
+    if not path.resolve().parent.is_dir():
+        raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), str(out))
+
+
 def output_format(out: str | Path) -> str:
     """``csv``, ``jsonl``, ``parquet`` (by the suffix) or ``dataset``."""
     from pkmcli.io.tables import table_format
