@@ -150,8 +150,8 @@ def fuzz(examples: int):
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-# as many files as fit in about 15 s each: a map's row costs milliseconds,
-# a target's compensation and a fit a second or more
+# as many files as fit in some 8 s each (the suite's 10-minute budget): a
+# map's row costs milliseconds, a target's compensation and a fit a second or more
 @fuzz(40)
 @given(data=csv_bytes(*COMMANDS["map"][2:]))
 def test_fuzz_map_poses(data):
