@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -66,3 +67,42 @@ def cantilever_doc(direction, L, z_axis, E=210e9, G=80e9, A=3e-4, Iy=4e-8, Iz=9e
         "joints": {"clamp": {"type": "fixed", "between": ["ground.o", "beam.root"]}},
         "tcp": "beam.tip",
     }
+
+
+# -- real pkm processes (maps killed, interrupted, resumed) ---------------------------------
+
+def wait_for_rows(path: Path, rows: int, proc, timeout: float = 120.0, poll: float = 0.005) -> None:
+    """Wait until the map ``proc`` writes to ``path`` has more than ``rows``
+    lines; fail if it ends first or takes longer than ``timeout`` s."""
+    import pytest
+
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if path.exists() and path.read_bytes().count(b"\n") > rows:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"the map ended (exit {proc.returncode}) before it had {rows} rows")
+        time.sleep(poll)
+    pytest.fail("no rows in time")
+
+
+def children(pid: int) -> list[int]:
+    """The child processes of ``pid`` (Linux)."""
+    with open(f"/proc/{pid}/task/{pid}/children") as f:
+        return [int(p) for p in f.read().split()]
+
+
+def error_line(stderr: str) -> str:
+    """The one line of a refused or failed run (and nothing else)."""
+    assert "internal error" not in stderr and "Traceback" not in stderr, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), stderr
+    return lines[0]
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (a map and its record, parts), but the
+    empty lock files that a run leaves (harmless: the system drops a lock
+    with its holder)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and not p.name.endswith(".lock")}

@@ -11,11 +11,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
-from helpers import ROBOTS
+from helpers import ROBOTS, children, wait_for_rows
 
 DELTA = ROBOTS / "delta.yaml"
 WRENCH = "0,0,-200,0,0,0"  # the paper's experiment load (Section V)
@@ -23,22 +22,6 @@ WRENCH = "0,0,-200,0,0,0"  # the paper's experiment load (Section V)
 BIG = ["--grid", "x=-0.25:0.25:41", "--grid", "y=-0.25:0.25:41", "--grid", "z=-1.15:-1.05:2"]
 PKM = [sys.executable, "-m", "pkmcli"]
 MAP = PKM + ["map", str(DELTA), *BIG, "--wrench", WRENCH]
-
-
-def _wait_for_rows(path, rows: int, proc, timeout=120.0) -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if path.exists() and path.read_bytes().count(b"\n") > rows:
-            return
-        if proc.poll() is not None:
-            pytest.fail(f"the map ended (exit {proc.returncode}) before it had {rows} rows")
-        time.sleep(0.01)
-    pytest.fail("no rows in time")
-
-
-def _children(pid: int) -> list[int]:
-    with open(f"/proc/{pid}/task/{pid}/children") as f:
-        return [int(p) for p in f.read().split()]
 
 
 def _check_lost_and_resume(tmp_path, out, stderr: str, code: int) -> None:
@@ -59,8 +42,8 @@ def test_a_local_worker_killed_mid_map_is_reported_and_resumable(tmp_path):
     out = tmp_path / "m.csv"
     proc = subprocess.Popen(MAP + ["--workers", "2", "-o", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    _wait_for_rows(out, 100, proc)
-    workers = _children(proc.pid)
+    wait_for_rows(out, 100, proc)
+    workers = children(proc.pid)
     assert workers, "no worker processes"
     os.kill(workers[0], signal.SIGKILL)
     stderr = proc.communicate(timeout=120)[1]
@@ -75,7 +58,7 @@ def test_a_dask_worker_closed_mid_map_is_reported_and_resumable(tmp_path):
                                   dashboard_address=None, processes=True) as cluster:
         proc = subprocess.Popen(MAP + ["--scheduler", cluster.scheduler_address, "-o", str(out)],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        _wait_for_rows(out, 100, proc)
+        wait_for_rows(out, 100, proc)
         for worker in list(cluster.workers.values()):
             cluster.sync(worker.close)  # its nanny too: the cluster has no worker left
         stderr = proc.communicate(timeout=120)[1]

@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import os
 import random
-import signal
 import subprocess
 import sys
 import time
@@ -19,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import ROBOTS
+from helpers import ROBOTS, error_line, snapshot
 
 pa = pytest.importorskip("pyarrow")
 pq = pytest.importorskip("pyarrow.parquet")
@@ -37,19 +36,6 @@ TEXT = ("status", "message")
 
 def run(cmd, **kw) -> subprocess.CompletedProcess:
     return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=300, **kw)
-
-
-def error_line(stderr: str) -> str:
-    assert "internal error" not in stderr and "Traceback" not in stderr, stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), stderr
-    return lines[0]
-
-
-def snapshot(folder: Path) -> dict[str, bytes]:
-    """Every file under ``folder`` but the empty lock files."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file() and not p.name.endswith(".lock")}
 
 
 def bits(columns: dict) -> dict:
@@ -281,8 +267,11 @@ def test_a_killed_dataset_map_resumes_to_the_rows_of_an_uninterrupted_run(tmp_pa
     and its manifest only."""
     out = tmp_path / "d"
     cmd = BIG_MAP + ["--workers", "2", "-o", f"{out}/"]
-    for attempt in range(3):
-        killed, delay = _kill_after_first_part(cmd, out, reference["span"] / 2,
+    # two workers write the first two parts together: half the chunks are
+    # done when the first part appears, and the rest take a fraction of the
+    # serial span (a window of span/2 missed three times in a row, now and then)
+    for attempt in range(5):
+        killed, delay = _kill_after_first_part(cmd, out, reference["span"] / 8,
                                                lambda: b'"complete"' in (out / "_pkm_run.json").read_bytes())
         if killed:
             break

@@ -28,7 +28,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from helpers import ROBOTS
+from helpers import ROBOTS, children, error_line, snapshot, wait_for_rows
 
 DELTA = ROBOTS / "delta.yaml"
 DELTA_JS = ROBOTS / "delta-joint-stiffness.yaml"  # extends delta.yaml
@@ -57,22 +57,6 @@ def interrupt_line(stderr: str) -> str:
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("interrupted"), stderr
     return lines[0]
-
-
-def error_line(stderr: str) -> str:
-    """The one line of a refused or failed run (and nothing else)."""
-    assert "internal error" not in stderr and "Traceback" not in stderr, stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), stderr
-    return lines[0]
-
-
-def snapshot(folder: Path) -> dict[str, bytes]:
-    """Every file under ``folder`` (a map and its record, parts), but the
-    empty lock files that a run leaves (harmless: the system drops a lock
-    with its holder)."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file() and not p.name.endswith(".lock")}
 
 
 def cut_text(path: Path, rows: int, fmt: str) -> None:
@@ -109,7 +93,7 @@ def reference(tmp_path_factory) -> Reference:
     out = tmp_path_factory.mktemp("reference") / "full.csv"
     proc = subprocess.Popen(map_cmd(DELTA, *BIG, "--wrench", WRENCH, "-o", out), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    _wait_for_rows(out, 1, proc)
+    wait_for_rows(out, 1, proc)
     first = time.monotonic()
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     ref = Reference(out.read_bytes())
@@ -285,11 +269,6 @@ def test_a_damaged_row_amid_well_formed_ones_is_refused(partial, damage):
 
 # -- signals ----------------------------------------------------------------------------------
 
-def _children(pid: int) -> list[int]:
-    with open(f"/proc/{pid}/task/{pid}/children") as f:
-        return [int(p) for p in f.read().split()]
-
-
 def _alive(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/status") as f:
@@ -297,16 +276,6 @@ def _alive(pid: int) -> bool:
     except FileNotFoundError:
         return False
 
-
-def _wait_for_rows(path: Path, rows: int, proc, timeout=120.0) -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if path.exists() and path.read_bytes().count(b"\n") > rows:
-            return
-        if proc.poll() is not None:
-            pytest.fail(f"the map ended (exit {proc.returncode}) before it had {rows} rows")
-        time.sleep(0.005)
-    pytest.fail("no rows in time")
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads a process's children from /proc")
@@ -317,8 +286,8 @@ def test_sigkill_of_a_map_with_workers_kills_them_and_its_lock_does_not_block_re
     out = tmp_path / "m.csv"
     proc = subprocess.Popen(BIG_MAP + ["--workers", "2", "-o", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    _wait_for_rows(out, 100, proc)
-    workers = _children(proc.pid)
+    wait_for_rows(out, 100, proc)
+    workers = children(proc.pid)
     assert len(workers) >= 2, workers
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
@@ -344,7 +313,7 @@ def test_sigint_during_a_serial_map_is_exit_130_and_resumable(tmp_path, referenc
         out = tmp_path / f"m{attempt}.csv"
         proc = subprocess.Popen(BIG_MAP + ["-o", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 text=True)
-        _wait_for_rows(out, 1, proc)
+        wait_for_rows(out, 1, proc)
         delay = rng.uniform(0, 0.9 * reference.span)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
@@ -372,7 +341,7 @@ def test_ctrl_c_of_a_map_with_workers_is_exit_130_one_line_and_resumable(tmp_pat
         out = tmp_path / f"m{attempt}.csv"
         proc = subprocess.Popen(BIG_MAP + ["--workers", "2", "-o", str(out)], stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, text=True, start_new_session=True)
-        _wait_for_rows(out, 1, proc)
+        wait_for_rows(out, 1, proc)
         time.sleep(random.uniform(0, 0.12))
         os.killpg(proc.pid, signal.SIGINT)
         stderr = proc.communicate(timeout=120)[1]
