@@ -151,6 +151,23 @@ def skew(r: np.ndarray) -> np.ndarray:
     return out
 
 
+def log_jacobian(phi: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) the derivative of ``log(exp(δ) exp(φ))`` with respect to
+    a small world rotation ``δ`` at ``δ = 0`` (the inverse of the left
+    Jacobian of SO(3)): how the rotation vector ``φ`` (..., 3) of a body
+    changes as the body turns by ``δ``. ``I − [φ]×/2 + c [φ]×²`` with
+    ``c = 1/θ² − (1 + cos θ)/(2 θ sin θ)`` (→ 1/12 as θ → 0)."""
+    phi = np.asarray(phi, dtype=float)
+    a = np.linalg.norm(phi, axis=-1)
+    small = a < 1e-4
+    safe = np.where(small, 1.0, a)
+    c = np.where(small, 1.0 / 12.0 + a**2 / 720.0,
+                 1.0 / safe**2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
+    K = skew(phi)
+    return np.eye(3) - 0.5 * K + c[..., None, None] * (K @ K)
+
+
+
 def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix (3, 3) of ``angle`` rad about ``axis`` (Rodrigues)."""
     k = unit(axis)

@@ -32,6 +32,7 @@ from pkmcli.model.structure import (
     Structure,
 )
 from pkmcli.schema import RobotSpec
+from pkmcli.schema.robot import TaskCoordinate
 from pkmcli.schema.bodies import FlexibleBody
 from pkmcli.schema.joints import InlinePoint, JointDirection, UniversalJoint
 
@@ -321,6 +322,16 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
         probs.add(("task",), "a task coordinate is listed twice")
     if task and tcp is None:
         probs.add(("task",), "task coordinates need a tcp")
+    hold = []
+    for c in TaskCoordinate:
+        value = getattr(spec.hold, c.value) if spec.hold is not None else None
+        if value is None:
+            continue
+        if c.index in (task or [0, 1, 2]):
+            probs.add(("hold", c.value), f"{c.value} is a task coordinate: it cannot also be held")
+        hold.append((c.index, float(value)))
+    if hold and tcp is None:
+        probs.add(("hold",), "held coordinates need a tcp")
 
     if probs.items:
         raise InputError(probs.items)
@@ -338,6 +349,7 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
         outputs=outputs,
         actuated=tuple(actuated),
         task=tuple(task),
+        hold=tuple(hold),
         source=source,
     )
 

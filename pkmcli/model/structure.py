@@ -123,6 +123,8 @@ class Structure:
     outputs: dict[str, PointKey]
     actuated: tuple[str, ...] = ()
     task: tuple[int, ...] = ()  # TaskCoordinate indices (0–2 position, 3–5 rotation)
+    #: TCP coordinates held in inverse kinematics besides the task: (index, value SI)
+    hold: tuple[tuple[int, float], ...] = ()
     source: SourceMap | None = field(default=None, compare=False)
 
     @property
@@ -130,6 +132,19 @@ class Structure:
         """The task coordinates (indices 0–5 into x, y, z, rx, ry, rz): the
         file's ``task``, or the TCP position when it gives none."""
         return self.task or (0, 1, 2)
+
+    @property
+    def posed_coordinates(self) -> tuple[int, ...]:
+        """The TCP coordinates inverse kinematics prescribes: the task
+        coordinates, then the held ones; the others are free."""
+        return self.task_coordinates + tuple(i for i, _ in self.hold)
+
+    def posed_values(self, task: np.ndarray) -> np.ndarray:
+        """Values (..., len(posed_coordinates)) of the posed coordinates for
+        task values (..., len(task_coordinates)), SI."""
+        task = np.asarray(task, dtype=float)
+        held = np.broadcast_to(np.array([v for _, v in self.hold], dtype=float), task.shape[:-1] + (len(self.hold),))
+        return np.concatenate([task, held], axis=-1)
 
     def point(self, key: PointKey) -> np.ndarray:
         """Reference coordinates (3,) of a body point."""

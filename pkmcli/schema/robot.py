@@ -8,7 +8,7 @@ from typing import Annotated
 from pydantic import Field
 
 from pkmcli.schema.base import (
-    Angle, Direction, Force, Moment, Name, Number, PointRef, Position, Strict, vector,
+    Angle, Direction, Force, Length, Moment, Name, Number, PointRef, Position, Strict, vector,
 )
 from pkmcli.schema.bodies import Body
 from pkmcli.schema.joints import Joint
@@ -23,6 +23,21 @@ class LoadSpec(Strict):
     at: PointRef
     force: vector(Force, "Force (file force unit)") = (0.0, 0.0, 0.0)
     moment: vector(Moment, "Moment (force unit times length unit)") = (0.0, 0.0, 0.0)
+
+
+class Hold(Strict):
+    """TCP coordinates held at given values in inverse kinematics, besides
+    the task coordinates: e.g. the orientation of a hexapod driven only in
+    x, y, z. Same meaning as the task coordinates (position; rotation
+    vector of the TCP's body relative to the file's configuration, world
+    axes)."""
+
+    x: Length | None = None
+    y: Length | None = None
+    z: Length | None = None
+    rx: Angle | None = None
+    ry: Angle | None = None
+    rz: Angle | None = None
 
 
 class Rotation(Strict):
@@ -105,5 +120,10 @@ class RobotSpec(Strict):
     task: list[Annotated[TaskCoordinate, Field(strict=False)]] = Field(
         default_factory=list,
         description="Task coordinates of the TCP given to inverse kinematics (--tcp), "
-        "in this order; the others are held at their values in the file's configuration",
+        "in this order; the others are free (they follow from the mechanism) unless held",
+    )
+    hold: Hold | None = Field(
+        default=None,
+        description="TCP coordinates held at these values in inverse kinematics, besides the "
+        "task coordinates (length unit, angle unit), e.g. {rx: 0, ry: 0, rz: 0}",
     )
