@@ -151,6 +151,13 @@ def skew(r: np.ndarray) -> np.ndarray:
     return out
 
 
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped into [−π, π): a difference of rotation-vector
+    components of a rotation about one axis, which turns past a half turn
+    as the rotation vector jumps from θ to θ − 2π."""
+    return (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def log_jacobian(phi: np.ndarray) -> np.ndarray:
     """(..., 3, 3) the derivative of ``log(exp(δ) exp(φ))`` with respect to
     a small world rotation ``δ`` at ``δ = 0`` (the inverse of the left

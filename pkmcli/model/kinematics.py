@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pkmcli.fem.blocks import cholesky, forward_solve
-from pkmcli.fem.frames import cross, exp_rotation, log_rotation, skew
+from pkmcli.fem.frames import cross, exp_rotation, log_rotation, skew, wrap_angle
 from pkmcli.model.mechanism import GROUND, ROTATION_PAIRS, JointEq, Mechanism
 from pkmcli.model.structure import JointType
 
@@ -489,6 +489,9 @@ _DAMPING = 1e-14
 #: Condition numbers below this come from the Gram matrix's eigenvalues
 #: (relative error about ε·κ², 1e-8 here), larger ones from an SVD.
 GRAM_CONDITION = 1e4
+#: A posed rotation component (rad) the batched equations must meet this
+#: closely when only part of the orientation is posed (see ``inverse``).
+ROTATION_CHECK = 1e-10
 
 
 @dataclass
@@ -571,16 +574,23 @@ class BatchPoseSolver:
         self._tcp_lengths = np.array([True] * 3 + [False] * 3)
         self._kernel = None  # see compile()
         self._lengths_ik = np.concatenate([self._closure_lengths, self._tcp_lengths])
-        self._lengths = {self._fk: np.concatenate([self._closure_lengths, self.prismatic]), self._ik: self._lengths_ik}
+        # the TCP rows of the posed coordinates (task and held) count, those
+        # of the free ones weigh nothing: the mechanism sets them
+        self._posed = tuple(mech.structure.posed_coordinates)
+        posed = np.zeros(6, dtype=bool)
+        posed[list(self._posed)] = True
+        self._posed_mask = posed
+        self._tcp_scale = self._row_scale(self._tcp_lengths) * posed
+        self._scales = {self._fk: self._row_scale(np.concatenate([self._closure_lengths, self.prismatic])),
+                        self._ik: np.concatenate([self._row_scale(self._closure_lengths), self._tcp_scale])}
         self._null_ref = self._null_counts(self.tk.reference(1))
-        # the IK rows of the task coordinates: the closures and those TCP rows
-        coords = list(mech.structure.task_coordinates)
+        # the IK rows of the posed coordinates: the closures and those TCP rows
         self._task_rows = np.concatenate([np.arange(len(self._closure_lengths)),
-                                          len(self._closure_lengths) + np.array(coords, dtype=int)])
+                                          len(self._closure_lengths) + np.array(self._posed, dtype=int)])
         self._null_task = 0
         if mech.tcp is not None:
-            _, J, ln, _, _ = self._ik(self.tk.reference(1), self.task_ref[None])
-            Js = self._scaled(None, J, ln)[1][0][self._task_rows]
+            _, J, _, _, _ = self._ik(self.tk.reference(1), self.task_ref[None])
+            Js = self._scaled(None, J, self._scales[self._ik])[1][0][self._task_rows]
             w = np.linalg.eigvalsh(Js.T @ Js)
             self._null_task = int(np.sum(w < NULL_GAP * max(w[-1], 1e-300)))
         # idle motions (a rod spinning between ball joints) leave the pose
@@ -652,7 +662,7 @@ class BatchPoseSolver:
             body, p = self.mech.tcp
             x = R[:, body] @ p + t[:, body]
             err = np.concatenate([x - target[:, :3], rotation_error(R[:, body], target[:, 3:])], axis=1)
-            rows = err * self._row_scale(self._tcp_lengths)
+            rows = err * self._tcp_scale
         else:
             rows = (start.q - target) * self._row_scale(self.prismatic)
         return R, t, start.jacobian, np.concatenate([start.closure, rows], axis=1)
@@ -660,22 +670,22 @@ class BatchPoseSolver:
     def _row_scale(self, lengths: np.ndarray) -> np.ndarray:
         return np.where(lengths, 1.0 / self.L, 1.0)
 
-    def _scaled(self, r, J, lengths):
-        """Dimensionless residuals and Jacobian: length rows / L,
+    def _scaled(self, r, J, rows: np.ndarray):
+        """Dimensionless residuals and Jacobian: rows times their scale
+        ``rows`` (1/L for lengths, 0 for a free TCP coordinate),
         translation coordinates · L."""
-        rows = self._row_scale(lengths)
         cols = np.where(self.tk.is_translation, self.L, 1.0)
         return (None if r is None else r * rows), J * (rows[:, None] * cols[None, :])
 
     def _null_counts(self, state: State) -> np.ndarray:
         """(systems,) numbers of null directions of the FK and IK systems of
         one pose (its idle motions, in the file's configuration)."""
-        systems = [self._fk(state, self.q_ref[None])]
+        systems = [(self._fk(state, self.q_ref[None]), self._scales[self._fk])]
         if self.mech.tcp is not None:
-            systems.append(self._ik(state, self.task_ref[None]))
+            systems.append((self._ik(state, self.task_ref[None]), self._scales[self._ik]))
         out = []
-        for r, J, ln, _, _ in systems:
-            Js = self._scaled(None, J, ln)[1][0]
+        for (r, J, _, _, _), scale in systems:
+            Js = self._scaled(None, J, scale)[1][0]
             w = np.linalg.eigvalsh(Js.T @ Js)
             out.append(int(np.sum(w < NULL_GAP * max(w[-1], 1e-300))))
         return np.array(out)
@@ -717,18 +727,18 @@ class BatchPoseSolver:
         P = state.theta.shape[0]
         L = self.L
         floor = self.tolerance
-        ln = self._lengths[system]
+        scale = self._scales[system]
         if self._kernel is not None and system == self._ik:
             from pkmcli.model import kernel
 
             cols = np.where(self.tk.is_translation, L, 1.0)
             theta, balls, converged, R, t, Js, rs = kernel.newton(
                 self._kernel, state.theta, state.balls, target, start, iterations, floor, L,
-                self._row_scale(ln), cols, _DAMPING)
+                scale, cols, _DAMPING)
             return State(theta, balls), converged, (R, t, Js, rs)
         if first is None:
             r, J, _, R, t = system(state, target)
-            rs, Js = self._scaled(r, J, ln)
+            rs, Js = self._scaled(r, J, scale)
         else:
             R, t, Js, rs = (a.copy() for a in first)
         norm = np.abs(rs).max(axis=1, initial=0.0)
@@ -753,7 +763,7 @@ class BatchPoseSolver:
                 whole = idx.size == P
                 trial = self.tk.update(state if whole else state.take(idx), alpha * step[pending])
                 r2, J2, _, R2, t2 = system(trial, target if whole else target[idx])
-                rs2, Js2 = self._scaled(r2, J2, ln)
+                rs2, Js2 = self._scaled(r2, J2, scale)
                 n2 = np.abs(rs2).max(axis=1, initial=0.0)
                 accept = (n2 < norm[idx]) | (n2 < tol[idx])
                 tol2 = floor * (1.0 + np.abs(t2).max(axis=(1, 2), initial=0.0) / L)
@@ -938,8 +948,8 @@ class BatchPoseSolver:
         if self.mech.tcp is not None:
             x, Rb, Jt = self.tk.tcp(R, t, om, v0)
             task = np.concatenate([x, log_rotation(Rb)], axis=1)
-            J_ik = Js if ik else np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_lengths)[1]], axis=1)
-        J_fk = np.concatenate([Js[:, :e], self._scaled(None, Jq, self.prismatic)[1]], axis=1) if ik else Js
+            J_ik = Js if ik else np.concatenate([Js[:, :e], self._scaled(None, Jt, self._tcp_scale)[1]], axis=1)
+        J_fk = np.concatenate([Js[:, :e], self._scaled(None, Jq, self._row_scale(self.prismatic))[1]], axis=1) if ik else Js
         return q, task, J_fk, J_ik
 
     def _condition(self, J_fk: np.ndarray, J_task: np.ndarray | None) -> np.ndarray:
@@ -1032,12 +1042,17 @@ class BatchPoseSolver:
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: BatchPose | None = None) -> BatchPose:
         """Poses whose TCP task ``coordinates`` take the values ``task``
-        (P, k); the others keep their values in the file's configuration."""
+        (P, k) and whose held coordinates (the file's ``hold``) take theirs;
+        the others are free (the mechanism sets them)."""
         P = task.shape[0]
-        target = np.tile(self.task_ref, (P, 1))
-        target[:, list(coordinates)] = task
         s0 = self.tk.reference(P) if start is None else start.state
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
+        # free coordinates start and end where they are: only the posed ones
+        # set the continuation's way
+        target = t0.copy()
+        held = self.mech.structure.hold
+        target[:, list(coordinates) + [i for i, _ in held]] = np.concatenate(
+            [task, np.tile([v for _, v in held], (P, 1))], axis=1)
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start if start is not None and start.jacobian is not None and start.ik else None
         state, ok, last, reached, stop = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm,
@@ -1045,4 +1060,12 @@ class BatchPoseSolver:
         # actuated angles unwrapped next to the file's configuration, as the
         # exact solver does from there, wherever the continuation started
         q_near = np.tile(self.q_ref, (P, 1))
-        return self._finish(state, ok, q_near, last, ik=True, reached=reached, stop=stop)
+        out = self._finish(state, ok, q_near, last, ik=True, reached=reached, stop=stop)
+        rots = [c for c in self._posed if c >= 3]
+        if 0 < len(rots) < 3:
+            # part of the orientation posed: the equations held the rotation
+            # vector of R·exp(target)ᵀ, whose components are those of the
+            # rotation vector itself only where the free ones kept their
+            # values; elsewhere the exact solver decides
+            out.ok &= np.abs(wrap_angle(out.task[:, rots] - target[:, rots])).max(axis=1) < ROTATION_CHECK
+        return out

@@ -16,7 +16,7 @@ import numpy as np
 
 from pkmcli.errors import AnalysisError, Failure
 from pkmcli.model.compile import Placement
-from pkmcli.fem.frames import exp_rotation, log_rotation
+from pkmcli.fem.frames import exp_rotation, log_jacobian, log_rotation, wrap_angle
 from pkmcli.model.mechanism import Mechanism, Pose, rank
 from pkmcli.model.structure import JointType
 
@@ -130,17 +130,30 @@ class PoseSolver:
 
         return system
 
-    def _ik_system(self, target: np.ndarray):
+    def _ik_system(self, target: np.ndarray, coordinates: tuple[int, ...]):
+        """Closures and the TCP equations of ``coordinates`` (of the six
+        task coordinates ``target`` (6,)); the others are free. With the
+        whole orientation posed, its error is the rotation vector of
+        ``R R_targetᵀ``; with part of it, the posed components of the
+        rotation vector itself (their differences wrapped by full turns, as
+        about a single axis)."""
+        trans = [c for c in coordinates if c < 3]
+        rots = [c - 3 for c in coordinates if c >= 3]
         R_target = exp_rotation(target[3:])
+        lengths_t = [True] * len(trans) + [False] * len(rots)
 
         def system(pose: Pose):
             r, J, lengths, names = self._closure(pose)
             x, Jt, R = self.mech.tcp_pose(pose)
-            err = np.concatenate([x[:3] - target[:3], log_rotation(R @ R_target.T)])
-            r = np.concatenate([r, err])
-            J = np.vstack([J, Jt])
-            lengths = np.concatenate([lengths, [True, True, True, False, False, False]])
-            return r, J, lengths, names + ["tcp"] * 6
+            if len(rots) == 3:
+                err_r, J_r = log_rotation(R @ R_target.T), Jt[3:]
+            else:
+                err_r = wrap_angle(x[3:][rots] - target[3:][rots])
+                J_r = (log_jacobian(x[3:]) @ Jt[3:])[rots]
+            r = np.concatenate([r, x[trans] - target[trans], err_r])
+            J = np.vstack([J, Jt[trans], J_r])
+            lengths = np.concatenate([lengths, lengths_t])
+            return r, J, lengths, names + ["tcp"] * len(lengths_t)
 
         return system
 
@@ -155,7 +168,7 @@ class PoseSolver:
         return self._null_dim(pose, self._fk_system(self.q_ref, None))
 
     def _ik_free(self, pose: Pose) -> int:
-        return self._null_dim(pose, self._ik_system(self.task_ref))
+        return self._null_dim(pose, self._ik_system(self.task_ref, self.mech.structure.posed_coordinates))
 
     # -- Newton -----------------------------------------------------------------------
     def _newton(self, pose: Pose, system: Callable, iterations: int = 25):
@@ -278,16 +291,20 @@ class PoseSolver:
 
     def inverse(self, task: np.ndarray, coordinates: tuple[int, ...], start: SolvedPose | None = None) -> SolvedPose:
         """Place the mechanism so that the TCP's task coordinates
-        ``coordinates`` take the values ``task`` (m, rad); the others keep
-        their values in the file's configuration. Continuation starts from
+        ``coordinates`` take the values ``task`` (m, rad); the others are
+        free (they follow from the mechanism). Continuation starts from
         the file's configuration or from ``start``."""
         if self.mech.tcp is None:
             raise AnalysisError("inverse kinematics needs a tcp")
-        target = self.task_ref.copy()
-        target[list(coordinates)] = task
-        what = describe_task(task, coordinates)
+        held = self.mech.structure.hold
+        posed = tuple(coordinates) + tuple(i for i, _ in held)
         t0 = self.task_ref if start is None else start.task
-        pose = self._continue(t0, target, lambda t: self._ik_system(t), 0.1 * self.mech.length, what,
+        # free coordinates start and end where they are: only the posed ones
+        # set the continuation's way
+        target = t0.copy()
+        target[list(posed)] = np.concatenate([np.asarray(task, dtype=float), [v for _, v in held]])
+        what = describe_task(task, coordinates)
+        pose = self._continue(t0, target, lambda t: self._ik_system(t, posed), 0.1 * self.mech.length, what,
                               None if start is None else start.pose)
         self._check_singular(pose, what)
         # the actuated values, unwrapped next to where the path started
