@@ -13,7 +13,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
-from pkmcli.analysis.maps import CHUNK, Poses, columns, evaluate_chunk
+from pkmcli.analysis.maps import CHUNK, Poses, PoseKind, columns, evaluate_chunk
 from pkmcli.errors import InputError, MachineryError, Problem
 from pkmcli.io.map_output import MapOutput, output_format, write_part
 from pkmcli.io.run_record import RunRecord, digest_files, digest_poses
@@ -271,6 +271,8 @@ def run_map(
     runs (its matrices are small; the workers share the cores), restored
     after."""
     robot.point(point)  # a bad point is an input error before any work
+    if poses.kind is PoseKind.TASK and len(poses):
+        robot.check_task()  # so is a task that does not determine the pose
     if scheduler is not None and not scheduler.strip():
         raise InputError(Problem("--scheduler", "an empty address: expected tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"))
     cols = columns(robot, wrench is not None, matrix)

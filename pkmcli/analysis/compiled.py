@@ -204,6 +204,8 @@ class CompiledRobot:
         w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)
         if self.kinematics is None:
             return self._exact(kind, np.zeros((1, 0)), w, np.zeros(1, dtype=bool), None)
+        if kind is PoseKind.TASK:
+            self.robot.check_task()
         values = np.asarray(values, dtype=float).reshape(len(values), -1)
         P = values.shape[0]
         if self.model is None or not self.kinematics.certifies:
@@ -221,6 +223,8 @@ class CompiledRobot:
         if (q is None) == (tcp is None):
             raise ValueError("give either q or tcp")
         kind = PoseKind.JOINTS if q is not None else PoseKind.TASK
+        if kind is PoseKind.TASK:
+            self.robot.check_task()
         values = np.asarray(q if q is not None else tcp, dtype=float).reshape(1, -1)
         kin = self.kinematics
         w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)

@@ -21,6 +21,7 @@ from pkmcli.io.overrides import Override
 from pkmcli.io.robot_file import read_robot_spec
 from pkmcli.model.build import build_structure, split_ref
 from pkmcli.model.compile import compile_graph, topology
+from pkmcli.model.determinacy import NAMES, Determinacy, determinacy
 from pkmcli.model.kinematics import BatchPoseSolver
 from pkmcli.model.mechanism import Mechanism, Mobility, describe_body_motion, mobility
 from pkmcli.model.posing import PoseSolver, SolvedPose
@@ -69,6 +70,7 @@ class Robot:
         self._batch: BatchPoseSolver | None = None
         self._mechanism: Mechanism | None = None
         self._compiled: dict = {}
+        self._determinacy: Determinacy | None = None
         #: the file and ``--set`` overrides it was loaded from (see :func:`load`)
         self.origin: tuple[Path, tuple] | None = None
 
@@ -143,6 +145,29 @@ class Robot:
         ref = mech.reference()
         return mob, [describe_body_motion(mech, ref, mob.idle[:, k]) for k in range(mob.idle.shape[1])]
 
+    @property
+    def determinacy(self) -> Determinacy | None:
+        """How the task and held coordinates determine the pose (see
+        :mod:`pkmcli.model.determinacy`); None without a TCP or actuators."""
+        s = self.structure
+        if s.tcp is None or not s.actuated:
+            return None
+        if self._determinacy is None:
+            self._determinacy = determinacy(self.mechanism, s.posed_coordinates)
+        return self._determinacy
+
+    def check_task(self) -> None:
+        """Refuse poses by task coordinates that do not determine the pose,
+        located at the file's ``task`` (or ``hold``, or ``tcp``)."""
+        d = self.determinacy
+        if d is None or d.exact:
+            return
+        s = self.structure
+        held = [NAMES[i] for i, _ in s.hold if i in d.dependent]
+        where = ("hold", held[0]) if held else ("task",) if s.task else ("tcp",)
+        loc = s.source.key(where) if s.source is not None else None
+        raise InputError(Problem(".".join(where), "the pose cannot follow from the task coordinates: " + d.describe(), loc))
+
     def is_revolute(self, joint: str) -> bool:
         return self.structure.joints[joint].type is JointType.REVOLUTE
 
@@ -216,6 +241,7 @@ class Robot:
         if tcp is not None:
             if s.tcp is None:
                 raise InputError(Problem("--tcp", "this robot declares no tcp: give its pose with --q"))
+            self.check_task()
             tcp = np.asarray(tcp, dtype=float).ravel()
             coords = s.task_coordinates
             if tcp.size != len(coords):
