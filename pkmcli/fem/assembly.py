@@ -55,62 +55,55 @@ def dof_map(fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return index, free_dofs
 
 
-def _pair_dofs(nodes: tuple[int, int]) -> np.ndarray:
-    a, b = nodes
-    return np.concatenate([6 * a + np.arange(6), 6 * b + np.arange(6)])
+def _pair_dofs(nodes: np.ndarray) -> np.ndarray:
+    """(k, 12) the node DOFs (6·node + d) of node pairs ``nodes`` (k, 2)."""
+    return (6 * np.asarray(nodes, dtype=np.int64).reshape(-1, 2)[:, :, None] + np.arange(6)).reshape(-1, 12)
+
+
+def _stiffness(graph: NodeGraph, index: np.ndarray, n: int) -> sp.csr_matrix:
+    """K: each element's 12×12 world-axes matrix on its two nodes' free DOFs
+    (beams, then springs; the entries in that order, so that coincident
+    ones are summed in that order)."""
+    blocks, nodes = [], []
+    if graph.beams:
+        local = np.array([beam_stiffness_local(b.E, b.G, b.A, b.Iy, b.Iz, b.J, b.length) for b in graph.beams])
+        frames = np.array([b.frame for b in graph.beams])
+        # Pᵀ k P with P = blockdiag(R, R, R, R), per 3×3 block
+        k = np.einsum("emi,exmyn,enj->exiyj", frames, local.reshape(-1, 4, 3, 4, 3), frames)
+        blocks.append(k.reshape(-1, 12, 12))
+        nodes += [b.nodes for b in graph.beams]
+    if graph.springs:
+        blocks.append(np.array([spring_matrix(s.frame, s.stiffness) for s in graph.springs]))
+        nodes += [s.nodes for s in graph.springs]
+    if not blocks:
+        return sp.csr_matrix((n, n))
+    g = index[_pair_dofs(np.array(nodes))]
+    keep = (g[:, :, None] >= 0) & (g[:, None, :] >= 0)
+    rows = np.broadcast_to(g[:, :, None], keep.shape)[keep]
+    cols = np.broadcast_to(g[:, None, :], keep.shape)[keep]
+    return sp.coo_matrix((np.concatenate(blocks)[keep], (rows, cols)), shape=(n, n)).tocsr()
 
 
 def assemble(graph: NodeGraph) -> LinearSystem:
     """Assemble the stiffness, relation rows and loads of ``graph``."""
     index, free_dofs = dof_map(graph.fixed)
     n = free_dofs.size
+    K = _stiffness(graph, index, n)
 
-    rows, cols, vals = [], [], []
-
-    def add_block(nodes: tuple[int, int], block: np.ndarray) -> None:
-        g = index[_pair_dofs(nodes)]
-        keep = g >= 0
-        g = g[keep]
-        b = block[np.ix_(keep, keep)]
-        rows.append(np.repeat(g, g.size))
-        cols.append(np.tile(g, g.size))
-        vals.append(b.ravel())
-
-    for beam in graph.beams:
-        k = beam_stiffness_local(
-            beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length
-        )
-        add_block(beam.nodes, to_world(k, beam.frame))
-    for spring in graph.springs:
-        add_block(spring.nodes, spring_matrix(spring.frame, spring.stiffness))
-
-    def coo(r, c, v, shape):
-        if not r:
-            return sp.csr_matrix(shape)
-        return sp.coo_matrix(
-            (np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=shape
-        ).tocsr()
-
-    K = coo(rows, cols, vals, (n, n))
-
-    a_rows, a_cols, a_vals, owner, which, ends = [], [], [], [], [], []
-    m = 0
-    for rel_id, rel in enumerate(graph.relations):
-        g = index[_pair_dofs(rel.nodes)]
-        keep = g >= 0
-        for k, row in enumerate(rel.rows):
-            coeff = row[keep]
-            nz = coeff != 0.0
-            if not nz.any():
-                continue  # both ends held: nothing to relate
-            a_rows.append(np.full(int(nz.sum()), m))
-            a_cols.append(g[keep][nz])
-            a_vals.append(coeff[nz])
-            owner.append(rel_id)
-            which.append(k)
-            ends.append([-1 if graph.fixed[v] else v for v in rel.nodes])
-            m += 1
-    A = coo(a_rows, a_cols, a_vals, (m, n))
+    rels = graph.relations
+    counts = np.array([len(rel.rows) for rel in rels], dtype=np.int64)
+    owner = np.repeat(np.arange(len(rels)), counts)
+    which = np.concatenate([np.arange(c) for c in counts]) if rels else np.zeros(0, dtype=np.int64)
+    coeff = np.concatenate([rel.rows for rel in rels]).reshape(-1, 12) if rels else np.zeros((0, 12))
+    pairs = np.array([rel.nodes for rel in rels], dtype=np.int64).reshape(-1, 2)
+    g = index[_pair_dofs(pairs)][owner]
+    nz = (coeff != 0.0) & (g >= 0)
+    kept = nz.any(axis=1)  # both ends held: nothing to relate
+    row_of = np.cumsum(kept) - 1
+    m = int(kept.sum())
+    r, c = np.nonzero(nz & kept[:, None])
+    A = sp.coo_matrix((coeff[r, c], (row_of[r], g[r, c])), shape=(m, n)).tocsr()
+    ends = np.where(graph.fixed[pairs], -1, pairs)[owner[kept]]
 
     F = graph.loads.reshape(-1)[free_dofs].astype(float)
     return LinearSystem(
@@ -119,7 +112,7 @@ def assemble(graph: NodeGraph) -> LinearSystem:
         F=F,
         dof_index=index,
         free_dofs=free_dofs,
-        row_relation=np.asarray(owner, dtype=np.int64),
-        row_index=np.asarray(which, dtype=np.int64),
-        row_nodes=np.asarray(ends, dtype=np.int64).reshape(-1, 2),
+        row_relation=owner[kept],
+        row_index=which[kept],
+        row_nodes=ends.reshape(-1, 2),
     )

@@ -103,24 +103,50 @@ def independent_rows(
     cyclic = n_edge >= n_vert  # a connected graph with as many edges as vertices has a cycle
 
     keep = [np.flatnonzero(~cyclic[comp_of_row])]
-    if cyclic.any():
-        As = (A @ sp.diags(col_scale)).tocsr()
-        norms = np.sqrt(np.asarray(As.multiply(As).sum(axis=1)).ravel())
-        As = sp.diags(1.0 / norms) @ As
-        for c in np.flatnonzero(cyclic):
-            rows = np.flatnonzero(comp_of_row == c)
-            block = As[rows]
-            cols = np.unique(block.indices)
-            dense = block[:, cols].toarray()
-            late = rows >= m - last
-            first = _independent(dense[~late])
-            keep.append(rows[~late][first])
-            if late.any():
-                # the late rows, against the span of the kept early ones
-                basis = la.qr(dense[~late][first].T, mode="economic")[0] if first.size else np.zeros((dense.shape[1], 0))
-                rest = dense[late] - (dense[late] @ basis) @ basis.T
-                keep.append(rows[late][_independent(rest, scale=1.0)])
+    for c in np.flatnonzero(cyclic):
+        rows = np.flatnonzero(comp_of_row == c)
+        block = _unit_rows(A[rows], col_scale)
+        if _clearly_independent(block):
+            keep.append(rows)
+            continue
+        cols = np.unique(block.indices)
+        dense = block[:, cols].toarray()
+        late = rows >= m - last
+        first = _independent(dense[~late])
+        keep.append(rows[~late][first])
+        if late.any():
+            # the late rows, against the span of the kept early ones
+            basis = la.qr(dense[~late][first].T, mode="economic")[0] if first.size else np.zeros((dense.shape[1], 0))
+            rest = dense[late] - (dense[late] @ basis) @ basis.T
+            keep.append(rows[late][_independent(rest, scale=1.0)])
     return np.sort(np.concatenate(keep))
+
+
+def _unit_rows(block: sp.csr_matrix, col_scale: np.ndarray) -> sp.csr_matrix:
+    """``block`` with its columns scaled by ``col_scale``, then each row to
+    unit length."""
+    row = _row_ids(block)
+    data = block.data * col_scale[block.indices]
+    norms = np.sqrt(np.bincount(row, data * data, minlength=block.shape[0]))
+    return sp.csr_matrix((data * (1.0 / norms)[row], block.indices, block.indptr), shape=block.shape)
+
+
+#: The Gram matrix of unit rows, less this times the identity, has a
+#: Cholesky factor: every singular value of the rows exceeds about 1e-4.
+CLEAR_GRAM = 1e-8
+
+
+def _clearly_independent(block: sp.csr_matrix) -> bool:
+    """Whether the unit rows ``block`` are independent by a margin that no
+    rounding can question: a Cholesky factor of ``B Bᵀ − CLEAR_GRAM·I``
+    (its rounding errors are ~n·ε, far below CLEAR_GRAM) bounds their
+    smallest singular value below by ~1e-4, and every pivot of the QR in
+    :func:`_independent` is at least that (the distance of a row from the
+    span of others), far above its tolerance: the QR would keep them all.
+    Rows that fail go to the QR."""
+    gram = (block @ block.T).toarray()
+    gram[np.diag_indices_from(gram)] -= CLEAR_GRAM
+    return la.lapack.dpotrf(gram, lower=True, clean=False, overwrite_a=True)[1] == 0
 
 
 def _independent(rows: np.ndarray, scale: float | None = None) -> np.ndarray:
@@ -128,10 +154,37 @@ def _independent(rows: np.ndarray, scale: float | None = None) -> np.ndarray:
     is the size a row must keep to count (default: the largest pivot)."""
     if rows.shape[0] == 0:
         return np.zeros(0, dtype=np.int64)
-    _, r, piv = la.qr(rows.T, mode="economic", pivoting=True)
+    r, piv = la.qr(rows.T, mode="r", pivoting=True, check_finite=False)  # Q is not needed
     d = np.abs(np.diag(r))
     ref = max(d[0], 1.0) if scale is None else scale
     return np.sort(piv[: int(np.sum(d > _RANK_TOL * ref))])
+
+
+def _row_ids(M: sp.csr_matrix) -> np.ndarray:
+    """The row of each stored entry of ``M``."""
+    return np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+
+
+def _with_data(M: sp.csr_matrix, data: np.ndarray) -> sp.csr_matrix:
+    """A new CSR matrix of ``M``'s pattern with entries ``data``, its zeros
+    dropped (the elements' 12×12 blocks store zeros, which would be fill-in
+    for SuperLU)."""
+    keep = data != 0.0
+    counts = np.bincount(_row_ids(M)[keep], minlength=M.shape[0])
+    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(M.indptr.dtype)
+    return sp.csr_matrix((data[keep], M.indices[keep], indptr), shape=M.shape)
+
+
+def _saddle(K: sp.csr_matrix, A: sp.csr_matrix) -> sp.csc_matrix:
+    """``[[K, Aᵀ], [A, 0]]`` (CSC), from the entries of K and A at once."""
+    n, m = K.shape[0], A.shape[0]
+    if m == 0:
+        return K.tocsc()
+    kr, ar = _row_ids(K), _row_ids(A) + n
+    rows = np.concatenate([kr, A.indices, ar])
+    cols = np.concatenate([K.indices, ar, A.indices])
+    data = np.concatenate([K.data, A.data, A.data])
+    return sp.csc_matrix((data, (rows, cols)), shape=(n + m, n + m))
 
 
 class KKTSolver:
@@ -171,7 +224,7 @@ class KKTSolver:
         self._m_all = A.shape[0]
         col_scale = np.where(rotational, length_scale, 1.0)
         self.kept = independent_rows(A, col_scale, row_nodes, row_relation, last)
-        Ak = A[self.kept]
+        Ak = A if self.kept.size == A.shape[0] else A[self.kept]
 
         diag = K.diagonal()
         d = np.empty(n)
@@ -185,11 +238,14 @@ class KKTSolver:
             ref = float(np.median(pos)) if pos.size else 1.0
             d[mask] = 1.0 / np.sqrt(np.where(stiff[mask], diag[mask], ref))
         self.d = d
-        AD = Ak @ sp.diags(d)
-        row_norm = np.sqrt(np.asarray(AD.multiply(AD).sum(axis=1)).ravel())
-        self.s = 1.0 / row_norm
-        self._Khat = (sp.diags(d) @ K @ sp.diags(d)).tocsr()
-        self._Ahat = (sp.diags(self.s) @ AD).tocsr()
+        # D K D and S A D on the CSR arrays, without the products with
+        # diagonal matrices
+        Kc = sp.csr_matrix(K)
+        self._Khat = _with_data(Kc, d[_row_ids(Kc)] * Kc.data * d[Kc.indices])
+        rows = _row_ids(Ak)
+        ad = Ak.data * d[Ak.indices]
+        self.s = 1.0 / np.sqrt(np.bincount(rows, ad * ad, minlength=Ak.shape[0]))
+        self._Ahat = _with_data(Ak, self.s[rows] * ad)
         self._n = n
         self.idle = np.zeros((n, 0))
         self._gauge = np.zeros((0, n))
@@ -213,7 +269,7 @@ class KKTSolver:
         if self._gauge.shape[0]:
             rows = sp.vstack([rows, sp.csr_matrix(self._gauge)]).tocsr()
         self._m = rows.shape[0]
-        self.matrix = (sp.bmat([[self._Khat, rows.T], [rows, None]]) if self._m else self._Khat).tocsc()
+        self.matrix = _saddle(self._Khat, rows)
         try:
             self.lu = spla.splu(self.matrix)
         except RuntimeError:

@@ -109,6 +109,80 @@ def topology(structure: Structure) -> Topology:
     return Topology(tuple(nodes), point_node, beam_nodes)
 
 
+@dataclass(frozen=True)
+class _GraphPlan:
+    """What :func:`compile_graph` needs of a structure and its topology,
+    independent of the pose: per node its body and reference point; per
+    beam station its chain ends and fraction; per beam element its
+    definition; the rigid ties (slave, master) and the joints, in the
+    graph's order."""
+
+    bodies: tuple[str, ...]
+    node_body: np.ndarray  # (n,) index into bodies
+    node_point: np.ndarray  # (n, 3) reference coordinates (beam stations: 0)
+    stations: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # node, end a, end b, fraction
+    beams: tuple  # per beam: (body index, BeamDef, body name, k, chain)
+    rigid: tuple[np.ndarray, np.ndarray, tuple[str, ...]]  # slaves, masters, labels
+    fixed: np.ndarray
+    joints: tuple  # JointDef, in the structure's order
+    joint_nodes: np.ndarray  # (j, 2)
+    joint_bodies: np.ndarray  # (j, 2) index into bodies
+    joint_held: tuple[tuple[int, ...], ...]
+    joint_elastic: tuple[bool, ...]
+    names: tuple[str, ...]
+
+
+def _plan(structure: Structure, topo: Topology) -> _GraphPlan:
+    bodies = tuple(structure.bodies)
+    index = {name: i for i, name in enumerate(bodies)}
+    node_body = np.array([index[nd[0]] for nd in topo.nodes], dtype=int)
+    node_point = np.array([structure.bodies[b].points[p] if p is not None else np.zeros(3)
+                           for b, p, _ in topo.nodes], dtype=float).reshape(-1, 3)
+    st_node, st_a, st_b, st_f, beams = [], [], [], [], []
+    for (body, k), chain in topo.beam_nodes.items():
+        m = len(chain) - 1
+        for e in range(1, m):
+            st_node.append(chain[e]), st_a.append(chain[0]), st_b.append(chain[-1]), st_f.append(e / m)
+        beams.append((index[body], structure.bodies[body].beams[k], body, k, chain))
+    slaves, masters, labels = [], [], []
+    fixed = np.zeros(len(topo.nodes), dtype=bool)
+    for name, body in structure.bodies.items():
+        members = np.flatnonzero(node_body == index[name])
+        if body.kind is BodyKind.GROUND:
+            fixed[members] = True
+        elif body.kind is BodyKind.RIGID and len(members) > 1:
+            slaves += list(members[1:])
+            masters += [members[0]] * (len(members) - 1)
+            labels += [name] * (len(members) - 1)
+    joints = tuple(structure.joints.values())
+    return _GraphPlan(
+        bodies, node_body, node_point,
+        (np.array(st_node, dtype=int), np.array(st_a, dtype=int), np.array(st_b, dtype=int), np.array(st_f)),
+        tuple(beams), (np.array(slaves, dtype=int), np.array(masters, dtype=int), tuple(labels)), fixed, joints,
+        np.array([[topo.point_node[key] for key in j.ends] for j in joints], dtype=int).reshape(-1, 2),
+        np.array([[index[key[0]] for key in j.ends] for j in joints], dtype=int).reshape(-1, 2),
+        tuple(j.held for j in joints), tuple(bool(j.elastic) for j in joints),
+        tuple(topo.node_name(i) for i in range(len(topo.nodes))),
+    )
+
+
+#: The plans of the last structures compiled (a pose after another reuses it).
+_PLANS: list[tuple[Structure, Topology, _GraphPlan]] = []
+_PLANS_KEPT = 8
+
+
+def graph_plan(structure: Structure, topo: Topology) -> _GraphPlan:
+    """The plan of ``structure`` with topology ``topo``, built once for the
+    last few of them (a structure is never changed after it is built)."""
+    for s, t, plan in _PLANS:
+        if s is structure and t is topo:
+            return plan
+    plan = _plan(structure, topo)
+    _PLANS.insert(0, (structure, topo, plan))
+    del _PLANS[_PLANS_KEPT:]
+    return plan
+
+
 def compile_graph(
     structure: Structure,
     placements: Mapping[str, Placement] | None = None,
@@ -125,75 +199,84 @@ def compile_graph(
     loads : (n_nodes, 6) nodal wrenches replacing the file's loads.
     """
     topo = topo or topology(structure)
+    plan = graph_plan(structure, topo)
     placements = placements or {}
     ident = Placement.identity()
-    place = {name: placements.get(name, ident) for name in structure.bodies}
+    place = [placements.get(name, ident) for name in plan.bodies]
+    R = np.array([p.R for p in place], dtype=float).reshape(-1, 3, 3)
+    t = np.array([p.t for p in place], dtype=float).reshape(-1, 3)
 
-    n = len(topo.nodes)
-    pos = np.zeros((n, 3))
-    for i, (body, point, station) in enumerate(topo.nodes):
-        if point is not None:
-            pos[i] = place[body].point(structure.bodies[body].points[point])
-    beams: list[Beam] = []
-    for (body, k), chain in topo.beam_nodes.items():
-        bdef = structure.bodies[body].beams[k]
-        a, b = pos[chain[0]], pos[chain[-1]]
-        m = len(chain) - 1
-        for e in range(1, m):
-            pos[chain[e]] = a + (b - a) * (e / m)
-        z = np.full(3, np.nan) if bdef.z_axis is None else place[body].R @ bdef.z_axis
-        frame = beam_frames((b - a)[None], z[None])[0]
-        length = float(np.linalg.norm(b - a)) / m
-        s = bdef.section
-        for e in range(m):
-            beams.append(Beam(
-                nodes=(chain[e], chain[e + 1]), frame=frame, length=length,
-                E=bdef.E, G=bdef.G, A=s.A, Iy=s.Iy, Iz=s.Iz, J=s.J,
-                label=f"{body}.beams[{k}]" + (f"#{e}" if m > 1 else ""),
-            ))
+    # points with their bodies; beam stations evenly between their beam's ends
+    pos = np.einsum("nij,nj->ni", R[plan.node_body], plan.node_point) + t[plan.node_body]
+    s_node, s_a, s_b, s_f = plan.stations
+    a, b = pos[s_a], pos[s_b]
+    pos[s_node] = a + (b - a) * s_f[:, None]
 
-    relations: list[Relation] = []
-    fixed = np.zeros(n, dtype=bool)
-    for name, body in structure.bodies.items():
-        members = [i for i, nd in enumerate(topo.nodes) if nd[0] == name]
-        if body.kind is BodyKind.GROUND:
-            fixed[members] = True
-        elif body.kind is BodyKind.RIGID and len(members) > 1:
-            master = members[0]
-            for slave in members[1:]:
-                relations.append(Relation(
-                    kind=RelationKind.RIGID, nodes=(slave, master),
-                    rows=rigid_rows(pos[slave], pos[master]), label=name,
-                    frame=np.eye(3), directions=tuple(range(6)),
-                ))
-
-    springs: list[Spring] = []
-    for joint in structure.joints.values():
-        a, b = (topo.point_node[key] for key in joint.ends)
-        frame = joint_frames(joint.frame[None], place[joint.ends[0][0]].R[None], place[joint.ends[1][0]].R[None],
-                             np.array([joint.type is JointType.UNIVERSAL]))[0]
-        if joint.held:
-            relations.append(Relation(
-                kind=RelationKind.JOINT, nodes=(a, b), rows=joint_rows(frame, joint.held),
-                label=joint.name, frame=frame, directions=joint.held,
-            ))
-        if joint.elastic:
-            springs.append(Spring(nodes=(a, b), frame=frame, stiffness=joint.stiffness.copy(), label=joint.name))
-
+    frames = _joint_frames(plan, R)
+    relations = _rigid_relations(plan, pos) + _joint_relations(plan, frames)
+    springs = tuple(
+        Spring(nodes=(int(a), int(b)), frame=frame, stiffness=joint.stiffness.copy(), label=joint.name)
+        for joint, (a, b), frame, elastic in zip(plan.joints, plan.joint_nodes, frames, plan.joint_elastic)
+        if elastic
+    )
     if loads is None:
-        loads = np.zeros((n, 6))
+        loads = np.zeros((len(pos), 6))
         for load in structure.loads:  # world axes: a pose does not turn them
             loads[topo.point_node[load.point]] += load.wrench
     return NodeGraph(
         positions=pos,
-        names=tuple(topo.node_name(i) for i in range(n)),
-        bodies=tuple(nd[0] for nd in topo.nodes),
-        fixed=fixed,
-        beams=tuple(beams),
+        names=plan.names,
+        bodies=tuple(plan.bodies[i] for i in plan.node_body),
+        fixed=plan.fixed.copy(),
+        beams=_beams(plan, pos, R),
         relations=tuple(relations),
-        springs=tuple(springs),
+        springs=springs,
         loads=loads,
     )
+
+
+def _beams(plan: _GraphPlan, pos: np.ndarray, R: np.ndarray) -> tuple[Beam, ...]:
+    """The beam elements: each beam's frame along its ends, its local z
+    turned with its body; its elements of equal length."""
+    if not plan.beams:
+        return ()
+    ends = np.array([(chain[0], chain[-1]) for _, _, _, _, chain in plan.beams], dtype=int)
+    d = pos[ends[:, 1]] - pos[ends[:, 0]]
+    z = np.array([np.full(3, np.nan) if bdef.z_axis is None else R[i] @ bdef.z_axis
+                  for i, bdef, _, _, _ in plan.beams])
+    frames = beam_frames(d, z)
+    lengths = np.linalg.norm(d, axis=1)
+    out = []
+    for (_, bdef, body, k, chain), frame, length in zip(plan.beams, frames, lengths):
+        m = len(chain) - 1
+        s = bdef.section
+        out += [Beam(
+            nodes=(chain[e], chain[e + 1]), frame=frame, length=float(length) / m,
+            E=bdef.E, G=bdef.G, A=s.A, Iy=s.Iy, Iz=s.Iz, J=s.J,
+            label=f"{body}.beams[{k}]" + (f"#{e}" if m > 1 else ""),
+        ) for e in range(m)]
+    return tuple(out)
+
+
+def _rigid_relations(plan: _GraphPlan, pos: np.ndarray) -> list[Relation]:
+    slaves, masters, labels = plan.rigid
+    rows = rigid_rows(pos[slaves], pos[masters])
+    return [Relation(kind=RelationKind.RIGID, nodes=(int(s), int(m)), rows=r, label=label,
+                     frame=np.eye(3), directions=tuple(range(6)))
+            for s, m, r, label in zip(slaves, masters, rows, labels)]
+
+
+def _joint_frames(plan: _GraphPlan, R: np.ndarray) -> np.ndarray:
+    """(j, 3, 3) every joint's frame at the pose (see :func:`joint_frames`)."""
+    frames = np.array([j.frame for j in plan.joints], dtype=float).reshape(-1, 3, 3)
+    universal = np.array([j.type is JointType.UNIVERSAL for j in plan.joints], dtype=bool)
+    return joint_frames(frames, R[plan.joint_bodies[:, 0]], R[plan.joint_bodies[:, 1]], universal)
+
+
+def _joint_relations(plan: _GraphPlan, frames: np.ndarray) -> list[Relation]:
+    return [Relation(kind=RelationKind.JOINT, nodes=(int(a), int(b)), rows=joint_rows(frame, held),
+                     label=joint.name, frame=frame, directions=held)
+            for joint, (a, b), frame, held in zip(plan.joints, plan.joint_nodes, frames, plan.joint_held) if held]
 
 
 class GeometryMap:

@@ -74,6 +74,145 @@ class Pose:
         return Pose(self.R.copy(), self.t.copy())
 
 
+@dataclass(frozen=True)
+class _Placed:
+    """All joints at one pose: ``R`` (nb + 1, 3, 3) the bodies' rotations,
+    the ground's last (the identity); ``d`` (k, 3) ``x_b − x_a`` of each
+    joint's points; ``ra``, ``rb`` (k, 3) their lever arms from their
+    bodies' centres."""
+
+    R: np.ndarray
+    d: np.ndarray
+    ra: np.ndarray
+    rb: np.ndarray
+
+
+def _columns(body: np.ndarray) -> np.ndarray:
+    """(k, 6) the Jacobian columns of each body (the ground, index nb, has
+    the 6 after the last body's: written, then dropped)."""
+    return 6 * body[:, None] + np.arange(6)
+
+
+def _rows_of(entries, i: int, width: int | None = None, dtype=float) -> np.ndarray:
+    values = np.array([e[i] for e in entries], dtype=dtype)
+    return values if width is None else values.reshape(-1, width)
+
+
+@dataclass(frozen=True)
+class _TransRows:
+    """Equations ``u·(x_b − x_a)`` at rows ``row`` of a system: ``u`` a world
+    axis, or an axis carried by body a (``carried``), which then turns too
+    (the ``u × d`` term of its Jacobian)."""
+
+    row: np.ndarray
+    joint: np.ndarray
+    carrier: np.ndarray  # the body turning u: a, or the ground (nb) for a world axis
+    u: np.ndarray
+    carried: np.ndarray
+    cols_a: np.ndarray
+    cols_b: np.ndarray
+
+    @staticmethod
+    def of(mech: "Mechanism", entries) -> "_TransRows":
+        """From (row, joint index, axis (3,), carried) entries."""
+        joint = _rows_of(entries, 1, dtype=int)
+        carried = _rows_of(entries, 3, dtype=bool)
+        ja, jb = mech._ja[joint], mech._jb[joint]
+        return _TransRows(_rows_of(entries, 0, dtype=int), joint, np.where(carried, ja, mech.nb),
+                          _rows_of(entries, 2, 3), carried, _columns(ja), _columns(jb))
+
+    def fill(self, placed: _Placed, res: np.ndarray, J: np.ndarray) -> None:
+        """Write the residuals into ``res`` and the Jacobian rows into ``J``."""
+        u = np.einsum("eij,ej->ei", placed.R[self.carrier], self.u)
+        d = placed.d[self.joint]
+        A = np.empty((self.row.size, 6))
+        B = np.empty((self.row.size, 6))
+        B[:, :3], B[:, 3:] = u, cross(placed.rb[self.joint], u)
+        A[:, :3], A[:, 3:] = -u, -cross(placed.ra[self.joint], u)
+        A[self.carried, 3:] += cross(u[self.carried], d[self.carried])
+        res[self.row] = np.einsum("ei,ei->e", u, d)
+        J[self.row[:, None], self.cols_b] = B
+        J[self.row[:, None], self.cols_a] = A
+
+
+@dataclass(frozen=True)
+class _RotRows:
+    """Equations ``u·w = 0`` at rows ``row``: ``u`` carried by body a, ``w``
+    by body b (see :func:`rotation_equations`)."""
+
+    row: np.ndarray
+    ca: np.ndarray
+    cb: np.ndarray
+    u: np.ndarray
+    w: np.ndarray
+    cols_a: np.ndarray
+    cols_b: np.ndarray
+
+    @staticmethod
+    def of(mech: "Mechanism", entries) -> "_RotRows":
+        """From (row, joint index, u (3,), w (3,)) entries."""
+        joint = _rows_of(entries, 1, dtype=int)
+        ja, jb = mech._ja[joint], mech._jb[joint]
+        return _RotRows(_rows_of(entries, 0, dtype=int), ja, jb, _rows_of(entries, 2, 3), _rows_of(entries, 3, 3),
+                        _columns(ja)[:, 3:], _columns(jb)[:, 3:])
+
+    def fill(self, placed: _Placed, res: np.ndarray, J: np.ndarray) -> None:
+        u = np.einsum("eij,ej->ei", placed.R[self.ca], self.u)
+        w = np.einsum("eij,ej->ei", placed.R[self.cb], self.w)
+        c = cross(u, w)
+        res[self.row] = np.einsum("ei,ei->e", u, w)
+        J[self.row[:, None], self.cols_a] = c
+        J[self.row[:, None], self.cols_b] = -c
+
+
+@dataclass(frozen=True)
+class _ValueRows:
+    """The values of revolute and prismatic joints: a prismatic joint's is
+    the projection of ``x_b − x_a`` on its axis (carried by body a), a
+    revolute joint's the angle ``atan2(u_z·w_y, u_y·w_y)`` of its frame
+    carried by body b against the one carried by body a, about ``u_x``."""
+
+    size: int
+    prismatic: _TransRows
+    row: np.ndarray  # the revolute joints'
+    ca: np.ndarray
+    cb: np.ndarray
+    frames: np.ndarray
+    cols_a: np.ndarray
+    cols_b: np.ndarray
+    reference: np.ndarray
+    revolute: np.ndarray  # (size,) bool
+
+    @staticmethod
+    def of(mech: "Mechanism", joints: list[JointEq]) -> "_ValueRows":
+        revolute = np.array([je.type is JointType.REVOLUTE for je in joints], dtype=bool)
+        index = np.array([mech._jindex[je.name] for je in joints], dtype=int)
+        prismatic = [(i, mech._jindex[je.name], je.frame[0], True) for i, je in enumerate(joints) if not revolute[i]]
+        rev = np.flatnonzero(revolute)
+        ja, jb = mech._ja[index[rev]], mech._jb[index[rev]]
+        frames = np.array([joints[i].frame for i in rev], dtype=float).reshape(-1, 3, 3)
+        return _ValueRows(len(joints), _TransRows.of(mech, prismatic), rev, ja, jb, frames,
+                          _columns(ja)[:, 3:], _columns(jb)[:, 3:],
+                          np.array([je.reference for je in joints], dtype=float), revolute)
+
+    def evaluate(self, placed: _Placed, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """Values (k,) and Jacobian rows (k, 6·nb)."""
+        n = placed.R.shape[0] * 6
+        v = np.empty(self.size)
+        J = np.zeros((self.size, n))
+        self.prismatic.fill(placed, v, J)
+        U = self.frames @ np.swapaxes(placed.R[self.ca], -1, -2)  # rows: the frame's axes, world
+        W = self.frames @ np.swapaxes(placed.R[self.cb], -1, -2)
+        v[self.row] = np.arctan2(np.einsum("ki,ki->k", U[:, 2], W[:, 1]), np.einsum("ki,ki->k", U[:, 1], W[:, 1]))
+        v += self.reference
+        if previous is not None:
+            turns = np.round((np.asarray(previous, dtype=float) - v) / (2 * np.pi))
+            v = np.where(self.revolute, v + 2 * np.pi * turns, v)
+        J[self.row[:, None], self.cols_b] = U[:, 0]
+        J[self.row[:, None], self.cols_a] = -U[:, 0]
+        return v, J[:, : n - 6]
+
+
 class Mechanism:
     """The kinematic model of a :class:`Structure`.
 
@@ -112,6 +251,7 @@ class Mechanism:
             ))
         self._by_name = {je.name: je for je in self.joints}
         self.tree, self.closures = self._spanning_tree()
+        self._tables()
         self.actuated = [self._by_name[n] for n in structure.actuated if n in self._by_name]
         self.tcp = None
         if structure.tcp is not None:
@@ -142,6 +282,47 @@ class Mechanism:
         closures = [je.name for je in self.joints if je.name not in tree]
         return tree, closures
 
+    # -- equation tables -----------------------------------------------------------
+    def _tables(self) -> None:
+        """The joints' equations as arrays, so that :meth:`closure` evaluates
+        them all at once: the joints' points and bodies (the ground as body
+        ``nb``, an identity placement about the origin), and the table of
+        their closure equations in the order of the joints."""
+        nb = self.nb
+        self._jindex = {je.name: k for k, je in enumerate(self.joints)}
+        self._ja = np.array([nb if je.a == GROUND else je.a for je in self.joints], dtype=int)
+        self._jb = np.array([nb if je.b == GROUND else je.b for je in self.joints], dtype=int)
+        self._pa = np.array([je.pa for je in self.joints], dtype=float).reshape(-1, 3)
+        self._pb = np.array([je.pb for je in self.joints], dtype=float).reshape(-1, 3)
+        self._cg = np.vstack([self.centres, np.zeros((1, 3))])
+        # (row, joint, axis, carried by body a) / (row, joint, u on body a, w on body b)
+        trans, rots, names = [], [], []
+        for k, je in enumerate(self.joints):
+            if len(je.trans) == 3:  # coincident points: world components (axis None)
+                axes = [np.eye(3)[m] for m in range(3)]
+                trans += [(len(names) + m, k, axis, False) for m, axis in enumerate(axes)]
+            else:  # projections on axes carried by body a
+                axes = [je.frame[m] for m in je.trans]
+                trans += [(len(names) + m, k, axis, True) for m, axis in enumerate(axes)]
+            rots += [(len(names) + len(axes) + m, k, je.frame[i], je.frame[j]) for m, (i, j) in enumerate(je.rots)]
+            names += [(je.name, True)] * len(axes) + [(je.name, False)] * len(je.rots)
+        self._closure_trans = _TransRows.of(self, trans)
+        self._closure_rots = _RotRows.of(self, rots)
+        self._closure_size = len(names)
+        self._closure_names = names
+        self._mimics = [je for je in self.joints if je.mimic is not None]
+        self._values: dict[tuple[str, ...], _ValueRows] = {}
+
+    def _placed(self, pose: Pose) -> "_Placed":
+        """Every joint's two points (world) and their lever arms from their
+        bodies' centres at ``pose``."""
+        Rg = np.concatenate([pose.R, np.eye(3)[None]], axis=0)
+        tg = np.concatenate([pose.t, np.zeros((1, 3))], axis=0)
+        o = np.einsum("bij,bj->bi", Rg, self._cg) + tg
+        xa = np.einsum("kij,kj->ki", Rg[self._ja], self._pa) + tg[self._ja]
+        xb = np.einsum("kij,kj->ki", Rg[self._jb], self._pb) + tg[self._jb]
+        return _Placed(Rg, xb - xa, xa - o[self._ja], xb - o[self._jb])
+
     # -- placements --------------------------------------------------------------
     def reference(self) -> Pose:
         return Pose(np.tile(np.eye(3), (self.nb, 1, 1)), np.zeros((self.nb, 3)))
@@ -150,15 +331,13 @@ class Mechanism:
         return {n: Placement(pose.R[i], pose.t[i]) for i, n in enumerate(self.bodies)}
 
     def update(self, pose: Pose, delta: np.ndarray) -> Pose:
-        """Pose after the increments ``delta`` (6·nb,) = [δt, δφ] per body."""
+        """Pose after the increments ``delta`` (6·nb,) = [δt, δφ] per body:
+        each body turns by δφ about its current centre, which then moves by δt."""
         d = delta.reshape(self.nb, 6)
-        R = np.empty_like(pose.R)
-        t = np.empty_like(pose.t)
-        for i in range(self.nb):
-            E = exp_rotation(d[i, 3:])
-            o = pose.R[i] @ self.centres[i] + pose.t[i]
-            R[i] = E @ pose.R[i]
-            t[i] = E @ (pose.t[i] - o) + o + d[i, :3]
+        E = exp_rotation(d[:, 3:])
+        o = np.einsum("bij,bj->bi", pose.R, self.centres) + pose.t
+        R = E @ pose.R
+        t = np.einsum("bij,bj->bi", E, pose.t - o) + o + d[:, :3]
         return Pose(R, t)
 
     def _place(self, pose: Pose, body: int, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -169,107 +348,44 @@ class Mechanism:
         o = pose.R[body] @ self.centres[body] + pose.t[body]
         return x, x - o
 
-    def _axes(self, pose: Pose, body: int, frame: np.ndarray) -> np.ndarray:
-        return frame if body == GROUND else frame @ pose.R[body].T
-
     # -- equations ----------------------------------------------------------------
     def closure(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, list[tuple[str, bool]]]:
         """Residuals (e,) and Jacobian (e, 6·nb) of all joint equations, and
         for each equation (joint name, is a length)."""
-        rows, res, what = [], [], []
-        for je in self.joints:
-            r, J, kinds = self._joint(pose, je)
-            rows.append(J)
-            res.append(r)
-            what += [(je.name, k) for k in kinds]
-        for je in self.joints:  # mimic couplings: value = k · value(master) + c
-            if je.mimic is not None:
-                master = self._by_name[je.mimic[0]]
-                v, row = self.joint_value(pose, je, je.reference)
-                vm, row_m = self.joint_value(pose, master, master.reference)
-                k, c = je.mimic[1], je.mimic[2]
-                res.append(np.array([v - k * vm - c]))
-                rows.append((row - k * row_m)[None, :])
-                what.append((je.name, je.type is JointType.PRISMATIC))
         n = 6 * self.nb
-        if not rows:
-            return np.zeros(0), np.zeros((0, n)), []
-        return np.concatenate(res), np.vstack(rows), what
+        placed = self._placed(pose)
+        res = np.empty(self._closure_size)
+        J = np.zeros((self._closure_size, n + 6))  # the last 6 columns: the ground's, dropped
+        self._closure_trans.fill(placed, res, J)
+        self._closure_rots.fill(placed, res, J)
+        res, J, what = res, J[:, :n], list(self._closure_names)
+        if self._mimics:  # mimic couplings: value = k · value(master) + c
+            masters = [self._by_name[je.mimic[0]] for je in self._mimics]
+            v, rows = self.joint_values(pose, self._mimics + masters, placed=placed)
+            m = len(self._mimics)
+            k = np.array([je.mimic[1] for je in self._mimics])
+            c = np.array([je.mimic[2] for je in self._mimics])
+            res = np.concatenate([res, v[:m] - k * v[m:] - c])
+            J = np.vstack([J, rows[:m] - k[:, None] * rows[m:]])
+            what += [(je.name, je.type is JointType.PRISMATIC) for je in self._mimics]
+        return res, J, what
 
-    def _joint(self, pose: Pose, je: JointEq):
-        n = 6 * self.nb
-        xa, ra = self._place(pose, je.a, je.pa)
-        xb, rb = self._place(pose, je.b, je.pb)
-        U = self._axes(pose, je.a, je.frame)
-        W = self._axes(pose, je.b, je.frame)
-        d = xb - xa
-        res, rows, kinds = [], [], []
-
-        def row() -> np.ndarray:
-            return np.zeros(n)
-
-        if len(je.trans) == 3:
-            for k in range(3):
-                J = row()
-                e = np.eye(3)[k]
-                if je.b != GROUND:
-                    J[6 * je.b : 6 * je.b + 3] = e
-                    J[6 * je.b + 3 : 6 * je.b + 6] = cross(rb, e)
-                if je.a != GROUND:
-                    J[6 * je.a : 6 * je.a + 3] = -e
-                    J[6 * je.a + 3 : 6 * je.a + 6] = -cross(ra, e)
-                res.append(d[k])
-                rows.append(J)
-                kinds.append(True)
-        else:
-            for k in je.trans:
-                res.append(U[k] @ d)
-                rows.append(self._projection_row(je, U[k], d, ra, rb))
-                kinds.append(True)
-        for i, j in je.rots:
-            c = cross(U[i], W[j])
-            J = row()
-            if je.a != GROUND:
-                J[6 * je.a + 3 : 6 * je.a + 6] = c
-            if je.b != GROUND:
-                J[6 * je.b + 3 : 6 * je.b + 6] = -c
-            res.append(U[i] @ W[j])
-            rows.append(J)
-            kinds.append(False)
-        return np.array(res), np.array(rows).reshape(-1, n), kinds
+    def joint_values(self, pose: Pose, joints: list[JointEq], previous: np.ndarray | None = None,
+                     placed: "_Placed | None" = None) -> tuple[np.ndarray, np.ndarray]:
+        """Values (k,) (rad or m, reference included) of revolute or
+        prismatic ``joints`` and their Jacobian rows (k, 6·nb). Angles are
+        unwrapped to be nearest ``previous`` (k,)."""
+        key = tuple(je.name for je in joints)
+        if key not in self._values:
+            self._values[key] = _ValueRows.of(self, joints)
+        return self._values[key].evaluate(placed or self._placed(pose), previous)
 
     def joint_value(self, pose: Pose, je: JointEq, previous: float | None = None) -> tuple[float, np.ndarray]:
         """Value (rad or m, reference included) of a revolute or prismatic
         joint and its Jacobian row (6·nb,). Angles are unwrapped to be
         nearest ``previous``."""
-        U = self._axes(pose, je.a, je.frame)
-        if je.type is JointType.REVOLUTE:
-            J = np.zeros(6 * self.nb)
-            W = self._axes(pose, je.b, je.frame)
-            theta = float(np.arctan2(U[2] @ W[1], U[1] @ W[1])) + je.reference
-            if previous is not None:
-                theta += 2 * np.pi * np.round((previous - theta) / (2 * np.pi))
-            if je.b != GROUND:
-                J[6 * je.b + 3 : 6 * je.b + 6] = U[0]
-            if je.a != GROUND:
-                J[6 * je.a + 3 : 6 * je.a + 6] = -U[0]
-            return theta, J
-        xa, ra = self._place(pose, je.a, je.pa)
-        xb, rb = self._place(pose, je.b, je.pb)
-        d = xb - xa
-        return float(U[0] @ d) + je.reference, self._projection_row(je, U[0], d, ra, rb)
-
-    def _projection_row(self, je: JointEq, u: np.ndarray, d: np.ndarray, ra: np.ndarray, rb: np.ndarray) -> np.ndarray:
-        """Jacobian row (6·nb,) of ``u·(x_b − x_a)`` with ``u`` carried by
-        body a: lever arms ``ra``, ``rb`` from the bodies' centres."""
-        J = np.zeros(6 * self.nb)
-        if je.b != GROUND:
-            J[6 * je.b : 6 * je.b + 3] = u
-            J[6 * je.b + 3 : 6 * je.b + 6] = cross(rb, u)
-        if je.a != GROUND:
-            J[6 * je.a : 6 * je.a + 3] = -u
-            J[6 * je.a + 3 : 6 * je.a + 6] = -cross(ra, u) + cross(u, d)
-        return J
+        v, rows = self.joint_values(pose, [je], None if previous is None else np.array([previous]))
+        return float(v[0]), rows[0]
 
     def tcp_pose(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """TCP task coordinates (6,) = position and rotation vector of its
@@ -294,6 +410,11 @@ class Mechanism:
         return Js
 
 
+def _rank_of(s: np.ndarray, tol: float) -> int:
+    """The count of singular values ``s`` (descending) above ``tol`` times the largest."""
+    return int(np.sum(s > tol * max(s[0], 1e-300))) if s.size else 0
+
+
 def rank(J: np.ndarray, tol: float = 1e-9) -> tuple[int, np.ndarray]:
     """Numerical rank of ``J`` and an orthonormal basis (n, k) of its null
     space (SVD, relative tolerance ``tol``)."""
@@ -301,8 +422,15 @@ def rank(J: np.ndarray, tol: float = 1e-9) -> tuple[int, np.ndarray]:
     if J.shape[0] == 0:
         return 0, np.eye(n)
     _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    r = int(np.sum(s > tol * max(s[0], 1e-300))) if s.size else 0
+    r = _rank_of(s, tol)
     return r, Vt[r:].T
+
+
+def matrix_rank(J: np.ndarray, tol: float = 1e-9) -> int:
+    """The rank of :func:`rank`, from the singular values alone."""
+    if J.shape[0] == 0 or J.shape[1] == 0:
+        return 0
+    return _rank_of(np.linalg.svd(J, compute_uv=False), tol)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 from pkmcli.errors import AnalysisError, Failure
 from pkmcli.model.compile import Placement
 from pkmcli.fem.frames import exp_rotation, log_jacobian, log_rotation, wrap_angle
-from pkmcli.model.mechanism import Mechanism, Pose, rank
+from pkmcli.model.mechanism import Mechanism, Pose, matrix_rank
 from pkmcli.model.structure import JointType
 
 #: Converged when every scaled residual is below this (≈ 1e-13 m per metre).
@@ -102,6 +102,7 @@ class PoseSolver:
 
     def __init__(self, mech: Mechanism):
         self.mech = mech
+        self._last: tuple[Pose, tuple] | None = None
         self.ref = mech.reference()
         self.q_ref = np.array([je.reference for je in mech.actuated])
         self.task_ref = mech.tcp_pose(self.ref)[0] if mech.tcp else None
@@ -110,23 +111,27 @@ class PoseSolver:
 
     # -- equation systems -----------------------------------------------------------
     def _closure(self, pose: Pose):
-        r, J, what = self.mech.closure(pose)
-        return r, J, np.array([k for _, k in what], dtype=bool), [n for n, _ in what]
+        """The closure equations at ``pose``: residuals, Jacobian, which are
+        lengths, their joints. The last pose's are kept (shared, never
+        modified): Newton's next target and the singularity check start
+        where the last solve ended (poses are never changed in place)."""
+        if self._last is None or self._last[0] is not pose:
+            r, J, what = self.mech.closure(pose)
+            self._last = (pose, (r, J, np.array([k for _, k in what], dtype=bool), [n for n, _ in what]))
+        return self._last[1]
 
     def _fk_system(self, q: np.ndarray, previous: np.ndarray | None):
+        actuated = self.mech.actuated
+        lengths_q = np.array([je.type is JointType.PRISMATIC for je in actuated], dtype=bool)
+        names_q = [je.name for je in actuated]
+
         def system(pose: Pose):
             r, J, lengths, names = self._closure(pose)
-            rr, rows, ln = [], [], []
-            for i, je in enumerate(self.mech.actuated):
-                v, row = self.mech.joint_value(pose, je, None if previous is None else previous[i])
-                rr.append(v - q[i])
-                rows.append(row)
-                ln.append(je.type is JointType.PRISMATIC)
-            if rr:
-                r = np.concatenate([r, rr])
-                J = np.vstack([J, rows])
-                lengths = np.concatenate([lengths, ln])
-            return r, J, lengths, names + [je.name for je in self.mech.actuated]
+            if not actuated:
+                return r, J, lengths, names
+            v, rows = self.mech.joint_values(pose, actuated, previous)
+            return (np.concatenate([r, v - q]), np.vstack([J, rows]),
+                    np.concatenate([lengths, lengths_q]), names + names_q)
 
         return system
 
@@ -162,7 +167,7 @@ class PoseSolver:
         the motions its equations leave free."""
         _, J, lengths, _ = system(pose)
         Js = self.mech.scale(J, lengths)
-        return Js.shape[1] - rank(Js, SINGULAR_TOL)[0]
+        return Js.shape[1] - matrix_rank(Js, SINGULAR_TOL)
 
     def _fk_free(self, pose: Pose) -> int:
         return self._null_dim(pose, self._fk_system(self.q_ref, None))
@@ -237,7 +242,7 @@ class PoseSolver:
         while s < 1.0:
             s_try = min(1.0, s + h)
             trial, norm, ok, rs, names = self._newton(pose, make(v0 + (v1 - v0) * s_try))
-            turn = max((float(np.linalg.norm(log_rotation(trial.R[i] @ pose.R[i].T))) for i in range(self.mech.nb)), default=0.0)
+            turn = float(np.linalg.norm(log_rotation(trial.R @ np.swapaxes(pose.R, -1, -2)), axis=-1).max(initial=0.0))
             if ok and turn <= MAX_BODY_TURN:
                 pose, s = trial, s_try
                 h = min(2.0 * h, 1.0 if span <= max_step else max_step / span)
@@ -250,14 +255,10 @@ class PoseSolver:
     # -- public -------------------------------------------------------------------------
     def _result(self, pose: Pose, previous_q: np.ndarray | None) -> SolvedPose:
         mech = self.mech
-        q = np.array([
-            mech.joint_value(pose, je, None if previous_q is None else previous_q[i])[0]
-            for i, je in enumerate(mech.actuated)
-        ])
-        joints = {
-            je.name: mech.joint_value(pose, je, je.reference)[0]
-            for je in mech.joints if je.type in (JointType.REVOLUTE, JointType.PRISMATIC)
-        }
+        q = mech.joint_values(pose, mech.actuated, previous_q)[0]
+        valued = [je for je in mech.joints if je.type in (JointType.REVOLUTE, JointType.PRISMATIC)]
+        values = mech.joint_values(pose, valued, np.array([je.reference for je in valued]))[0]
+        joints = {je.name: float(v) for je, v in zip(valued, values)}
         task = mech.tcp_pose(pose)[0] if mech.tcp else None
         coords = mech.structure.task_coordinates
         return SolvedPose(pose, q, task, joints, mech.placements(pose), coords)
