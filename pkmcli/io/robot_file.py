@@ -114,8 +114,11 @@ def problems_from_validation(
         if kind == "extra_forbidden":
             key = path[-1] if path else loc[-1]
             container = _model_at(model, loc[:-1])
-            allowed = container.model_fields.keys() if isinstance(container, type) and issubclass(container, BaseModel) else ()
-            msg = f"unknown key {key!r}" + did_you_mean(key, allowed)
+            is_model = isinstance(container, type) and issubclass(container, BaseModel)
+            allowed = container.model_fields.keys() if is_model else ()
+            # a key of a sibling type (a joint's axis2) gets what to do, not a near name
+            hint = getattr(container, "stray_key_hint", lambda k: None)(key) if is_model else None
+            msg = f"unknown key {key!r}" + (f": {hint}" if hint else did_you_mean(key, allowed))
             location = source.key(path)
         elif kind == "missing" and loc and isinstance(loc[-1], int):
             msg = f"too few values: item {loc[-1] + 1} is missing"
@@ -253,11 +256,18 @@ def validate_document(data: Any, source: SourceMap) -> RobotSpec:
 
 def merge(base: Any, override: Any) -> Any:
     """``override`` merged into ``base``: mappings key by key (recursively),
-    anything else replaced."""
+    anything else replaced; a key of ``override`` whose value is null
+    removes that key of ``base`` (the only way a derived file can take a
+    key away, e.g. ``axis2: null`` to make a universal joint spherical).
+    A null for a key that ``base`` lacks is kept, so that validation still
+    reports a misspelled key."""
     if isinstance(base, dict) and isinstance(override, dict):
         out = dict(base)
         for k, v in override.items():
-            out[k] = merge(base[k], v) if k in base else v
+            if k in base and v is None:
+                del out[k]
+            else:
+                out[k] = merge(base[k], v) if k in base else v
         return out
     return override
 
@@ -293,6 +303,8 @@ def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
         raise InputError(Problem("extends", f"{parent!r} is not a robot file", where))
     own = {k: v for k, v in data.items() if k != "extends"}
     merged = merge(base, own)
+    # every value of the merged document comes from one of the two files,
+    # the derived file's over the base's: so does its location
     combined = SourceMap(source.file)
     combined.values = {**base_source.values, **source.values}
     combined.keys = {**base_source.keys, **source.keys}

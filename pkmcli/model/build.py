@@ -286,7 +286,11 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
         radial_differs = any(
             states[i] is not states[i + 1] or stiff[i] != stiff[i + 1] for i in (1, 4)
         )
-        if radial_differs and not isinstance(joint, UniversalJoint) and joint.y_axis is None:
+        # only an axis given alone leaves the radial directions undefined
+        # (frame_from_x picks some perpendicular); without an axis the frame
+        # is the world's (or x with y_axis), a universal joint's y is axis2
+        if radial_differs and joint.axis is not None and not isinstance(joint, UniversalJoint) \
+                and joint.y_axis is None:
             probs.add(path, "y_axis is required: the joint treats its two radial directions "
                       "(ty/tz or ry/rz) differently", scope)
             continue

@@ -91,9 +91,16 @@ class JointDef:
 
     @property
     def kinematic_free(self) -> tuple[int, ...]:
-        """Directions the joint type lets move (its mobility, whatever its
-        stiffness)."""
-        return FREE_DIRECTIONS[self.type]
+        """Directions the joint lets move, ascending: its type's mobility
+        (whatever the stiffness there: a spring or an actuator that holds
+        it elastically still lets it move), and any direction its
+        ``stiffness: 0`` makes free. Such a direction transmits nothing in
+        the elastic model, so the kinematic model (mobility, idle motions,
+        the pose solver) must let it move too, or ``pkm info`` would call a
+        mechanism rigid."""
+        free = set(FREE_DIRECTIONS[self.type])
+        free.update(d for d, s in enumerate(self.states) if s is DirectionState.FREE)
+        return tuple(sorted(free))
 
     @property
     def held(self) -> tuple[int, ...]:

@@ -11,6 +11,7 @@ N/m or N·m/rad in file units), exactly free (0) or exactly held (``rigid``).
 from __future__ import annotations
 
 import enum
+import typing
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator
@@ -64,6 +65,20 @@ StiffnessValue = Annotated[
 
 
 class _JointBase(Strict):
+    @classmethod
+    def stray_key_hint(cls, key: str) -> str | None:
+        """What to say about ``key``, a key of another joint type that this
+        one lacks, instead of a did-you-mean (read by the error mapping of
+        robot files); None for any other key. Typically a file that extends
+        another changes a joint's type, and the merge keeps the base's keys."""
+        kind = typing.get_args(cls.model_fields["type"].annotation)[0]
+        remove = f"in a file that extends another, write `{key}: null` to remove the base's"
+        if key == "axis2" and kind != "universal":
+            return f"a {kind} joint has no second axis (only a universal joint has one); {remove}"
+        if key == "y_axis" and kind == "universal":
+            return f"a universal joint's y axis is its axis2; {remove}"
+        return None
+
     between: pair(Endpoint, "The two coincident points joined (body 1, body 2)")
     stiffness: dict[Annotated[JointDirection, Field(strict=False)], StiffnessValue] = Field(
         default_factory=dict,
