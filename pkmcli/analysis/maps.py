@@ -57,7 +57,8 @@ def _check_task(robot, names, where: str) -> None:
     if not robot.actuated:
         raise InputError(Problem(where, "this structure has no actuated joints: it has no poses to map"))
     if not known:
-        raise InputError(Problem(where, "this robot declares no tcp: map it with --poses over its actuated joints"))
+        raise InputError(Problem(where, "this robot declares no tcp: map it over its actuated joints "
+                                 "(--grid JOINT=... for each of them, or --poses)"))
     for n in names:
         if n not in known:
             raise InputError(Problem(where, f"{n!r} is not a task coordinate of this robot "
@@ -79,14 +80,51 @@ def check_size(count: int, option: str) -> None:
 
 def grid(robot, axes: list[tuple[str, np.ndarray]]) -> Poses:
     """The Cartesian product of ``axes`` (name, values in SI); the first
-    axis varies slowest."""
+    axis varies slowest. The names are task coordinates (inverse
+    kinematics), or every actuated joint (forward kinematics, as ``--q``)."""
     names = tuple(n for n, _ in axes)
     if len(set(names)) != len(names):
         raise InputError(Problem("--grid", "a coordinate is given twice"))
     check_size(int(np.prod([len(v) for _, v in axes], dtype=object)), "--grid")
-    _check_task(robot, names, "--grid")
+    kind = _grid_kind(robot, names)
     mesh = np.meshgrid(*[v for _, v in axes], indexing="ij")
-    return Poses(PoseKind.TASK, names, np.stack([m.ravel() for m in mesh], axis=1))
+    return Poses(kind, names, np.stack([m.ravel() for m in mesh], axis=1))
+
+
+def _grid_kind(robot, names: tuple[str, ...]) -> PoseKind:
+    """The space of a grid over ``names``: task coordinates, or joint space
+    when they name actuated joints -- then every one of them, as ``--q``
+    takes them all: a joint left out standing at its file value would be a
+    guess nobody typed (a single value, ``J=V``, fixes one explicitly)."""
+    joints, task = tuple(robot.actuated), _task_names(robot)
+    given = [n for n in names if n in joints]
+    if not joints or not (given or task):
+        _check_task(robot, names, "--grid")  # a structure, or no tcp: says what to map instead
+    for n in names:
+        if n not in joints and n not in task:
+            what = (f"neither a task coordinate ({', '.join(task)}) nor an actuated joint" if task
+                    else "not an actuated joint")
+            raise InputError(Problem("--grid", f"{n!r} is {what} ({', '.join(joints)}) of this robot"
+                                     + did_you_mean(n, task + joints)))
+    if not given:
+        return PoseKind.TASK
+    others = [n for n in names if n not in joints]
+    if others:
+        raise InputError(Problem("--grid", f"task coordinates ({', '.join(others)}) and actuated joints "
+                                 f"({', '.join(given)}) mixed: a grid is in task space or in joint space"))
+    missing = [n for n in joints if n not in names]
+    if missing:
+        raise InputError(Problem("--grid", "a grid in joint space needs every actuated joint, as --q does "
+                                 f"(a single value fixes one, e.g. {missing[0]}=0); none for {', '.join(missing)}"))
+    return PoseKind.JOINTS
+
+
+def grid_values_to_si(robot, name: str, values) -> np.ndarray:
+    """Values of a ``--grid`` axis as typed -- deg for rotations and for
+    revolute joints, m otherwise -- in SI."""
+    values = np.asarray(values, dtype=float)
+    angle = robot.is_revolute(name) if name in robot.actuated else name in ("rx", "ry", "rz")
+    return np.radians(values) if angle else values
 
 
 def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:

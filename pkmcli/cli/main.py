@@ -226,7 +226,8 @@ def _grid_axis(text: str):
 
 @cli.command(name="map")
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--grid", "grids", multiple=True, help="C=START:STOP:COUNT (inclusive) or C=VALUE; m, deg for rotations. Repeat per coordinate.")
+@click.option("--grid", "grids", multiple=True, help="C=START:STOP:COUNT (inclusive) or C=VALUE, C a task coordinate (m, deg for rotations) "
+              "or, in joint space, every actuated joint (deg revolute, m prismatic). Repeat per coordinate.")
 @click.option("--line", "line", nargs=2, type=str, help="X1,Y1,Z1 X2,Y2,Z2: a straight path of the TCP (m).")
 @click.option("--count", type=int, default=None, help="Points on the --line path (both ends included).")
 @click.option("--poses", "poses_file", type=click.Path(dir_okay=False), help="CSV of poses: columns named after task coordinates or actuated joints (SI).")
@@ -263,8 +264,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
         axes = []
         for g in grids:
             name, values = _grid_axis(g)
-            values = np.radians(values) if name in ("rx", "ry", "rz") else np.array(values)
-            axes.append((name, np.asarray(values, dtype=float)))
+            axes.append((name, maps.grid_values_to_si(robot, name, values)))
         poses = maps.grid(robot, axes)
     elif line is not None:
         if count is None:
