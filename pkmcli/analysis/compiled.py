@@ -127,9 +127,9 @@ class CompiledRobot:
         self.point_name = point
         key = robot.point(point)
         self.node = robot.topology.point_node[key]
-        s = robot.structure
+        s = robot.solved_structure(key)
         self.kinematics = None
-        reference = robot.graph()
+        reference = robot.graph(None, key)
         if s.actuated:
             self.kinematics = robot.batch_pose_solver
             self.kinematics.compile()

@@ -62,7 +62,7 @@ def _opensees(graph: NodeGraph, node: int, loads: list[np.ndarray]) -> tuple[np.
 def load_case(robot, pose, key, wrench) -> tuple[NodeGraph, int, np.ndarray]:
     """The node graph at ``pose``, the node of point ``key`` and the nodal
     loads (n_nodes, 6): ``wrench`` at the point, else the file's loads."""
-    graph = robot.graph(pose)
+    graph = robot.graph(pose, key)
     node = robot.topology.point_node[key]
     loads = graph.loads.copy()
     if wrench is not None:

@@ -21,6 +21,7 @@ from pkmcli.io.overrides import Override
 from pkmcli.io.robot_file import read_robot_spec
 from pkmcli.model.build import build_structure, split_ref
 from pkmcli.model.compile import compile_graph, topology
+from pkmcli.model.gauge import Gauged, gauge
 from pkmcli.model.determinacy import NAMES, Determinacy, determinacy
 from pkmcli.model.kinematics import BatchPoseSolver
 from pkmcli.model.mechanism import Mechanism, Mobility, describe_body_motion, mobility
@@ -71,13 +72,32 @@ class Robot:
         self._mechanism: Mechanism | None = None
         self._compiled: dict = {}
         self._determinacy: Determinacy | None = None
+        self._gauged: Gauged | None = None
         #: the file and ``--set`` overrides it was loaded from (see :func:`load`)
         self.origin: tuple[Path, tuple] | None = None
 
     @property
+    def gauged(self) -> Gauged:
+        """The structure solved: the file's, with its idle spins gauged
+        (:mod:`pkmcli.model.gauge`)."""
+        if self._gauged is None:
+            self._gauged = gauge(self.structure)
+        return self._gauged
+
+    def solved_structure(self, key: PointKey | None = None) -> Structure:
+        """The structure analysed at output point ``key``: the gauged one,
+        unless the point or a file load is on a chain whose spin it gauges
+        (there the spin would carry the load's torque: the file's structure
+        then, whose idle motions the exact solver removes)."""
+        g = self.gauged
+        bodies = {load.point[0] for load in self.structure.loads} | ({key[0]} if key else set())
+        return self.structure if g.touches(bodies) else g.structure
+
+    @property
     def mechanism(self) -> Mechanism:
+        """The kinematic model of the gauged structure (poses have no idle spin)."""
         if self._mechanism is None:
-            self._mechanism = self._solver.mech if self._solver is not None else Mechanism(self.structure)
+            self._mechanism = self._solver.mech if self._solver is not None else Mechanism(self.gauged.structure)
         return self._mechanism
 
     @property
@@ -140,7 +160,7 @@ class Robot:
     def mobility(self) -> tuple[Mobility, list[list[str]]]:
         """Mobility, redundancy and idle motions in the file's configuration,
         with each idle motion described body by body."""
-        mech = self.mechanism
+        mech = Mechanism(self.structure) if self.gauged.spins else self.mechanism
         mob = mobility(mech)
         ref = mech.reference()
         return mob, [describe_body_motion(mech, ref, mob.idle[:, k]) for k in range(mob.idle.shape[1])]
@@ -185,9 +205,10 @@ class Robot:
         """Names of the task coordinates in use (the file's, or x, y, z)."""
         return tuple(list(TaskCoordinate)[i].value for i in self.structure.task_coordinates)
 
-    def graph(self, pose: SolvedPose | None = None) -> NodeGraph:
-        """The node graph at ``pose`` (the file's configuration if None)."""
-        return compile_graph(self.structure, pose.placements if pose else None, self.topology)
+    def graph(self, pose: SolvedPose | None = None, key: PointKey | None = None) -> NodeGraph:
+        """The node graph at ``pose`` (the file's configuration if None) for
+        output point ``key`` (see :meth:`solved_structure`)."""
+        return compile_graph(self.solved_structure(key), pose.placements if pose else None, self.topology)
 
     def task_values(self, task6: np.ndarray) -> np.ndarray:
         """The file's task coordinates (in its order) out of a TCP pose (6,)."""
@@ -298,14 +319,14 @@ class Robot:
         with the same kinematics), ``None`` for a structure without actuated
         joints."""
         key = self.point(point)
-        graph = self.graph(pose)
+        graph = self.graph(pose, key)
         w = None if wrench is None else np.asarray(wrench, dtype=float).reshape(6)
         # the directions the point must resist: the task coordinates, or its
         # translations; a free rotation elsewhere (a ball-jointed node) is
         # reported, not refused
         task = np.zeros(6, dtype=bool)
         task[list(self.structure.task_coordinates)] = True
-        static = analyse(self.structure, graph, self.topology.point_node[key], point_name(key), w, task)
+        static = analyse(self.solved_structure(key), graph, self.topology.point_node[key], point_name(key), w, task)
         return RobotResult(static, pose)
 
 

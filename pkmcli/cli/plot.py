@@ -293,7 +293,7 @@ def draw(file, q, tcp, wrench, scale, point, out, title, overrides) -> None:
     key = robot.point(point)
     node = robot.topology.point_node[key]
     pose = robot.pose(q=q_si, tcp=tcp_si)
-    graph = robot.graph(pose)
+    graph = robot.graph(pose, key)
     loaded = wrench is not None or bool(np.any(graph.loads))
     if scale is not None and not loaded:
         raise InputError(Problem("--scale", "there is no deformed shape to scale: give --wrench "
