@@ -299,7 +299,7 @@ def time_opensees(robot, poses: Poses | None, wrench: np.ndarray, point: str | N
     from pkmcli.analysis.fea import load_case
     from pkmcli.fea import opensees as fo
 
-    idle = robot.mobility()[0].idle.shape[1]
+    idle = robot.idle_count(robot.point(point))
     if idle:
         return OpenSeesTiming(None, 0, f"the structure has {idle} idle motions: OpenSees has no way to "
                                        "remove them and its stiffness would be singular")

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -92,6 +93,13 @@ class Robot:
         g = self.gauged
         bodies = {load.point[0] for load in self.structure.loads} | ({key[0]} if key else set())
         return self.structure if g.touches(bodies) else g.structure
+
+    def idle_count(self, key: PointKey | None = None) -> int:
+        """Idle motions left in the structure analysed at point ``key``
+        (those the gauge could not hold; all the file's on a gauged chain)."""
+        if self.solved_structure(key) is self.structure:
+            return self.mobility()[0].idle.shape[1]
+        return mobility(self.mechanism).idle.shape[1]
 
     @property
     def mechanism(self) -> Mechanism:
@@ -326,8 +334,29 @@ class Robot:
         # reported, not refused
         task = np.zeros(6, dtype=bool)
         task[list(self.structure.task_coordinates)] = True
-        static = analyse(self.solved_structure(key), graph, self.topology.point_node[key], point_name(key), w, task)
+        solved = self.solved_structure(key)
+        static = analyse(solved, graph, self.topology.point_node[key], point_name(key), w, task)
+        if solved is not self.structure and self.gauged.spins:
+            # the idle motions of the file's structure that the gauge holds
+            static = dataclasses.replace(static, idle=static.idle + self._gauged_spins(pose))
         return RobotResult(static, pose)
+
+    def _gauged_spins(self, pose: SolvedPose | None) -> tuple[str, ...]:
+        """The gauged idle spins at ``pose``, described as the static
+        result describes idle motions: about the spinning chain's line,
+        through its gauged joint."""
+        placements = pose.placements if pose is not None else {}
+        out = []
+        for spin in self.gauged.spins:
+            end = self.structure.joints[spin.joint].ends[0]  # both ends meet there
+            at, axis = self.structure.point(end), spin.axis
+            if end[0] in placements:
+                at = placements[end[0]].point(at)
+            if spin.bodies[0] in placements:
+                axis = placements[spin.bodies[0]].R @ axis
+            out.append(f"{spin.bodies[0]!r} (rotation about ({axis[0]:.3f}, {axis[1]:.3f}, {axis[2]:.3f}) through "
+                       f"({at[0]:.4g}, {at[1]:.4g}, {at[2]:.4g}) m, gauged at joint {spin.joint!r})")
+        return tuple(out)
 
 
 def load(path: str | Path, overrides: Sequence[Override] = ()) -> Robot:
