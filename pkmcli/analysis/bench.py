@@ -36,6 +36,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from pkmcli.analysis.compiled import PoseKind
+from pkmcli.analysis.exact_timing import EXACT_POSES, time_exact
 from pkmcli.analysis.maps import Poses
 from pkmcli.errors import AnalysisError
 
@@ -123,6 +124,10 @@ class BenchResult:
     #: FAILING_WIDTH times as wide, those that fail), None if none fails
     failing_pose_ms: float | None = None
     failing_poses: int = 0
+    #: median ms of one pose by the exact per-pose path (pose solve from the
+    #: file's configuration, condensation, deflection), over exact_poses poses
+    exact_pose_ms: float | None = None
+    exact_poses: int = 0
 
     @property
     def opensees_ms_per_pose(self) -> float | None:
@@ -413,6 +418,12 @@ def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH,
     ratio = None if os_timing.ms_per_pose is None else os_timing.ms_per_pose / (1e3 / pps)
     points = scaling(robot, poses, w, point) if with_scaling else None
     failing_ms, failing = time_failing(robot, compiled, w, min(n, FAILING_POSES))
+    chosen = spread(poses, EXACT_POSES)
+    try:
+        exact_ms = time_exact(robot, None if chosen is None else chosen.values,
+                              None if chosen is None else chosen.kind, w, point)
+    except AnalysisError:  # a pose of the grid the exact path cannot solve: no time to report
+        exact_ms = np.array([np.nan])
     return BenchResult(
         robot=robot.name,
         kind=None if poses is None else poses.kind,
@@ -432,4 +443,6 @@ def run(robot, n: int = DEFAULT_POSES, wrench: Sequence[float] = DEFAULT_WRENCH,
         scaling_exponent=None if points is None else scaling_exponent(points),
         failing_pose_ms=failing_ms,
         failing_poses=failing,
+        exact_pose_ms=None if np.isnan(exact_ms).any() else float(np.median(exact_ms)),
+        exact_poses=len(exact_ms),
     )

@@ -113,6 +113,8 @@ def bench_json(result, file: str, map_timing: MapTiming | None = None) -> dict:
         "ratio_vs_opensees": result.ratio_vs_opensees,
         "failing_pose_ms": result.failing_pose_ms,
         "failing_poses": result.failing_poses,
+        "exact_pose_ms": result.exact_pose_ms,
+        "exact_poses": result.exact_poses,
     }
     if result.scaling is not None:
         out["scaling"] = [{"elements": p.elements, "dof": p.dof, "ms_per_pose": p.ms_per_pose,
@@ -144,6 +146,9 @@ def bench_table(result, file: str, map_timing: MapTiming | None = None) -> str:
                        f"{result.batched} of {result.poses} batched, {result.batch_seconds:.3g} s)"),
         ("single pose", f"{result.single_pose_ms:.3g} ms (median of {result.single_poses}, "
                         f"{result.single_batched} batched)"),
+        ("exact path", "n/a: a pose of the grid cannot be solved" if result.exact_pose_ms is None
+                       else f"{result.exact_pose_ms:.3g} ms per pose (median of {result.exact_poses}: pose solved "
+                            "from the file's configuration, condensation, deflection)"),
         ("OpenSees", f"{os_.ms_per_pose:.3g} ms/pose (mean of {os_.poses}; displacements within "
                      f"{_num(os_.difference, '.1e')} of pkmcli's)" if os_.ms_per_pose is not None
                      else f"n/a: {os_.reason}"),
