@@ -7,9 +7,12 @@ batch -- node maps along the relation trees, element Gram matrices, the
 block elimination in the plan's order with the same certification of every
 pivot -- but keeps each pose's numbers in cache instead of streaming every
 intermediate array of the batch through memory. It covers reduced models
-whose components are trees (no closing relations, the point the root of its
-component) and whose pivots are definite (no idle motions); the NumPy code
-is the reference and handles the rest.
+whose pivots are definite (no idle motions); components with closing
+relations, or in which the point is not the root, change their unknowns by
+the reference's fixed-pivot eliminations (:class:`~pkmcli.fem.reduced._Pivots`:
+an LU solve of the closing rows on their pivots, then a 6×6 one for the
+point's DOFs), certified as there. The NumPy code is the reference and
+handles the rest.
 
 Import this module only where numba may be imported (never on the path of
 ``pkm solve``); the compiled functions are cached on disk by numba.
@@ -24,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from pkmcli.fem import blocks
+from pkmcli.fem import blocks, reduced
 
 #: Link kinds of :class:`Tables`.
 RIGID, JOINT = 0, 1
@@ -44,6 +47,19 @@ class Tables:
 
     Node maps live in ``slots``: slot 0 is the ground's (zero columns, or
     the ground component's joint parameters), slot v + 1 graph node v's.
+    They are built along the relation trees on the tree unknowns
+    (``slot_tree`` columns, pattern ``tree_nz_*``); the slots of a loop
+    component (closing relations, or the point not its root) that elements
+    use are then changed to its ``slot_size`` unknowns (pattern ``nz_*``).
+    Loop component c has ``loop_dims[c]`` = (tree size n, size k, rank r of
+    its closing rows, the point's slot or −1) and its entries in the
+    arrays below from ``loop_start[c]`` to ``loop_start[c + 1]``, columns:
+    closures (``closure_info`` rows: kind, slots a and b, graph nodes a and
+    b, relation; ``closure_dirs`` a joint's held directions), their rows
+    (``row_order``: the r independent ones first), tree columns
+    (``col_order``: the r pivots first; ``col_scale`` in tree order), basis
+    columns (``point_order``: the point's six pivots first) and
+    ``loop_slots``.
     Blocks (i, j), i <= j, are stored row-major in one buffer at
     ``block_offset[i, j]`` (−1: never coupled); of a diagonal block only
     its lower triangle is kept up to date (the elimination reads no other).
@@ -51,6 +67,7 @@ class Tables:
 
     node_slot: np.ndarray  # (n,) slot of each graph node's map
     slot_size: np.ndarray  # (slots,) columns of the map (its component's size)
+    slot_tree: np.ndarray  # (slots,) columns of its tree map (its component's tree size)
     roots: np.ndarray  # (k,) slots whose map starts as [I6 0]
     link_child: np.ndarray  # (links,) slots, in an order that places parents first
     link_parent: np.ndarray
@@ -72,6 +89,18 @@ class Tables:
     nz_start: np.ndarray  # (slots + 1,) into nz_row, nz_col: the entries of each
     nz_row: np.ndarray  # node map that can be nonzero
     nz_col: np.ndarray
+    tree_nz_start: np.ndarray  # the same of the tree maps
+    tree_nz_row: np.ndarray
+    tree_nz_col: np.ndarray
+    loop_dims: np.ndarray  # (loops, 4)
+    loop_start: np.ndarray  # (loops + 1, 5)
+    closure_info: np.ndarray  # (closures, 6)
+    closure_dirs: np.ndarray  # (closures, 6), −1 padding
+    row_order: np.ndarray
+    col_order: np.ndarray
+    col_scale: np.ndarray
+    point_order: np.ndarray
+    loop_slots: np.ndarray
     block_size: np.ndarray  # (blocks,)
     block_offset: np.ndarray  # (blocks, blocks)
     buffer: int
@@ -86,64 +115,102 @@ class Tables:
     kept: int
 
 
-def tables(model) -> Tables:
-    """The kernel's arrays of a reduced model that :func:`supports`."""
+def _link_arrays(model, slot) -> dict[str, list]:
+    """The roots and the links of every component's relation tree, in the
+    order of :func:`_node_maps` (parents first)."""
     from pkmcli.fem.graph import RelationKind
-    from pkmcli.fem.reduced import ElementKind
+
+    out = {key: [] for key in ("roots", "child", "parent", "kind", "sign", "rel", "slave", "master", "free", "column")}
+    for cp in model.components:
+        if cp.root >= 0:
+            out["roots"].append(slot(cp.root))
+        for lk in cp.links:
+            r = model.graph.relations[lk.relation]
+            rigid = r.kind is RelationKind.RIGID
+            out["child"].append(slot(lk.node))
+            out["parent"].append(slot(lk.parent))
+            out["kind"].append(RIGID if rigid else JOINT)
+            out["sign"].append(1.0 if lk.forward else -1.0)
+            out["rel"].append(lk.relation)
+            out["slave"].append(r.nodes[0] if rigid else 0)
+            out["master"].append(r.nodes[1] if rigid else 0)
+            out["free"].append(list(lk.free) + [-1] * (6 - len(lk.free)))
+            out["column"].append(list(lk.params) + [-1] * (6 - len(lk.params)))
+    return out
+
+
+def _tree_pattern(slots: int, width: int, lk: dict[str, list]) -> np.ndarray:
+    """(slots, 6, width) which entries of each tree map can be nonzero: the
+    pattern of :func:`_node_maps`."""
+    nz = np.zeros((slots, 6, width), dtype=bool)
+    for r in lk["roots"]:
+        nz[r, np.arange(6), np.arange(6)] = True
+    for k, (c, p) in enumerate(zip(lk["child"], lk["parent"])):
+        nz[c] = nz[p]
+        if lk["kind"][k] == RIGID:
+            nz[c, :3] |= nz[p, 3:].any(axis=0)
+        else:
+            for d, col in zip(lk["free"][k], lk["column"][k]):
+                if d >= 0:
+                    nz[c, (0 if d < 3 else 3) + np.arange(3), col] = True
+    return nz
+
+
+def _pattern_arrays(nz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A pattern (slots, 6, width) as start (slots + 1,), row and column of
+    its entries, slot after slot."""
+    where = [np.nonzero(m) for m in nz]
+    start = np.cumsum([0] + [w[0].size for w in where])
+    return (np.asarray(start, dtype=np.int64), np.concatenate([w[0] for w in where]).astype(np.int64),
+            np.concatenate([w[1] for w in where]).astype(np.int64))
+
+
+def _loop_arrays(model, slot, used: set[int], nz: np.ndarray) -> dict[str, np.ndarray]:
+    """The arrays of the loop components (see :class:`Tables`); ``nz``, the
+    tree pattern, becomes the pattern of the changed maps (every column of
+    each row a tree map reaches) on the slots of ``used``."""
+    from pkmcli.fem.graph import RelationKind
 
     graph = model.graph
-    n = graph.n_nodes
-    fixed = np.asarray(graph.fixed, dtype=bool)
-    slot = lambda v: 0 if v < 0 else v + 1  # noqa: E731  (GROUND = −1)
-    node_slot = np.array([0 if fixed[v] else v + 1 for v in range(n)], dtype=np.int64)
-    comp_of_slot = np.empty(n + 1, dtype=np.int64)
-    ground = next(c for c, cp in enumerate(model.components) if cp.root < 0)
-    comp_of_slot[0] = ground
-    comp_of_slot[1:] = np.where(fixed, ground, model.comp_of)
-    sizes = np.array([cp.size for cp in model.components], dtype=np.int64)
-    slot_size = sizes[comp_of_slot]
+    dims, info, dirs, rows, cols, scale, point, slots = ([] for _ in range(8))
+    start = [[0, 0, 0, 0, 0]]
+    for c, cp in enumerate(model.components):
+        pv = cp.pivots
+        if pv is None:
+            continue
+        dims.append([cp.tree_size, cp.size, len(pv.rows), slot(model.point) if cp.through_point else -1])
+        for k in cp.closures:
+            rel = graph.relations[k]
+            a, b = rel.nodes
+            info.append([RIGID if rel.kind is RelationKind.RIGID else JOINT, slot(-1 if graph.fixed[a] else a),
+                         slot(-1 if graph.fixed[b] else b), a, b, k])
+            dirs.append(list(rel.directions) + [-1] * (6 - len(rel.directions)))
+        rows += list(pv.rows) + list(pv.dependent)
+        cols += list(pv.pivots) + list(pv.free)
+        scale += list(model._column_scale(c))
+        point += list(pv.point_pivots) + list(pv.point_free)
+        members = [s_ for s_ in sorted(used) if model.comp_of[s_ - 1] == c]
+        slots += members
+        for s_ in members:
+            nz[s_] = nz[s_].any(axis=1)[:, None] & (np.arange(nz.shape[2]) < cp.size)[None, :]
+        start.append([len(info), len(rows), len(cols), len(point), len(slots)])
+    as_int = lambda x, w=None: np.array(x, dtype=np.int64).reshape(-1, w) if w else np.array(x, dtype=np.int64)  # noqa: E731
+    return dict(loop_dims=as_int(dims, 4), loop_start=as_int(start, 5), closure_info=as_int(info, 6),
+                closure_dirs=as_int(dirs, 6), row_order=as_int(rows), col_order=as_int(cols),
+                col_scale=np.array(scale, dtype=float), point_order=as_int(point), loop_slots=as_int(slots))
+
+
+def _element_arrays(model, node_slot) -> tuple[dict[str, np.ndarray], list[list[tuple[int, int]]]]:
+    """The elements' arrays of :class:`Tables`, and each element's columns
+    as (block, position) pairs."""
+    from pkmcli.fem.reduced import ElementKind
 
     def columns(c):  # (block, position) of each unknown of component c
         return [(b, i - first) for b, first, end in model.components[c].blocks for i in range(first, end)]
 
-    roots, child, parent, kind, sign, rel, slave, master, free, column = ([] for _ in range(10))
-    for cp in model.components:
-        if cp.root >= 0:
-            roots.append(slot(cp.root))
-        for lk in cp.links:
-            r = graph.relations[lk.relation]
-            child.append(slot(lk.node))
-            parent.append(slot(lk.parent))
-            rigid = r.kind is RelationKind.RIGID
-            kind.append(RIGID if rigid else JOINT)
-            sign.append(1.0 if lk.forward else -1.0)
-            rel.append(lk.relation)
-            slave.append(r.nodes[0] if rigid else 0)
-            master.append(r.nodes[1] if rigid else 0)
-            f = list(lk.free) + [-1] * (6 - len(lk.free))
-            c = list(lk.params) + [-1] * (6 - len(lk.params))
-            free.append(f)
-            column.append(c)
-    # which entries of each node map can be nonzero: the pattern of _node_maps
-    size_max = max(1, int(slot_size.max()))
-    nz = np.zeros((n + 1, 6, size_max), dtype=bool)
-    for r in roots:
-        nz[r, np.arange(6), np.arange(6)] = True
-    for k in range(len(child)):
-        nz[child[k]] = nz[parent[k]]
-        if kind[k] == RIGID:
-            nz[child[k], :3] |= nz[parent[k], 3:].any(axis=0)
-        else:
-            for d, col in zip(free[k], column[k]):
-                if d >= 0:
-                    nz[child[k], (0 if d < 3 else 3) + np.arange(3), col] = True
-    nz_start = np.cumsum([0] + [int(nz[s_].sum()) for s_ in range(n + 1)])
-    nz_row = np.concatenate([np.nonzero(nz[s_])[0] for s_ in range(n + 1)])
-    nz_col = np.concatenate([np.nonzero(nz[s_])[1] for s_ in range(n + 1)])
-    ekind, eindex, erows, eB, ev, ew, esame, ecols = ([] for _ in range(8))
-    rows_max = FACTOR_ROWS
-    if any(B.shape[0] > rows_max for *_, B in model.elements):
+    if any(B.shape[0] > FACTOR_ROWS for *_, B in model.elements):
         raise ValueError("an element factor has more rows than a 12×12 matrix of rank 6")
+    ekind, eindex, erows, eB, ev, ew, esame, ecols = ([] for _ in range(8))
     for (v, w), k, index, B in model.elements:
         cv, cw = model.comp_of[v], model.comp_of[w]
         if not (model.components[cv].size or model.components[cw].size):
@@ -151,14 +218,26 @@ def tables(model) -> Tables:
         ekind.append(BEAM if k is ElementKind.BEAM else SPRING)
         eindex.append(index)
         erows.append(B.shape[0])
-        padded = np.zeros((rows_max, 12))
+        padded = np.zeros((FACTOR_ROWS, 12))
         padded[: B.shape[0]] = B.reshape(B.shape[0], 12)
-        eB.append(padded.reshape(rows_max, 4, 3))
+        eB.append(padded.reshape(FACTOR_ROWS, 4, 3))
         ev.append(node_slot[v])
         ew.append(node_slot[w])
         esame.append(cv == cw)
         ecols.append(columns(cv) + ([] if cv == cw else columns(cw)))
-    nblocks = len(model.sizes)
+    as_int = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
+    return dict(
+        elem_kind=as_int(ekind), elem_index=as_int(eindex), elem_rows=as_int(erows),
+        elem_B=np.array(eB, dtype=float).reshape(-1, FACTOR_ROWS, 4, 3), elem_v=as_int(ev), elem_w=as_int(ew),
+        elem_same=np.array(esame, dtype=np.bool_), elem_width=as_int([len(c) for c in ecols]),
+    ), ecols
+
+
+def _block_arrays(model, ecols: list[list[tuple[int, int]]]) -> dict:
+    """The block buffer's layout, the plan's steps and where each entry of
+    each Gram matrix (elements, then steps) goes (see :class:`Tables`)."""
+    sizes = model.sizes
+    nblocks = len(sizes)
     coupled = {(i, i) for i in range(nblocks)}
     for cols in ecols:
         bl = {b for b, _ in cols}
@@ -168,16 +247,14 @@ def tables(model) -> Tables:
         bl = (p,) + nbrs
         coupled |= {(min(a, b), max(a, b)) for a in bl for b in bl}
         for b in nbrs:
-            sblock += [b] * model.sizes[b]
-            slocal += list(range(model.sizes[b]))
+            sblock += [b] * sizes[b]
+            slocal += list(range(sizes[b]))
         sstart.append(len(sblock))
     offset = np.full((nblocks, nblocks), -1, dtype=np.int64)
     total = 0
     for i, j in sorted(coupled):
         offset[i, j] = total
-        total += model.sizes[i] * model.sizes[j]
-    starts = np.cumsum([0] + [len(nb_) for _, nb_ in model.plan.steps])
-    gram_width = max([1] + [len(c) for c in ecols] + [b - a for a, b in zip(sstart[:-1], sstart[1:])])
+        total += sizes[i] * sizes[j]
     dst, pstart = [], [0]
 
     def pairs(cols):  # see _gram_add: the upper triangle into the stored blocks
@@ -185,11 +262,11 @@ def tables(model) -> Tables:
             for j in range(i, len(cols)):
                 bj, lj = cols[j]
                 if bi < bj:
-                    dst.append(offset[bi, bj] + li * model.sizes[bj] + lj)
+                    dst.append(offset[bi, bj] + li * sizes[bj] + lj)
                 elif bi > bj:
-                    dst.append(offset[bj, bi] + lj * model.sizes[bi] + li)
+                    dst.append(offset[bj, bi] + lj * sizes[bi] + li)
                 else:  # the lower triangle of a diagonal block
-                    dst.append(offset[bi, bi] + max(li, lj) * model.sizes[bi] + min(li, lj))
+                    dst.append(offset[bi, bi] + max(li, lj) * sizes[bi] + min(li, lj))
         pstart.append(len(dst))
 
     for cols in ecols:
@@ -197,28 +274,52 @@ def tables(model) -> Tables:
     for k in range(len(model.plan.steps)):
         pairs(list(zip(sblock[sstart[k] : sstart[k + 1]], slocal[sstart[k] : sstart[k + 1]])))
     as_int = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
-    return Tables(
-        node_slot=node_slot, slot_size=slot_size, roots=as_int(roots),
-        link_child=as_int(child), link_parent=as_int(parent), link_kind=as_int(kind),
-        link_sign=np.array(sign, dtype=float), link_relation=as_int(rel), link_slave=as_int(slave),
-        link_master=as_int(master), link_free=np.array(free, dtype=np.int64).reshape(-1, 6),
-        link_column=np.array(column, dtype=np.int64).reshape(-1, 6),
-        elem_kind=as_int(ekind), elem_index=as_int(eindex), elem_rows=as_int(erows),
-        elem_B=np.array(eB, dtype=float).reshape(-1, rows_max, 4, 3), elem_v=as_int(ev), elem_w=as_int(ew),
-        elem_same=np.array(esame, dtype=np.bool_), elem_width=as_int([len(c) for c in ecols]),
-        nz_start=as_int(nz_start), nz_row=as_int(nz_row), nz_col=as_int(nz_col),
-
-        block_size=np.array(model.sizes, dtype=np.int64), block_offset=offset, buffer=int(total),
-        step_pivot=as_int([p for p, _ in model.plan.steps]), step_start=as_int(starts),
+    return dict(
+        block_size=np.array(sizes, dtype=np.int64), block_offset=offset, buffer=int(total),
+        step_pivot=as_int([p for p, _ in model.plan.steps]),
+        step_start=as_int(np.cumsum([0] + [len(nb_) for _, nb_ in model.plan.steps])),
         step_neighbours=as_int([b for _, nb_ in model.plan.steps for b in nb_]),
-        gram_width=int(gram_width), pair_start=as_int(pstart), pair_dst=as_int(dst), kept=int(model.kept),
+        gram_width=int(max([1] + [len(c) for c in ecols] + [b - a for a, b in zip(sstart[:-1], sstart[1:])])),
+        pair_start=as_int(pstart), pair_dst=as_int(dst), kept=int(model.kept),
+    )
+
+
+def tables(model) -> Tables:
+    """The kernel's arrays of a reduced model that :func:`supports`."""
+    graph = model.graph
+    n = graph.n_nodes
+    fixed = np.asarray(graph.fixed, dtype=bool)
+    slot = lambda v: 0 if v < 0 else v + 1  # noqa: E731  (GROUND = −1)
+    node_slot = np.array([0 if fixed[v] else v + 1 for v in range(n)], dtype=np.int64)
+    ground = next(c for c, cp in enumerate(model.components) if cp.root < 0)
+    comp_of_slot = np.concatenate([[ground], np.where(fixed, ground, model.comp_of)])
+    slot_size = np.array([cp.size for cp in model.components], dtype=np.int64)[comp_of_slot]
+    slot_tree = np.array([cp.tree_size for cp in model.components], dtype=np.int64)[comp_of_slot]
+    lk = _link_arrays(model, slot)
+    nz = _tree_pattern(n + 1, max(1, int(slot_tree.max())), lk)
+    tree_nz = _pattern_arrays(nz)
+    elements, ecols = _element_arrays(model, node_slot)
+    used = {int(s_) for s_ in np.concatenate([elements["elem_v"], elements["elem_w"]]) if s_ > 0}
+    loops = _loop_arrays(model, slot, used, nz)
+    nz_start, nz_row, nz_col = _pattern_arrays(nz)
+    as_int = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
+    return Tables(
+        node_slot=node_slot, slot_size=slot_size, slot_tree=slot_tree, roots=as_int(lk["roots"]),
+        link_child=as_int(lk["child"]), link_parent=as_int(lk["parent"]), link_kind=as_int(lk["kind"]),
+        link_sign=np.array(lk["sign"], dtype=float), link_relation=as_int(lk["rel"]),
+        link_slave=as_int(lk["slave"]), link_master=as_int(lk["master"]),
+        link_free=np.array(lk["free"], dtype=np.int64).reshape(-1, 6),
+        link_column=np.array(lk["column"], dtype=np.int64).reshape(-1, 6),
+        nz_start=nz_start, nz_row=nz_row, nz_col=nz_col,
+        tree_nz_start=tree_nz[0], tree_nz_row=tree_nz[1], tree_nz_col=tree_nz[2],
+        **elements, **loops, **_block_arrays(model, ecols),
     )
 
 
 def supports(model) -> bool:
-    """Whether the kernel computes this reduced model: every component a
-    tree rooted at its own first node, every pivot definite."""
-    return not model.ranks and all(not cp.closures and not cp.through_point for cp in model.components)
+    """Whether the kernel computes this reduced model: every pivot definite
+    (loop components change their unknowns per pose, as the reference)."""
+    return not model.ranks
 
 
 def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames) -> tuple[np.ndarray, np.ndarray]:
@@ -232,13 +333,16 @@ def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames)
 
     return _stiffness(
         np.ascontiguousarray(positions, dtype=float), frames(beam_frames), frames(relation_frames), frames(spring_frames),
-        t.node_slot, t.slot_size, t.roots, t.link_child, t.link_parent, t.link_kind, t.link_sign,
+        t.node_slot, t.slot_size, t.slot_tree, t.roots, t.link_child, t.link_parent, t.link_kind, t.link_sign,
         t.link_relation, t.link_slave, t.link_master, t.link_free, t.link_column,
         t.elem_kind, t.elem_index, t.elem_rows, t.elem_B, t.elem_v, t.elem_w, t.elem_same, t.elem_width,
-        t.nz_start, t.nz_row, t.nz_col, t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start, t.step_neighbours,
+        t.nz_start, t.nz_row, t.nz_col, t.tree_nz_start, t.tree_nz_row, t.tree_nz_col,
+        t.loop_dims, t.loop_start, t.closure_info, t.closure_dirs, t.row_order, t.col_order, t.col_scale,
+        t.point_order, t.loop_slots,
+        t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start, t.step_neighbours,
         t.gram_width, t.pair_start, t.pair_dst, t.kept,
         # the reference's thresholds, as arguments: numba would freeze them in its cache
-        blocks.PIVOT_RATIO, blocks.EMPTY_DIAGONAL,
+        blocks.PIVOT_RATIO, blocks.EMPTY_DIAGONAL, reduced.RANK_TOL, reduced.CLEAR_RANK,
     )
 
 
@@ -260,16 +364,22 @@ def _copy(dst, src):
 
 
 @njit(cache=True)
-def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, link_kind, link_sign,
+def _node_maps(M, pos, rel_frames, slot_tree, roots, link_child, link_parent, link_kind, link_sign,
                link_relation, link_slave, link_master, link_free, link_column):
-    """M (slots, 6, size_max): every node's DOFs from its component's
-    unknowns, along the relation trees (see :mod:`pkmcli.fem.reduced`)."""
-    _fill(M, 0.0)
+    """M (slots, 6, tree_max): every node's DOFs from its component's tree
+    unknowns, along the relation trees (see :mod:`pkmcli.fem.reduced`).
+    Only the first ``slot_tree`` columns of a map are written, all of them
+    (a child's copied from its parent's): the rest is never read, so M is
+    not cleared (it is larger than the cache with loops of many joints)."""
+    for i in range(6):  # the ground: no DOFs
+        for j in range(slot_tree[0]):
+            M[0, i, j] = 0.0
     for r in roots:
         for i in range(6):
-            M[r, i, i] = 1.0
+            for j in range(slot_tree[r]):
+                M[r, i, j] = 1.0 if i == j else 0.0
     for k in range(link_child.size):
-        c, p, m = link_child[k], link_parent[k], slot_size[link_child[k]]
+        c, p, m = link_child[k], link_parent[k], slot_tree[link_child[k]]
         sg = link_sign[k]
         for i in range(6):
             for j in range(m):
@@ -295,6 +405,277 @@ def _node_maps(M, pos, rel_frames, slot_size, roots, link_child, link_parent, li
                 off = 0 if d < 3 else 3
                 for i in range(3):
                     M[c, off + i, col] += sg * F[d % 3, i]
+
+
+@njit(cache=True)
+def _relation_rows(R, pos, rel_frames, info, dirs):
+    """The rows (count, 12) of the closing relation ``info`` (a row of
+    :attr:`Tables.closure_info`) into R, on ``[ΔX_a; ΔX_b]``: a rigid
+    body's ties of slave a to master b (:func:`pkmcli.fem.relations.rigid_rows`)
+    or a joint's held directions ``dirs`` (:func:`~pkmcli.fem.relations.joint_rows`);
+    returns the count."""
+    for i in range(6):
+        for j in range(12):
+            R[i, j] = 0.0
+    if info[0] == RIGID:
+        s, m = info[3], info[4]
+        rx, ry, rz = pos[s, 0] - pos[m, 0], pos[s, 1] - pos[m, 1], pos[s, 2] - pos[m, 2]
+        for i in range(3):
+            R[i, i], R[i, 6 + i] = 1.0, -1.0
+            R[3 + i, 3 + i], R[3 + i, 9 + i] = 1.0, -1.0
+        # skew(r) on the master's rotation: dP_s − dP_m − δ_m × r = 0
+        R[0, 10], R[0, 11] = -rz, ry
+        R[1, 9], R[1, 11] = rz, -rx
+        R[2, 9], R[2, 10] = -ry, rx
+        return 6
+    F = rel_frames[info[5]]
+    count = 0
+    while count < 6 and dirs[count] >= 0:
+        d = dirs[count]
+        off = 0 if d < 3 else 3
+        for i in range(3):
+            R[count, off + i] = -F[d % 3, i]
+            R[count, 6 + off + i] = F[d % 3, i]
+        count += 1
+    return count
+
+
+@njit(cache=True)
+def _closure_matrix(C, R, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, tree_nz_start, tree_nz_row,
+                    tree_nz_col, scale, n, length, rank_tol):
+    """C (m, n): the rows of closures q0 to q1 on their component's n tree
+    unknowns (tree maps of both nodes, over their patterns), columns times
+    ``scale``, rows of unit length or zero: the reference's
+    ``_closure_matrix``; ``length`` (m,) scratch. Returns m."""
+    m = 0
+    for q in range(q0, q1):
+        count = _relation_rows(R, pos, rel_frames, closure_info[q], closure_dirs[q])
+        for i in range(count):
+            for j in range(n):
+                C[m + i, j] = 0.0
+        for half in range(2):
+            s = closure_info[q, 1 + half]
+            for t in range(tree_nz_start[s], tree_nz_start[s + 1]):
+                j, col = tree_nz_row[t], tree_nz_col[t]
+                v = M[s, j, col]
+                for i in range(count):
+                    C[m + i, col] += R[i, 6 * half + j] * v
+        m += count
+    top = 0.0
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            C[i, j] *= scale[j]
+            acc += C[i, j] * C[i, j]
+        length[i] = np.sqrt(acc)
+        top = max(top, length[i]) if np.isfinite(length[i]) else np.nan
+    for i in range(m):  # round-off rows are zero (see the reference); not a number, all rows
+        f = 1.0 / length[i] if length[i] > rank_tol * top else (0.0 if length[i] <= rank_tol * top else np.nan)
+        for j in range(n):
+            C[i, j] *= f
+    return m
+
+
+@njit(cache=True)
+def _lu(A, s, perm):
+    """``A[:s, :s] = L U`` in place (L unit lower) by Gaussian elimination
+    with partial pivoting: row i of the factors is row ``perm[i]`` of A.
+    False where a pivot column is zero (or not a number). Zero multipliers
+    are skipped: the closing rows are sparse."""
+    for i in range(s):
+        perm[i] = i
+    for j in range(s):
+        p, big = j, abs(A[j, j])
+        for i in range(j + 1, s):
+            if abs(A[i, j]) > big:
+                p, big = i, abs(A[i, j])
+        if not big > 0.0:
+            return False
+        if p != j:
+            for c in range(s):
+                A[j, c], A[p, c] = A[p, c], A[j, c]
+            perm[j], perm[p] = perm[p], perm[j]
+        inv = 1.0 / A[j, j]
+        for i in range(j + 1, s):
+            if A[i, j] != 0.0:
+                f = A[i, j] * inv
+                A[i, j] = f
+                for c in range(j + 1, s):
+                    A[i, c] -= f * A[j, c]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve(LU, s, X, k):
+    """``X[:s, :k] ← A⁻¹ X`` by the factors of :func:`_lu`, the right-hand
+    sides' rows already in the factors' order (row i from row ``perm[i]``).
+    Row updates over all k columns at once (independent, vectorised),
+    skipping the factors' zeros (the closing rows are sparse)."""
+    for j in range(s):
+        for i in range(j + 1, s):
+            f = LU[i, j]
+            if f != 0.0:
+                for c in range(k):
+                    X[i, c] -= f * X[j, c]
+    for j in range(s - 1, -1, -1):
+        d = LU[j, j]
+        for c in range(k):
+            X[j, c] /= d
+        for i in range(j):
+            f = LU[i, j]
+            if f != 0.0:
+                for c in range(k):
+                    X[i, c] -= f * X[j, c]
+
+
+@njit(cache=True)
+def _pivot_block(LU, A, rows, cols, s):
+    """``LU[:s, :s] = A[rows[:s]][:, cols[:s]]``; its 1-norm, NaN unless
+    every entry is finite."""
+    norm, total = 0.0, 0.0
+    for j in range(s):
+        acc = 0.0
+        for i in range(s):
+            LU[i, j] = A[rows[i], cols[j]]
+            acc += abs(LU[i, j])
+        norm = max(norm, acc)
+        total += acc
+    return norm if np.isfinite(total) else np.nan
+
+
+@njit(cache=True)
+def _solve_pivots(LU, A, rows, cols, s, k, perm, X, clear_rank):
+    """``X[:s, :k + s] = A_pp⁻¹ [A_pf  I]`` with ``A_pp = A[rows[:s]][:,
+    cols[:s]]`` and ``A_pf`` the columns ``cols[s:s + k]`` of those rows;
+    False unless A_pp is clearly regular: ``‖A_pp‖₁ ‖A_pp⁻¹‖₁`` below
+    1/``clear_rank`` (the reference's rule, exact: the inverse is at hand)."""
+    norm = _pivot_block(LU, A, rows, cols, s)
+    if not (norm == norm and _lu(LU, s, perm)):
+        return False
+    for i in range(s):
+        src = rows[perm[i]]
+        for j in range(k):
+            X[i, j] = A[src, cols[s + j]]
+        for j in range(s):
+            X[i, k + j] = 1.0 if perm[i] == j else 0.0
+    _lu_solve(LU, s, X, k + s)
+    inverse_norm = 0.0
+    for j in range(s):
+        acc = 0.0
+        for i in range(s):
+            acc += abs(X[i, k + j])
+        inverse_norm = max(inverse_norm, acc)
+    return norm * inverse_norm < 1.0 / clear_rank
+
+
+@njit(cache=True)
+def _null_basis(Nt, C, m, n, r, rows, cols, scale, LU, perm, X, rank_tol, clear_rank):
+    """Nt (n, k = n − r): the null basis ``scale·[−C_pp⁻¹ C_pf; I]`` of the
+    closing rows C (m, n), pivots ``cols[:r]`` on the independent rows
+    ``rows[:r]``, free columns ``cols[r:]``. False unless C_pp is clearly
+    regular and the dependent rows ``rows[r:]`` hold on every column to
+    ``rank_tol`` of its length: the reference's ``_null_basis``."""
+    k = n - r
+    for i in range(n):
+        for j in range(k):
+            Nt[i, j] = 0.0
+    if r > 0 and not _solve_pivots(LU, C, rows, cols, r, k, perm, X, clear_rank):
+        return False
+    for j in range(k):
+        fj = cols[r + j]
+        size = 1.0
+        for i in range(r):
+            size += X[i, j] * X[i, j]
+        size = np.sqrt(size)
+        for u in range(r, m):
+            res = C[rows[u], fj]
+            for i in range(r):
+                res -= C[rows[u], cols[i]] * X[i, j]
+            if not abs(res) <= rank_tol * size:
+                return False
+        for i in range(r):
+            Nt[cols[i], j] = -scale[cols[i]] * X[i, j]
+        Nt[fj, j] = scale[fj]
+    return True
+
+
+@njit(cache=True)
+def _point_first(B, Nt, M, point, n, k, order, tree_nz_start, tree_nz_row, tree_nz_col, A, six, LU, perm, X,
+                 clear_rank):
+    """B (n, k): the basis Nt changed so that its first six unknowns are
+    the point's DOFs ``A = M_point Nt`` (6, k), solved on the basis columns
+    ``order[:6]``, and the others (``order[6:]``) leave the point in place;
+    False unless that 6×6 block is clearly regular. The reference's
+    ``_point_first``; ``six`` is 0, ..., 5."""
+    for i in range(6):
+        for j in range(k):
+            A[i, j] = 0.0
+    for t in range(tree_nz_start[point], tree_nz_start[point + 1]):
+        i, c = tree_nz_row[t], tree_nz_col[t]
+        v = M[point, i, c]
+        for j in range(k):
+            A[i, j] += v * Nt[c, j]
+    # X = A_pp⁻¹ [A_pf  I]: the columns of B after the six, then A_pp⁻¹
+    if not _solve_pivots(LU, A, six, order, 6, k - 6, perm, X, clear_rank):
+        return False
+    for i in range(n):
+        for j in range(6):  # B[:, :6] = Nt[:, pivots] A_pp⁻¹
+            acc = 0.0
+            for t in range(6):
+                acc += Nt[i, order[t]] * X[t, k - 6 + j]
+            B[i, j] = acc
+        for j in range(6, k):  # B[:, j] = Nt[:, order[j]] − Nt[:, pivots] A_pp⁻¹ A[:, order[j]]
+            acc = Nt[i, order[j]]
+            for t in range(6):
+                acc -= Nt[i, order[t]] * X[t, j - 6]
+            B[i, j] = acc
+    return True
+
+
+@njit(cache=True)
+def _change_maps(M, B, k, slots, tree_nz_start, tree_nz_row, tree_nz_col, T):
+    """``M_v ← M_v B`` (k columns) for the slots v of ``slots``, over their
+    tree patterns; T (6, k) scratch."""
+    for s in slots:
+        for i in range(6):
+            for j in range(k):
+                T[i, j] = 0.0
+        for t in range(tree_nz_start[s], tree_nz_start[s + 1]):
+            i, c = tree_nz_row[t], tree_nz_col[t]
+            v = M[s, i, c]
+            for j in range(k):
+                T[i, j] += v * B[c, j]
+        for i in range(6):
+            for j in range(k):
+                M[s, i, j] = T[i, j]
+
+
+@njit(cache=True)
+def _loop_bases(M, pos, rel_frames, loop_dims, loop_start, closure_info, closure_dirs, row_order, col_order,
+                col_scale, point_order, loop_slots, tree_nz_start, tree_nz_row, tree_nz_col,
+                C, length, R, LU, perm, X, Nt, B, A, six, T, rank_tol, clear_rank):
+    """The maps of the loop components' slots on their unknowns (closing
+    relations eliminated, the point's DOFs first), from the tree maps in
+    M; False unless every elimination is certain."""
+    for c in range(loop_dims.shape[0]):
+        n, k, r, point = loop_dims[c, 0], loop_dims[c, 1], loop_dims[c, 2], loop_dims[c, 3]
+        q0, r0, c0, p0, s0 = loop_start[c, 0], loop_start[c, 1], loop_start[c, 2], loop_start[c, 3], loop_start[c, 4]
+        q1, r1, c1, p1, s1 = (loop_start[c + 1, 0], loop_start[c + 1, 1], loop_start[c + 1, 2], loop_start[c + 1, 3],
+                              loop_start[c + 1, 4])
+        scale = col_scale[c0:c1]
+        m = _closure_matrix(C, R, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, tree_nz_start, tree_nz_row,
+                            tree_nz_col, scale, n, length, rank_tol)
+        if not _null_basis(Nt, C, m, n, r, row_order[r0:r1], col_order[c0:c1], scale, LU, perm, X, rank_tol,
+                           clear_rank):
+            return False
+        basis = Nt
+        if point >= 0:
+            if not _point_first(B, Nt, M, point, n, k, point_order[p0:p1], tree_nz_start, tree_nz_row, tree_nz_col,
+                                A, six, LU, perm, X, clear_rank):
+                return False
+            basis = B
+        _change_maps(M, basis, k, loop_slots[s0:s1], tree_nz_start, tree_nz_row, tree_nz_col, T)
+    return True
 
 
 @njit(cache=True)
@@ -428,16 +809,17 @@ def _eliminate(buf, block_size, block_offset, step_pivot, step_start, step_neigh
 
 
 @njit(cache=True)
-def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size, roots, link_child, link_parent,
-               link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
+def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size, slot_tree, roots, link_child,
+               link_parent, link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
                elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, nz_start, nz_row,
-               nz_col, block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
-               gram_width, pair_start, pair_dst, kept, pivot_ratio, empty_diagonal):
+               nz_col, tree_nz_start, tree_nz_row, tree_nz_col, loop_dims, loop_start, closure_info, closure_dirs,
+               row_order, col_order, col_scale, point_order, loop_slots,
+               block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
+               gram_width, pair_start, pair_dst, kept, pivot_ratio, empty_diagonal, rank_tol, clear_rank):
     P = pos.shape[0]
     K = np.full((P, 6, 6), np.nan)
     ok = np.zeros(P, dtype=np.bool_)
-    size_max = max(1, slot_size.max())
-    M = np.zeros((slot_size.size, 6, size_max))
+    M = np.zeros((slot_tree.size, 6, max(1, slot_tree.max())))
     rows_max = elem_B.shape[1]
     width = gram_width
     bmax = block_size.max()
@@ -449,9 +831,23 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
     W = np.zeros((bmax, width))
     original = np.zeros((step_pivot.size, bmax))
     ko = block_offset[kept, kept]
+    # the loop components' scratch: closing rows (m, n), pivot block, bases (n, k)
+    n_max, k_max, m_max = 1, 6, 1
+    for c in range(loop_dims.shape[0]):
+        n_max, k_max = max(n_max, loop_dims[c, 0]), max(k_max, loop_dims[c, 1])
+        m_max = max(m_max, loop_start[c + 1, 1] - loop_start[c, 1])
+    s_max = max(n_max, 6)
+    C, length, R = np.zeros((m_max, n_max)), np.zeros(m_max), np.zeros((6, 12))
+    LU, perm = np.zeros((s_max, s_max)), np.zeros(s_max, np.int64)
+    X, Nt, B = np.zeros((s_max, s_max + k_max)), np.zeros((n_max, k_max)), np.zeros((n_max, k_max))
+    A, six, T = np.zeros((6, k_max)), np.arange(6), np.zeros((6, k_max))
     for p in range(P):
-        _node_maps(M, pos[p], rel_frames[p], slot_size, roots, link_child, link_parent, link_kind, link_sign,
+        _node_maps(M, pos[p], rel_frames[p], slot_tree, roots, link_child, link_parent, link_kind, link_sign,
                    link_relation, link_slave, link_master, link_free, link_column)
+        if not _loop_bases(M, pos[p], rel_frames[p], loop_dims, loop_start, closure_info, closure_dirs, row_order,
+                           col_order, col_scale, point_order, loop_slots, tree_nz_start, tree_nz_row, tree_nz_col,
+                           C, length, R, LU, perm, X, Nt, B, A, six, T, rank_tol, clear_rank):
+            continue
         _assemble(buf, M, beam_frames[p], spring_frames[p], elem_kind, elem_index, elem_rows, elem_B, elem_v,
                   elem_w, elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_dst, Zt, BF)
         for k in range(step_pivot.size):

@@ -19,7 +19,11 @@ stiffness of eq. 31, the Lagrange solution of :mod:`pkmcli.fem.solve`.
 Relations that close a loop (a rigid loop closed by exact joints) restrict a
 component's unknowns to the null space of their rows; in a component with
 such loops, or in which the point is not the root, the unknowns are then
-changed so that the point's six DOFs come first.
+changed so that the point's six DOFs come first. Both changes are
+eliminations with pivots chosen once, in the graph's own geometry (QR with
+column pivoting, :class:`_Pivots`): per geometry they cost an r×r and a
+6×6 solve, certified by their condition numbers, instead of two SVDs. The
+condensed stiffness does not depend on the basis.
 """
 
 from __future__ import annotations
@@ -48,7 +52,10 @@ DENSE_SIZE = 400
 #: (as in :mod:`pkmcli.fem.solve`).
 RANK_TOL = 1e-10
 #: Relative singular value above which they are clearly independent; in
-#: between, the geometry is left to the general solver.
+#: between, the geometry is left to the general solver. Per geometry, the
+#: pivot blocks of the eliminations must have a condition number
+#: (1-norm) below its inverse, and the closing rows left out must hold on
+#: the null basis to RANK_TOL.
 CLEAR_RANK = 1e-6
 
 
@@ -113,6 +120,28 @@ class _Group:
 
 
 @dataclass(frozen=True)
+class _Pivots:
+    """The fixed pivots of a component's eliminations, chosen in the
+    reference geometry by QR with column pivoting.
+
+    Closing relations: ``rows`` r independent rows of their matrix C
+    (``dependent`` the others, which follow from them), solved for the tree
+    unknowns ``pivots``: the null basis is ``N = [−C_pp⁻¹ C_pf; I]`` over
+    (``pivots``, ``free``). The point's DOFs ``A = M_point N`` (6 × k) are
+    solved for the six basis columns ``point_pivots``, so that in the new
+    unknowns they come first and ``point_free`` follow (both empty when the
+    point is not in the component).
+    """
+
+    rows: tuple[int, ...]
+    dependent: tuple[int, ...]
+    pivots: tuple[int, ...]
+    free: tuple[int, ...]
+    point_pivots: tuple[int, ...]
+    point_free: tuple[int, ...]
+
+
+@dataclass(frozen=True)
 class _Component:
     """A connected set of nodes under relations.
 
@@ -120,7 +149,8 @@ class _Component:
     parameters); ``closures``: the relations that close loops, whose rows
     restrict them to ``size`` independent ones; ``through_point``: the point
     is in this component but is not its root, so the unknowns are changed to
-    the point's six DOFs first. ``blocks``: (block, first, end column).
+    the point's six DOFs first; ``pivots`` of both changes (None when
+    neither applies). ``blocks``: (block, first, end column).
     """
 
     root: int  # a node, or GROUND
@@ -130,6 +160,7 @@ class _Component:
     through_point: bool
     size: int
     blocks: tuple[tuple[int, int, int], ...]
+    pivots: _Pivots | None = None
 
 
 def relation_rows(rel, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
@@ -139,6 +170,157 @@ def relation_rows(rel, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
         slave, master = rel.nodes
         return rigid_rows(positions[:, slave], positions[:, master])
     return joint_rows(frames, rel.directions)
+
+
+def _inverse(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses (P, s, s) of a batch of matrices and which (P,) are not
+    exactly singular (their inverse is then zero)."""
+    try:
+        return np.linalg.inv(A), np.ones(A.shape[0], dtype=bool)
+    except np.linalg.LinAlgError:  # one of them: the others one by one
+        inv, regular = np.zeros_like(A), np.ones(A.shape[0], dtype=bool)
+        for p in range(A.shape[0]):
+            try:
+                inv[p] = np.linalg.inv(A[p])
+            except np.linalg.LinAlgError:
+                regular[p] = False
+        return inv, regular
+
+
+def _norm1(A: np.ndarray) -> np.ndarray:
+    """(P,) the 1-norms (largest column sum) of (P, r, s) matrices."""
+    return np.abs(A).sum(axis=1).max(axis=1, initial=0.0)
+
+
+def _null_basis(C: np.ndarray, pv: _Pivots) -> tuple[np.ndarray, np.ndarray]:
+    """(P, n, k) the null basis ``[−C_pp⁻¹ C_pf; I]`` of closing rows
+    ``C`` (P, m, n) by the pivots ``pv``, and which geometries (P,) are
+    certain: ``C_pp`` clearly regular (``‖C_pp‖₁ ‖C_pp⁻¹‖₁`` below
+    1/:data:`CLEAR_RANK`) and every dependent row held by the basis to
+    :data:`RANK_TOL` of each column's length (rows are unit)."""
+    P, _, n = C.shape
+    k = len(pv.free)
+    N = np.zeros((P, n, k))
+    N[:, list(pv.free), np.arange(k)] = 1.0
+    ok = np.ones(P, dtype=bool)
+    if pv.rows:
+        R = C[:, list(pv.rows)]
+        Cpp = R[:, :, list(pv.pivots)]
+        inv, ok = _inverse(Cpp)
+        ok &= _norm1(Cpp) * _norm1(inv) < 1.0 / CLEAR_RANK
+        N[:, list(pv.pivots)] = -(inv @ R[:, :, list(pv.free)])
+    if pv.dependent:
+        residual = np.abs(C[:, list(pv.dependent)] @ N)
+        ok &= np.all(residual <= RANK_TOL * np.linalg.norm(N, axis=1)[:, None, :], axis=(1, 2))
+    return N, ok
+
+
+def _point_first(A: np.ndarray, N: np.ndarray, pv: _Pivots) -> tuple[np.ndarray, np.ndarray]:
+    """(P, n, k) the basis ``N`` (P, n, k) changed so that its first six
+    unknowns are the point's DOFs ``A = M_point N`` (P, 6, k) and the others
+    leave the point in place -- ``A N' = [I 0]``, by the 6×6 solve on the
+    pivots ``pv.point_pivots`` -- and which geometries (P,) have that solve
+    clearly regular (condition below 1/:data:`CLEAR_RANK`)."""
+    pp, pf = list(pv.point_pivots), list(pv.point_free)
+    App = A[:, :, pp]
+    inv, ok = _inverse(App)
+    ok &= _norm1(App) * _norm1(inv) < 1.0 / CLEAR_RANK
+    Np = N[:, :, pp]
+    return np.concatenate([Np @ inv, N[:, :, pf] - Np @ (inv @ A[:, :, pf])], axis=2), ok
+
+
+def geometry_of(graphs: list[NodeGraph]) -> Geometry:
+    """The batch of geometries of node graphs of one topology (the graph's
+    own, or graphs of solved poses)."""
+    def frames(items):
+        return np.array([[x.frame for x in it] for it in items]).reshape(len(graphs), -1, 3, 3)
+
+    return Geometry(positions=np.array([g.positions for g in graphs]),
+                    beam_frames=frames([g.beams for g in graphs]),
+                    relation_frames=frames([g.relations for g in graphs]),
+                    spring_frames=frames([g.springs for g in graphs]))
+
+
+def _trees(graph: NodeGraph, point: int) -> tuple[list[_Component], np.ndarray]:
+    """The components of the relation graph (ground nodes are one vertex,
+    GROUND), each with a spanning tree found breadth first from its root
+    (the ground, then the point, then the first node left), its tree
+    unknowns and its closing relations; and each node's component."""
+    n = graph.n_nodes
+    fixed = np.asarray(graph.fixed, dtype=bool)
+    vert = np.where(fixed, GROUND, np.arange(n))
+    adj: dict[int, list[tuple[int, int]]] = {v: [] for v in [GROUND, *range(n)]}
+    for k, rel in enumerate(graph.relations):
+        a, b = (int(vert[x]) for x in rel.nodes)
+        if a == b == GROUND:
+            continue
+        adj[a].append((b, k))
+        adj[b].append((a, k))
+
+    comp_of = np.full(n, -1)
+    comps: list[_Component] = []
+    seen: set[int] = set()
+    starts = [GROUND, point] + [v for v in range(n) if not fixed[v]]
+    for root in starts:
+        if root in seen or (root == GROUND and not adj[GROUND]):
+            continue
+        seen.add(root)
+        size = 0 if root == GROUND else 6
+        links = []
+        closures = []
+        queue = deque([root])
+        used = set()
+        while queue:
+            u = queue.popleft()
+            for w, k in adj[u]:
+                if k in used:
+                    continue
+                used.add(k)
+                if w in seen:
+                    closures.append(k)
+                    continue
+                seen.add(w)
+                rel = graph.relations[k]
+                first = int(vert[rel.nodes[0]])
+                free = () if rel.kind is RelationKind.RIGID else tuple(d for d in range(6) if d not in rel.directions)
+                links.append(_Link(w, u, k, first == u, tuple(range(size, size + len(free))), free))
+                size += len(free)
+                queue.append(w)
+        members = [root] + [lk.node for lk in links]
+        c = len(comps)
+        for v in members:
+            if v != GROUND:
+                comp_of[v] = c
+        # the point's DOFs must be the first unknowns: a change of basis
+        # when it is not the root, or when closures mix the unknowns
+        comps.append(_Component(root, size, tuple(links), tuple(closures),
+                                point in members and (root != point or bool(closures)), size, ()))
+    # ground nodes without relations belong to the ground component
+    ground = next((c for c, cp in enumerate(comps) if cp.root == GROUND), None)
+    if ground is None:
+        ground = len(comps)
+        comps.append(_Component(GROUND, 0, (), (), False, 0, ()))
+    comp_of[fixed] = ground
+    return comps, comp_of
+
+
+def _element_factors(graph: NodeGraph) -> list[tuple[tuple[int, int], ElementKind, int, np.ndarray]]:
+    """The elements, beams and springs, with the factor B of each one's
+    ``Bᵀ B`` in its local frame, so that its reduced matrix is the Gram
+    matrix of ``B P T``."""
+    out = []
+    for k, beam in enumerate(graph.beams):
+        B = beam_factor(beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length)
+        out.append((beam.nodes, ElementKind.BEAM, k, B))
+    for k, spring in enumerate(graph.springs):
+        # [[D, −D], [−D, D]] = Bᵀ B with B = √D [−I, I], one row per stiff direction
+        stiff = np.asarray(spring.stiffness, dtype=float)
+        rows = np.flatnonzero(stiff > 0)
+        B = np.zeros((rows.size, 12))
+        B[np.arange(rows.size), rows] = -np.sqrt(stiff[rows])
+        B[np.arange(rows.size), 6 + rows] = np.sqrt(stiff[rows])
+        out.append((spring.nodes, ElementKind.SPRING, k, B))
+    return out
 
 
 class ReducedModel:
@@ -151,77 +333,24 @@ class ReducedModel:
     """
 
     def __init__(self, graph: NodeGraph, point: int):
-        n = graph.n_nodes
-        fixed = np.asarray(graph.fixed, dtype=bool)
-        if fixed[point]:
+        if graph.fixed[point]:
             raise Unsupported("the point is a ground node")
-        vert = np.where(fixed, GROUND, np.arange(n))
-        adj: dict[int, list[tuple[int, int]]] = {v: [] for v in [GROUND, *range(n)]}
-        for k, rel in enumerate(graph.relations):
-            a, b = (int(vert[x]) for x in rel.nodes)
-            if a == b == GROUND:
-                continue
-            adj[a].append((b, k))
-            adj[b].append((a, k))
-
-        comp_of = np.full(n, -1)
-        comps: list[_Component] = []
+        comps, comp_of = _trees(graph, point)
         n_blocks = 0
-        seen: set[int] = set()
-        starts = [GROUND, point] + [v for v in range(n) if not fixed[v]]
-        for root in starts:
-            if root in seen or (root == GROUND and not adj[GROUND]):
-                continue
-            seen.add(root)
-            size = 0 if root == GROUND else 6
-            links = []
-            closures = []
-            queue = deque([root])
-            used = set()
-            while queue:
-                u = queue.popleft()
-                for w, k in adj[u]:
-                    if k in used:
-                        continue
-                    used.add(k)
-                    if w in seen:
-                        closures.append(k)
-                        continue
-                    seen.add(w)
-                    rel = graph.relations[k]
-                    first = int(vert[rel.nodes[0]])
-                    free = () if rel.kind is RelationKind.RIGID else tuple(d for d in range(6) if d not in rel.directions)
-                    links.append(_Link(w, u, k, first == u, tuple(range(size, size + len(free))), free))
-                    size += len(free)
-                    queue.append(w)
-            members = [root] + [lk.node for lk in links]
-            c = len(comps)
-            for v in members:
-                if v != GROUND:
-                    comp_of[v] = c
-            # the point's DOFs must be the first unknowns: a change of basis
-            # when it is not the root, or when closures mix the unknowns
-            comps.append(_Component(root, size, tuple(links), tuple(closures),
-                                    point in members and (root != point or bool(closures)), size, ()))
-        # ground nodes without relations belong to the ground component
-        ground = next((c for c, cp in enumerate(comps) if cp.root == GROUND), None)
-        if ground is None:
-            ground = len(comps)
-            comps.append(_Component(GROUND, 0, (), (), False, 0, ()))
-        comp_of[fixed] = ground
         self.graph = graph
         self.point = point
         self.comp_of = comp_of
         self.length = extent(graph.positions)
         self.components = comps
-        # the independent unknowns of components with closing relations, in
-        # the graph's own geometry
+        # the independent unknowns of components with closing relations, and
+        # the pivots of their eliminations, in the graph's own geometry
         ref = self._reference_geometry()
         final = []
         for c, cp in enumerate(comps):
             size = cp.tree_size
             if cp.closures or cp.through_point:
-                size = self._constrained_size(c, ref)
+                cp = self._choose_pivots(c, ref)
+                size = len(cp.pivots.free)
             if c == comp_of[point]:
                 parts = [(n_blocks, 0, 6)] + ([(n_blocks + 1, 6, size)] if size > 6 else [])
             else:
@@ -236,20 +365,7 @@ class ReducedModel:
         self.sizes = tuple(sizes)
         self.kept = self.components[comp_of[point]].blocks[0][0]
 
-        # elements: beams and springs, each ``Bᵀ B`` in its local frame, so
-        # that its reduced matrix is the Gram matrix of ``B P T``
-        self.elements: list[tuple[tuple[int, int], ElementKind, int, np.ndarray]] = []
-        for k, beam in enumerate(graph.beams):
-            B = beam_factor(beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length)
-            self.elements.append((beam.nodes, ElementKind.BEAM, k, B))
-        for k, spring in enumerate(graph.springs):
-            # [[D, −D], [−D, D]] = Bᵀ B with B = √D [−I, I], one row per stiff direction
-            stiff = np.asarray(spring.stiffness, dtype=float)
-            rows = np.flatnonzero(stiff > 0)
-            B = np.zeros((rows.size, 12))
-            B[np.arange(rows.size), rows] = -np.sqrt(stiff[rows])
-            B[np.arange(rows.size), 6 + rows] = np.sqrt(stiff[rows])
-            self.elements.append((spring.nodes, ElementKind.SPRING, k, B))
+        self.elements = _element_factors(graph)
         pairs = set()
         for (v, w), *_ in self.elements:
             bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in self.components[c].blocks]
@@ -308,50 +424,85 @@ class ReducedModel:
                 scale[col] = self.length if d >= 3 else 1.0
         return scale
 
-    def _constraint_basis(self, c: int, geo: Geometry, M: dict[int, np.ndarray], size: int | None):
+    def _closure_matrix(self, c: int, geo: Geometry, M: dict[int, np.ndarray]) -> np.ndarray:
+        """(P, m, tree size) the rows of component ``c``'s closing relations
+        on its tree unknowns, columns scaled (:meth:`_column_scale`), each
+        row of unit length -- but rows of round-off, :data:`RANK_TOL` of the
+        longest or less, which are zero: a loop's rows that vanish in the
+        graph's own axes (two parallel hinges hold no translation) are
+        round-off in turned ones, and made unit they would be independent
+        noise."""
+        cp = self.components[c]
+        vert = lambda v: GROUND if self.graph.fixed[v] else v  # noqa: E731
+        rows = []
+        for k in cp.closures:
+            rel = self.graph.relations[k]
+            a, b = (vert(v) for v in rel.nodes)
+            R = relation_rows(rel, geo.relation_frames[:, k], geo.positions)
+            rows.append(R[:, :, :6] @ M[a] + R[:, :, 6:] @ M[b])
+        C = np.concatenate(rows, axis=1) * self._column_scale(c)
+        length = np.linalg.norm(C, axis=2, keepdims=True)
+        tol = RANK_TOL * length.max(axis=1, keepdims=True)  # not a number: every row
+        return C / np.where(length > tol, length, np.where(length <= tol, np.inf, np.nan))
+
+    def _choose_pivots(self, c: int, geo: Geometry) -> _Component:
+        """Component ``c`` with the pivots of its eliminations, chosen in
+        the one geometry ``geo`` (the reference): the rank of the closing
+        rows by their singular values (clearly r, else Unsupported), r
+        independent rows and their r pivot columns, then the six basis
+        columns the point's DOFs are solved for, each by QR with column
+        pivoting. Unsupported where these eliminations cannot be certified
+        in ``geo`` itself."""
+        from scipy.linalg import qr  # once per model; the poses need no SciPy
+
+        def pivoted(A, count):  # the first ``count`` pivots of A's columns, and the others
+            order = qr(A, mode="r", pivoting=True)[1] if count else np.arange(A.shape[1])
+            return tuple(int(i) for i in sorted(order[:count])), tuple(int(i) for i in sorted(order[count:]))
+
+        cp = self.components[c]
+        M = self._tree_maps(c, geo)
+        scale = self._column_scale(c)
+        pv = _Pivots((), (), (), tuple(range(cp.tree_size)), (), ())
+        N = np.diag(scale)[None]
+        if cp.closures:
+            C = self._closure_matrix(c, geo, M)
+            sv = np.linalg.svd(C[0], compute_uv=False)
+            top = max(sv[0], 1e-300)
+            if np.any((sv > RANK_TOL * top) & (sv < CLEAR_RANK * top)):
+                raise Unsupported("the closing relations are not clearly independent")
+            r = int(np.sum(sv > RANK_TOL * top))
+            rows, dependent = pivoted(C[0].T, r)
+            pivots, free = pivoted(C[0, list(rows)], r)
+            pv = dataclasses.replace(pv, rows=rows, dependent=dependent, pivots=pivots, free=free)
+            N = _null_basis(C, pv)[0] * scale[:, None]
+        if cp.through_point:
+            if len(pv.free) < 6:
+                raise Unsupported("the point is held in some direction by relations")
+            point_pivots, point_free = pivoted((M[self.point] @ N)[0], 6)
+            pv = dataclasses.replace(pv, point_pivots=point_pivots, point_free=point_free)
+        cp = self.components[c] = dataclasses.replace(cp, pivots=pv)
+        if not self._constraint_basis(c, geo, M)[1][0]:
+            raise Unsupported("the closing relations or the point's DOFs are not clearly independent")
+        return cp
+
+    def _constraint_basis(self, c: int, geo: Geometry, M: dict[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """(P, tree size, size) basis ``B`` of the component's unknowns that
         satisfies its closing relations -- first the point's six DOFs when
-        the point is in it -- and which geometries (P,) have the expected
-        rank clearly."""
-        cp = self.components[c]
+        the point is in it -- and which geometries (P,) have its
+        eliminations certified (:data:`CLEAR_RANK`)."""
+        cp, pv = self.components[c], self.components[c].pivots
         P = geo.positions.shape[0]
         scale = self._column_scale(c)
-        N = np.broadcast_to(np.diag(scale), (P, cp.tree_size, cp.tree_size))
         ok = np.ones(P, dtype=bool)
-        vert = lambda v: GROUND if self.graph.fixed[v] else v  # noqa: E731
         if cp.closures:
-            rows = []
-            for k in cp.closures:
-                rel = self.graph.relations[k]
-                a, b = (vert(v) for v in rel.nodes)
-                R = relation_rows(rel, geo.relation_frames[:, k], geo.positions)
-                rows.append(R[:, :, :6] @ M[a] + R[:, :, 6:] @ M[b])
-            C = np.concatenate(rows, axis=1) @ N
-            C /= np.maximum(np.linalg.norm(C, axis=2, keepdims=True), 1e-300)
-            _, sv, Vt = np.linalg.svd(C, full_matrices=True)
-            top = np.maximum(sv[:, :1], 1e-300)
-            rank = (sv > RANK_TOL * top).sum(axis=1)
-            r = int(rank[0]) if size is None else cp.tree_size - size
-            ok &= (rank == r) & ~((sv > RANK_TOL * top) & (sv < CLEAR_RANK * top)).any(axis=1)
-            N = N @ np.swapaxes(Vt[:, r:], 1, 2)
+            N, ok = _null_basis(self._closure_matrix(c, geo, M), pv)
+            N *= scale[:, None]
+        else:
+            N = np.broadcast_to(np.diag(scale), (P, cp.tree_size, cp.tree_size))
         if cp.through_point:
-            A = M[self.point] @ N  # (P, 6, k): the point's DOFs
-            if A.shape[2] < 6:  # held in some direction: the exact path says so
-                return N, np.zeros(P, dtype=bool)
-            U, sv, Vt = np.linalg.svd(A, full_matrices=True)
-            good = sv[:, -1] > CLEAR_RANK * np.maximum(sv[:, 0], 1e-300)
+            N, good = _point_first(M[self.point] @ N, N, pv)
             ok &= good
-            V = np.swapaxes(Vt, 1, 2)
-            Z1 = (V[:, :, :6] / np.where(good[:, None], sv, 1.0)[:, None, :]) @ np.swapaxes(U, 1, 2)
-            N = np.concatenate([N @ Z1, N @ V[:, :, 6:]], axis=2)
         return N, ok
-
-    def _constrained_size(self, c: int, geo: Geometry) -> int:
-        M = self._tree_maps(c, geo)
-        N, ok = self._constraint_basis(c, geo, M, None)
-        if not ok[0]:
-            raise Unsupported("the closing relations or the point's DOFs are not clearly independent")
-        return N.shape[2]
 
     def _maps(self, geo: Geometry) -> tuple[dict[int, np.ndarray], np.ndarray]:
         """M_v (P, 6, size of v's component) for every node, GROUND per
@@ -362,7 +513,7 @@ class ReducedModel:
         for c, cp in enumerate(self.components):
             M = self._tree_maps(c, geo)
             if cp.closures or cp.through_point:
-                N, good = self._constraint_basis(c, geo, M, cp.size)
+                N, good = self._constraint_basis(c, geo, M)
                 ok &= good
                 M = {v: m @ N for v, m in M.items()}
             for v, m in M.items():
@@ -522,13 +673,7 @@ class ReducedModel:
         return 0.5 * (K + np.swapaxes(K, 1, 2)), ok & good
 
     def _reference_geometry(self) -> Geometry:
-        g = self.graph
-        return Geometry(
-            positions=g.positions[None],
-            beam_frames=np.array([b.frame for b in g.beams]).reshape(1, -1, 3, 3),
-            relation_frames=np.array([r.frame for r in g.relations]).reshape(1, -1, 3, 3),
-            spring_frames=np.array([s.frame for s in g.springs]).reshape(1, -1, 3, 3),
-        )
+        return geometry_of([self.graph])
 
     def _reference_ranks(self) -> dict[int, int]:
         """Pivots that are singular in the graph's own geometry (idle
