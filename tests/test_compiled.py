@@ -139,12 +139,19 @@ def test_loop_in_the_points_own_component():
 
 def test_serial_arm_held_point_and_wrapped_angles():
     """tests/cases/serial-rpr.yaml: a point of link1 is held in 5 of its 6
-    directions (an exact-path reason, not an internal error), and the
-    actuated angles of task poses are unwrapped next to the file's
-    configuration, as pkm solve reports them."""
+    directions (once refused, an exact-path reason; now reported, issue
+    18: a row, not a failure, its stiffness NaN where infinite and only the
+    rotation about j1's axis free, on j1's spring), and the actuated angles
+    of task poses are unwrapped next to the file's configuration, as pkm
+    solve reports them."""
     robot = pkmcli.load(CASES / "serial-rpr.yaml")
     held = robot.compiled("link1.O").evaluate(PoseKind.JOINTS, np.array([[0.3, 0.0, 0.2]]), WRENCH)
-    assert held.status == ["error"] and "held rigidly" in held.message[0]
+    assert held.status == ["ok"] and held.message == [""]
+    assert np.isnan(held.stiffness[0][:5]).all() and np.isnan(held.stiffness[0][:, :5]).all()
+    # the file's spring on j1 (stiffness {rx: 1e5} about its axis z), alone
+    np.testing.assert_allclose(held.stiffness[0][5, 5], 1e5, rtol=1e-12)
+    np.testing.assert_allclose(held.compliance[0], np.diag([0, 0, 0, 0, 0, 1e-5]), rtol=1e-12, atol=1e-20)
+    np.testing.assert_allclose(held.displacement[0], [0, 0, 0, 0, 0, 1e-5 * WRENCH[5]], rtol=1e-12, atol=1e-20)
     fast = robot.compiled()
     # a circle of TCP poses around the base, turning j1 past 180°
     angles = np.radians(np.arange(0.0, 360.0, 15.0))

@@ -9,15 +9,21 @@ from helpers import ROOT, run, solve_json
 CASES = ROOT / "tests" / "cases"
 
 
-def test_point_held_by_exact_relations_is_refused_whatever_the_point_order(tmp_path):
+def test_point_held_by_exact_relations_is_reported_whatever_the_point_order(tmp_path):
     """plate.b of a rigid plate pinned at plate.a can only turn about the
-    pin: 3 of its 6 motions are held rigidly, its stiffness is infinite."""
+    pin: 3 of its 6 motions are held rigidly, its stiffness is infinite
+    there. Once refused, it is now reported (issue 18): 3 held directions
+    whatever the order of the plate's points, no displacement under a
+    force along one of them (x: b turns about the pin, it cannot move
+    along the plate), and the pin takes the force."""
     text = (CASES / "plate-held-by-a-pin.yaml").read_text()
     for order in (text, text.replace("{a: [0, 0, 0], b: [1, 0, 0]}", "{b: [1, 0, 0], a: [0, 0, 0]}")):
         (tmp_path / "plate.yaml").write_text(order)
-        r = run("solve", tmp_path / "plate.yaml", "--wrench", "100,0,0,0,0,0")
-        assert r.exit_code == 1, r.output
-        assert "held rigidly" in r.stderr and "3 of its 6 directions" in r.stderr
+        out = solve_json(tmp_path / "plate.yaml", "--wrench", "100,0,0,0,0,0")
+        assert len(out["held_directions"]) == 3
+        np.testing.assert_allclose(out["displacement"], 0.0, atol=1e-15)
+        np.testing.assert_allclose(out["reactions"]["pin"]["force"], [-100.0, 0.0, 0.0], atol=1e-9)
+        assert out["stiffness"][0][0] is None  # held along x: infinite
 
 
 def test_a_load_on_an_idle_motion_is_a_mechanism():

@@ -10,7 +10,7 @@ import numpy as np
 from pkmcli.errors import AnalysisError, Failure, MechanismError
 from pkmcli.fem.frames import extent
 from pkmcli.fem.graph import NodeGraph, RelationKind
-from pkmcli.fem.motion import describe_twist
+from pkmcli.fem.motion import describe_twist, simple_basis
 from pkmcli.fem.relations import spring_matrix
 from pkmcli.io.yaml_source import dotted
 from pkmcli.model.structure import Structure
@@ -35,10 +35,18 @@ class StaticResult:
     """Result at one output point, SI units, world axes, DOF order
     [x, y, z, θx, θy, θz].
 
-    stiffness : (6, 6) condensed at the point.
+    stiffness : (6, 6) condensed at the point; NaN (infinite, undefined)
+        in the rows and columns of the DOFs that have a component along a
+        held direction.
     compliance : (6, 6) its inverse, or None when the point has free
         directions (``free_directions``, rows of unit DOF vectors), which
-        only happens for directions outside the task coordinates.
+        only happens for directions outside the task coordinates. Zero
+        along the held directions: ``C h = 0`` for each (for a roller, a
+        pin at the point or a joint point, their rows and columns).
+    held_directions : (h, 6) unit vectors ``h`` with ``h·u = 0`` for every
+        motion ``u`` of the point: exact relations hold it along them (they
+        are DOF axes unless it is held through a lever, e.g. a plate pinned
+        elsewhere); the reactions they take are in ``reactions``.
     wrench : (6,) applied at the point, or None (file loads or no load).
     displacement : (6,) of the point under the load case, or None.
     node_displacements : (n_nodes, 6) under the load case, or None.
@@ -50,7 +58,8 @@ class StaticResult:
     unit_motions : (n_nodes, 6, 6) every node's displacement [node, DOF,
         k] when the point moves by the unit motion k with every relation
         satisfied and no load elsewhere: the condensation's own fields
-        (K_c = Φᵀ K Φ), for sensitivities.
+        (K_c = Φᵀ K Φ), for sensitivities; zero for a motion along a held
+        DOF axis, which the point cannot make.
     """
 
     point: str
@@ -58,6 +67,7 @@ class StaticResult:
     stiffness: np.ndarray
     compliance: np.ndarray | None
     free_directions: np.ndarray
+    held_directions: np.ndarray
     wrench: np.ndarray | None
     displacement: np.ndarray | None
     node_displacements: np.ndarray | None
@@ -68,13 +78,29 @@ class StaticResult:
     unit_motions: np.ndarray
 
 
+def _nodal(graph: NodeGraph, system: LinearSystem, modes: np.ndarray) -> np.ndarray:
+    """Motions (n, k) over the free DOFs as every node's (n_nodes, 6, k)."""
+    full = np.zeros((6 * graph.n_nodes, modes.shape[1]))
+    full[system.free_dofs] = modes
+    return full.reshape(graph.n_nodes, 6, -1)
+
+
+def _listed(parts: list[str], sep: str) -> str:
+    """Parts of a message about bodies: the first four, then how many more."""
+    more = f" and {len(parts) - 4} more bodies" if len(parts) > 4 else ""
+    return sep.join(parts[:4]) + more
+
+
 def _describe_motion(graph: NodeGraph, system: LinearSystem, mode: np.ndarray) -> tuple[str, str | None]:
-    """A sentence naming the bodies that move in ``mode`` and how: a
-    rotation about an axis through a point, or a translation."""
+    """A sentence naming the bodies that move in ``mode`` (over the free
+    DOFs) and how: a rotation about an axis through a point, or a
+    translation; and the body that moves most."""
+    return _describe_nodal(graph, _nodal(graph, system, mode[:, None])[:, :, 0])
+
+
+def _describe_nodal(graph: NodeGraph, full: np.ndarray) -> tuple[str, str | None]:
+    """:func:`_describe_motion` of every node's motion ``full`` (n_nodes, 6)."""
     L = extent(graph.positions)
-    full = np.zeros(6 * graph.n_nodes)
-    full[system.free_dofs] = mode
-    full = full.reshape(-1, 6)
     amp = np.maximum(np.abs(full[:, :3]).max(axis=1), L * np.abs(full[:, 3:]).max(axis=1))
     top = amp.max()
     parts = []
@@ -86,13 +112,41 @@ def _describe_motion(graph: NodeGraph, system: LinearSystem, mode: np.ndarray) -
         text = describe_twist(full[i, :3], full[i, 3:], graph.positions[i], L)
         parts.append((amp[i], body, f"{body!r} ({text})"))
     parts.sort(key=lambda p: -p[0])
-    shown = [p[2] for p in parts[:4]]
-    more = f" and {len(parts) - 4} more bodies" if len(parts) > 4 else ""
-    return "free motion of " + "; ".join(shown) + more, (parts[0][1] if parts else None)
+    return "free motion of " + _listed([p[2] for p in parts], "; "), (parts[0][1] if parts else None)
 
 
-def _mechanism(structure: Structure, graph: NodeGraph, system: LinearSystem, mode: np.ndarray, condition: float) -> MechanismError:
-    text, body = _describe_motion(graph, system, mode)
+def _describe_motions(graph: NodeGraph, system: LinearSystem, modes: np.ndarray, ignore: np.ndarray,
+                      node: int) -> tuple[str, str | None]:
+    """A sentence for k ≥ 2 independent free motions ``modes`` (n, k) over
+    the free DOFs, modulo the motions ``ignore`` (n, j): their number and a
+    simple basis, the rigid motions of the moving bodies along and about
+    the world axes first (an axis through ``node`` if it can), then the
+    others as :func:`_describe_motion` says them; and the first body."""
+    L = extent(graph.positions)
+    basis = simple_basis(_nodal(graph, system, modes), _nodal(graph, system, ignore), graph.positions, L, node)
+    clauses, first = [], None
+    if basis.rigid:
+        names = list(dict.fromkeys(b for b, moves in zip(graph.bodies, basis.moving) if moves))
+        clauses.append(f"free motion of {_listed([repr(b) for b in names], ', ')} "
+                       + ", ".join(f"({m.describe(L)})" for m in basis.rigid))
+        first = names[0]
+    for i in range(basis.rest.shape[2]):
+        text, body = _describe_nodal(graph, basis.rest[:, :, i])
+        clauses.append(text)
+        first = first or body
+    return "; independently, ".join(clauses) + f": {basis.size} independent free motions", first
+
+
+def _mechanism(structure: Structure, graph: NodeGraph, system: LinearSystem, modes: np.ndarray, condition: float,
+               ignore: np.ndarray | None = None, node: int = 0) -> MechanismError:
+    """The mechanism error of the free motions ``modes`` (n,) or (n, k)
+    over the free DOFs (several: modulo the motions ``ignore`` (n, j)),
+    located at the body that moves most."""
+    modes = modes.reshape(system.n, -1)
+    if modes.shape[1] == 1:
+        text, body = _describe_motion(graph, system, modes[:, 0])
+    else:
+        text, body = _describe_motions(graph, system, modes, ignore, node)
     where = ""
     if body is not None and body in structure.bodies:
         path = structure.bodies[body].path
@@ -102,6 +156,23 @@ def _mechanism(structure: Structure, graph: NodeGraph, system: LinearSystem, mod
         f"; condition estimate {condition:.2g}: stiffness this small is a mechanism for practical purposes"
     )
     return MechanismError(f"{where}the structure is not fully constrained (a mechanism): {text}{nearly}")
+
+
+def _task_motions(free: np.ndarray, task: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The point's free directions ``free`` (6, k) split into a basis of
+    those that move it along the ``task`` DOFs (a mechanism) and of those
+    that do not (reported): (6, k_m), (6, k − k_m)."""
+    if free.shape[1] == 0:
+        return free, free
+    _, s, Vt = np.linalg.svd(free[task], full_matrices=True)
+    k = int(np.sum(s > 1e-6))
+    mech = free @ Vt[:k].T
+    if k:
+        # oriented as the first free direction with a task component (the
+        # one a single free motion has always been described by)
+        first = free[:, int(np.argmax(np.abs(free[task]).max(axis=0) > 1e-6))]
+        mech *= np.where(first @ mech < 0.0, -1.0, 1.0)
+    return mech, free @ Vt[k:].T
 
 
 def _reactions(graph: NodeGraph, system: LinearSystem, x_full: np.ndarray, lam: np.ndarray) -> tuple[JointReaction, ...]:
@@ -150,21 +221,22 @@ def analyse(
     except SingularSystem as exc:
         raise _mechanism(structure, graph, system, exc.mode, exc.condition) from None
     except HeldPoint as exc:
-        why = "it is a point of the ground" if exc.ground else (
-            f"exact relations hold it in {exc.count} of its 6 directions"
-        )
+        # held in all six directions: no direction in which to report a
+        # compliance (a point held in some is reported, see held_directions)
+        why = "it is a point of the ground" if exc.ground else "exact relations hold it in all 6 of its directions"
         raise AnalysisError(
             f"point {point} is held rigidly (infinite stiffness): {why}; "
-            "its stiffness is not defined there: choose a point that can deflect"
+            "nothing can deflect there: choose a point that can"
         ) from None
     except IllConditioned as exc:
         raise AnalysisError(f"the system is ill-conditioned: {exc}", Failure.ILL_CONDITIONED) from None
 
     task = np.ones(6, dtype=bool) if task is None else np.asarray(task, dtype=bool)
-    for v in cond.free.T:
-        if np.abs(v[task]).max() > 1e-6:
-            mode = cond.motion(v)
-            raise _mechanism(structure, graph, system, mode / np.abs(mode).max(), np.inf)
+    mech, allowed = _task_motions(cond.free, task)
+    if mech.shape[1]:
+        modes = cond.motion(mech)
+        ignore = np.column_stack([cond.motion(allowed), cond.solver.idle])
+        raise _mechanism(structure, graph, system, modes / np.abs(modes).max(axis=0), np.inf, ignore, node)
     idle = tuple(_describe_motion(graph, system, m)[0].removeprefix("free motion of ") for m in cond.solver.idle.T)
 
     if wrench is not None:
@@ -208,6 +280,7 @@ def analyse(
         stiffness=cond.stiffness,
         compliance=cond.compliance,
         free_directions=cond.free.T.copy(),
+        held_directions=cond.held.T.copy(),
         wrench=None if wrench is None else np.asarray(wrench, float),
         displacement=displacement,
         node_displacements=node_disp,

@@ -30,6 +30,7 @@ def result_json(r: StaticResult, pose: dict | None = None) -> dict[str, Any]:
             name: _list(d) for name, d in zip(r.node_names, r.node_displacements)
         },
         "free_directions": _list(r.free_directions),
+        "held_directions": _list(r.held_directions),
         "idle": list(r.idle),
         "condition": r.condition,
         "units": "SI (m, rad, N, N·m); DOF order x, y, z, θx, θy, θz; world axes",
@@ -38,6 +39,16 @@ def result_json(r: StaticResult, pose: dict | None = None) -> dict[str, Any]:
 
 def _fmt(v: float, width: int = 11, digits: int = 4) -> str:
     return f"{v + 0.0:{width}.{digits}g}"  # + 0.0 turns -0 into 0
+
+
+def _entry(v: float, width: int = 11, spec: str = "11.4g") -> str:
+    """A stiffness entry, or ``held`` where it is infinite (NaN)."""
+    return f"{'held':>{width}}" if np.isnan(v) else f"{v + 0.0:{spec}}"
+
+
+def _directions(vectors: np.ndarray) -> list[str]:
+    """Unit DOF vectors, one line each."""
+    return ["  " + "".join(f"{c + 0.0:8.3f}" for c in v) + "   (x, y, z, θx, θy, θz)" for v in vectors]
 
 
 def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
@@ -62,22 +73,26 @@ def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
             + "".join(_fmt(scale * c, 11, 6) for c in d[3:]) + f"   {units[1]}"
         )
     lines.append("")
-    lines.append("stiffness diagonal:")
+    lines.append("stiffness diagonal:" + ("  (held: infinite, exact relations hold the point)"
+                                          if len(r.held_directions) else ""))
     k = np.diag(r.stiffness)
-    lines.append("  kx, ky, kz (N/µm):        " + "".join(_fmt(1e-6 * c) for c in k[:3]))
-    lines.append("  kθx, kθy, kθz (N·m/µrad): " + "".join(_fmt(1e-6 * c) for c in k[3:]))
+    lines.append("  kx, ky, kz (N/µm):        " + "".join(_entry(1e-6 * c) for c in k[:3]))
+    lines.append("  kθx, kθy, kθz (N·m/µrad): " + "".join(_entry(1e-6 * c) for c in k[3:]))
     lines.append("")
     lines.append("stiffness 6×6 (SI: N/m, N/rad, N·m/rad):")
     for row in r.stiffness:
-        lines.append("  " + "".join(f"{c + 0.0:12.4e}" for c in row))
+        lines.append("  " + "".join(_entry(c, 12, "12.4e") for c in row))
     if r.compliance is not None:
         lines.append("compliance 6×6 (SI: m/N, m/(N·m), rad/(N·m)):")
         for row in r.compliance:
             lines.append("  " + "".join(f"{c + 0.0:12.4e}" for c in row))
     else:
         lines.append("compliance: unbounded; the point has no stiffness along")
-        for v in r.free_directions:
-            lines.append("  " + "".join(f"{c + 0.0:8.3f}" for c in v) + "   (x, y, z, θx, θy, θz)")
+        lines += _directions(r.free_directions)
+    if len(r.held_directions):
+        lines.append("held rigidly by exact relations along (no displacement, compliance 0; "
+                     "the joints' reactions take the load there):")
+        lines += _directions(r.held_directions)
     if r.idle:
         lines.append("idle motions (move nothing at the point; removed): " + "; ".join(r.idle))
     if r.reactions:
