@@ -156,8 +156,19 @@ def info_table(robot, file: str) -> str:
     lines.append("actuated joints: " + (", ".join(s.actuated) or "none"))
     lines.append("task coordinates: " + (", ".join(robot.task) or "none")
                  + (f" of the tcp {s.tcp[0]}.{s.tcp[1]}" if s.tcp else ""))
+    if s.hold:
+        names = ("x", "y", "z", "rx", "ry", "rz")
+        lines.append("held coordinates: " + ", ".join(f"{names[i]} = {v:.6g}" for i, v in s.hold) + " (SI)")
+    spins = robot.gauged.spins
+    if spins:
+        joints = list(dict.fromkeys(sp.joint for sp in spins))
+        lines.append(f"idle spins gauged: {len(spins)}, each held at the first ball joint it turns ("
+                     + ", ".join(joints[:6]) + (", ..." if len(joints) > 6 else "") + ")")
     if s.actuated and mob.controlled != len(s.actuated):
         lines.append(f"note: {len(s.actuated)} actuated joints for {mob.controlled} controlled mobilities")
+    d = robot.determinacy
+    if d is not None and not d.exact:
+        lines.append("note: the pose cannot follow from the task coordinates: " + d.describe())
     return "\n".join(lines)
 
 
