@@ -210,5 +210,8 @@ def fea_table(c, file: str) -> str:
             np.outer(np.abs(np.diag(c.stiffness_ours)), np.abs(np.diag(c.stiffness_ours))))
         lines += ["", "stiffness 6×6, OpenSees (SI):"]
         lines += ["  " + "".join(f"{v + 0.0:12.4e}" for v in row) for row in c.stiffness_opensees]
-        lines.append(f"largest difference from pkmcli's 6×6 (scaled by √(K_ii K_jj)): {rel.max():.2e}")
+        # pkmcli's entries are NaN (infinite) along held directions: compared where the point can move
+        held = " (where the point is not held)" if np.isnan(rel).any() else ""
+        lines.append(f"largest difference from pkmcli's 6×6 (scaled by √(K_ii K_jj)){held}: "
+                     f"{np.nanmax(rel, initial=0.0):.2e}")
     return "\n".join(lines)
