@@ -298,9 +298,14 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     np.testing.assert_array_equal(compiled.ok, reference.ok)
     np.testing.assert_allclose(compiled.q, reference.q, rtol=0, atol=1e-14)
     np.testing.assert_allclose(compiled.task, reference.task, rtol=0, atol=1e-14 * max(1.0, kin.L))
-    # NaN where Newton did not converge, in both; the Gram eigenvalues of
-    # the kernel and LAPACK's agree to 1e-12 in these condition numbers
-    np.testing.assert_allclose(compiled.condition, reference.condition, rtol=1e-12)
+    # NaN where Newton did not converge, in both. Both take the condition κ
+    # from Gram eigenvalues, whose smallest carries an error of about ε·λ_max
+    # (kinematics.GRAM_CONDITION): κ agrees to about ε·κ², 1e-12 for the κ
+    # of tens and 6e-12 for Clavel's Delta's 170
+    bound = np.maximum(1e-12, 2 * np.finfo(float).eps * np.nan_to_num(reference.condition) ** 2)
+    finite = np.isfinite(reference.condition)
+    np.testing.assert_array_equal(np.isfinite(compiled.condition), finite)
+    assert np.all(np.abs(compiled.condition - reference.condition)[finite] <= (bound * reference.condition)[finite])
     assert np.isfinite(compiled.condition).sum() == ok.sum()
 
 
