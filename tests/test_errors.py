@@ -153,7 +153,8 @@ def test_a_delta_pose_beyond_its_boundary_names_the_chain(tcp, chains):
 
     r = run("solve", ROBOTS / "delta.yaml", "--tcp", tcp)
     assert r.exit_code == 1 and "unreachable" in r.stderr
-    assert any(f"(chain '{c}')" in r.stderr for c in chains), r.stderr
+    where = r.stderr.split("where the closure equations fail", 1)[-1]
+    assert "chain" in where and any(f"'{c}'" in where for c in chains), r.stderr
 
 
 def test_maps_carry_the_kinematic_condition(tmp_path):

@@ -8,13 +8,13 @@ columns. No dense global matrix is formed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 
-from pkmcli.fem.beam import beam_stiffness_local, to_world
+from pkmcli.fem.beam import beam_stiffness_local
 from pkmcli.fem.graph import NodeGraph
-from pkmcli.fem.relations import spring_matrix
 
 
 @dataclass(frozen=True)
@@ -60,28 +60,46 @@ def _pair_dofs(nodes: np.ndarray) -> np.ndarray:
     return (6 * np.asarray(nodes, dtype=np.int64).reshape(-1, 2)[:, :, None] + np.arange(6)).reshape(-1, 12)
 
 
+def _to_world(local: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """Two-node matrices (e, 12, 12) from their local axes to world axes:
+    ``Pᵀ k P`` with ``P = blockdiag(R, R, R, R)`` per element (frames
+    (e, 3, 3), rows the local axes), 3×3 block by 3×3 block."""
+    k = np.einsum("emi,exmyn,enj->exiyj", frames, local.reshape(-1, 4, 3, 4, 3), frames)
+    return k.reshape(-1, 12, 12)
+
+
+@lru_cache(maxsize=4096)
+def _beam_local(E: float, G: float, A: float, Iy: float, Iz: float, J: float, L: float) -> np.ndarray:
+    """:func:`~pkmcli.fem.beam.beam_stiffness_local`, computed once per
+    element (read-only): a pose moves the elements, it does not change them."""
+    k = beam_stiffness_local(E, G, A, Iy, Iz, J, L)
+    k.flags.writeable = False
+    return k
+
+
+def _spring_local(stiffness: np.ndarray) -> np.ndarray:
+    """(e, 12, 12) ``[[D, −D], [−D, D]]``, ``D = diag(stiffness)`` per spring
+    (e, 6): a joint spring in its joint frame (eq. 42)."""
+    D = np.einsum("ei,ij->eij", stiffness, np.eye(6))
+    return np.block([[D, -D], [-D, D]])
+
+
 def _stiffness(graph: NodeGraph, index: np.ndarray, n: int) -> sp.csr_matrix:
     """K: each element's 12×12 world-axes matrix on its two nodes' free DOFs
     (beams, then springs; the entries in that order, so that coincident
     ones are summed in that order)."""
-    blocks, nodes = [], []
-    if graph.beams:
-        local = np.array([beam_stiffness_local(b.E, b.G, b.A, b.Iy, b.Iz, b.J, b.length) for b in graph.beams])
-        frames = np.array([b.frame for b in graph.beams])
-        # Pᵀ k P with P = blockdiag(R, R, R, R), per 3×3 block
-        k = np.einsum("emi,exmyn,enj->exiyj", frames, local.reshape(-1, 4, 3, 4, 3), frames)
-        blocks.append(k.reshape(-1, 12, 12))
-        nodes += [b.nodes for b in graph.beams]
-    if graph.springs:
-        blocks.append(np.array([spring_matrix(s.frame, s.stiffness) for s in graph.springs]))
-        nodes += [s.nodes for s in graph.springs]
-    if not blocks:
+    elements = graph.beams + graph.springs
+    if not elements:
         return sp.csr_matrix((n, n))
-    g = index[_pair_dofs(np.array(nodes))]
+    local = [_beam_local(b.E, b.G, b.A, b.Iy, b.Iz, b.J, b.length) for b in graph.beams]
+    if graph.springs:
+        local += list(_spring_local(np.array([s.stiffness for s in graph.springs], dtype=float)))
+    blocks = _to_world(np.array(local), np.array([e.frame for e in elements]))
+    g = index[_pair_dofs(np.array([e.nodes for e in elements]))]
     keep = (g[:, :, None] >= 0) & (g[:, None, :] >= 0)
     rows = np.broadcast_to(g[:, :, None], keep.shape)[keep]
     cols = np.broadcast_to(g[:, None, :], keep.shape)[keep]
-    return sp.coo_matrix((np.concatenate(blocks)[keep], (rows, cols)), shape=(n, n)).tocsr()
+    return sp.coo_matrix((blocks[keep], (rows, cols)), shape=(n, n)).tocsr()
 
 
 def assemble(graph: NodeGraph) -> LinearSystem:

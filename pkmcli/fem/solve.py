@@ -270,6 +270,10 @@ class KKTSolver:
             rows = sp.vstack([rows, sp.csr_matrix(self._gauge)]).tocsr()
         self._m = rows.shape[0]
         self.matrix = _saddle(self._Khat, rows)
+        # its ∞-norm (the largest row sum; CSC indices are rows), for the
+        # backward errors of every solve
+        self._norm = float(np.bincount(self.matrix.indices, np.abs(self.matrix.data),
+                                       minlength=self.matrix.shape[0]).max(initial=0.0))
         try:
             self.lu = spla.splu(self.matrix)
         except RuntimeError:
@@ -358,7 +362,7 @@ class KKTSolver:
             rhs[self._n : self._n + self.kept.size] = self.s[:, None] * g2[self.kept]
         z = self.lu.solve(rhs)
         size = np.abs(rhs).max(axis=0)
-        norm_a = float(abs(self.matrix).sum(axis=1).max()) if self.matrix.shape[0] else 0.0
+        norm_a = self._norm
 
         def residual(z):
             # normwise backward error ||r|| / (||A|| ||z|| + ||b||) (Higham,

@@ -245,7 +245,9 @@ def _beams(plan: _GraphPlan, pos: np.ndarray, R: np.ndarray) -> tuple[Beam, ...]
     z = np.array([np.full(3, np.nan) if bdef.z_axis is None else R[i] @ bdef.z_axis
                   for i, bdef, _, _, _ in plan.beams])
     frames = beam_frames(d, z)
-    lengths = np.linalg.norm(d, axis=1)
+    # a placement moves a body rigidly: the lengths are the file's, the same
+    # numbers at every pose (so are the elements' local matrices)
+    lengths = np.linalg.norm(plan.node_point[ends[:, 1]] - plan.node_point[ends[:, 0]], axis=1)
     out = []
     for (_, bdef, body, k, chain), frame, length in zip(plan.beams, frames, lengths):
         m = len(chain) - 1

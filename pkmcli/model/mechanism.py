@@ -390,15 +390,21 @@ class Mechanism:
     def tcp_pose(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """TCP task coordinates (6,) = position and rotation vector of its
         body, and the Jacobian (6, 6·nb) of [position; small rotation]."""
+        x, J, R = self.tcp_frame(pose)
+        return np.concatenate([x, log_rotation(R)]), J, R
+
+    def tcp_frame(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`tcp_pose` with the TCP position (3,) and the rotation of
+        its body (3, 3) instead of its rotation vector."""
         body, p = self.tcp
         x, r = self._place(pose, body, p)
         J = np.zeros((6, 6 * self.nb))
         if body == GROUND:
-            return np.concatenate([x, np.zeros(3)]), J, np.eye(3)
+            return x, J, np.eye(3)
         J[0:3, 6 * body : 6 * body + 3] = np.eye(3)
         J[0:3, 6 * body + 3 : 6 * body + 6] = -skew(r)
         J[3:6, 6 * body + 3 : 6 * body + 6] = np.eye(3)
-        return np.concatenate([x, log_rotation(pose.R[body])]), J, pose.R[body]
+        return x, J, pose.R[body]
 
     # -- rank ------------------------------------------------------------------
     def scale(self, J: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -427,10 +433,32 @@ def rank(J: np.ndarray, tol: float = 1e-9) -> tuple[int, np.ndarray]:
 
 
 def matrix_rank(J: np.ndarray, tol: float = 1e-9) -> int:
-    """The rank of :func:`rank`, from the singular values alone."""
+    """The rank of :func:`rank`, from the singular values alone (or without
+    them, where it is clearly full)."""
     if J.shape[0] == 0 or J.shape[1] == 0:
         return 0
+    if clear_gram(J, tol) is not None:
+        return min(J.shape)
     return _rank_of(np.linalg.svd(J, compute_uv=False), tol)
+
+
+def clear_gram(J: np.ndarray, tol: float) -> np.ndarray | None:
+    """The smaller Gram matrix of ``J`` (``JᵀJ``, or ``JJᵀ`` with fewer rows
+    than columns) if ``J`` has full rank by a margin that no rounding can
+    question, else None. The margin: a Cholesky factor of the Gram matrix
+    less ``c·‖J‖_F²`` times the identity, ``c = max((100·tol)², 1e-10)``,
+    bounds the smallest singular value below by ``√c·‖J‖_F ≥ 100·tol·σ_max``
+    (the rounding errors of the Gram matrix and its factor are ~n·ε·‖J‖_F²,
+    far below), so every singular value counts in :func:`rank`. Ten times
+    cheaper than an SVD for the Jacobians of the pose solver (their
+    condition is 10²–10³)."""
+    G = J @ J.T if J.shape[0] < J.shape[1] else J.T @ J
+    shifted = G - max((100.0 * tol) ** 2, 1e-10) * np.trace(G) * np.eye(G.shape[0])
+    try:
+        np.linalg.cholesky(shifted)
+    except np.linalg.LinAlgError:
+        return None
+    return G
 
 
 @dataclass(frozen=True)

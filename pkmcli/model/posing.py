@@ -17,7 +17,7 @@ import numpy as np
 from pkmcli.errors import AnalysisError, Failure
 from pkmcli.model.compile import Placement
 from pkmcli.fem.frames import exp_rotation, log_jacobian, log_rotation, wrap_angle
-from pkmcli.model.mechanism import Mechanism, Pose, matrix_rank
+from pkmcli.model.mechanism import Mechanism, Pose, clear_gram, matrix_rank
 from pkmcli.model.structure import JointType
 
 #: Converged when every scaled residual is below this (≈ 1e-13 m per metre).
@@ -33,6 +33,52 @@ MAX_BODY_TURN = 0.3
 MIN_STEP = 1e-3
 #: A target more continuation steps away than this is not tried.
 MAX_STEPS = 10_000
+
+
+#: Relative size of the pivots that the least-squares step counts (gelsy's rcond).
+STEP_COND = 1e-12
+
+
+def least_squares(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The minimum-norm least-squares solution of ``J x = r`` as LAPACK's
+    gelsy computes it (QR with column pivoting, pivots below STEP_COND of
+    the largest left out): redundant equations and idle motions do no harm.
+    Where J clearly has full rank (:func:`~pkmcli.model.mechanism.clear_gram`),
+    gelsy would leave nothing out, and the same solution comes from the
+    Cholesky factor of the smaller Gram matrix with one correction step (the
+    corrected semi-normal equations, as accurate at these conditions, at
+    half the cost)."""
+    from scipy.linalg import lapack  # the exact solver only: maps start without SciPy
+
+    m, n = J.shape
+    if m == 0 or n == 0:
+        return np.zeros(n)
+    G = clear_gram(J, STEP_COND)
+    if G is not None:
+        L, info = lapack.dpotrf(G, lower=True)
+        if info == 0:
+            def solve(b):
+                return lapack.dpotrs(L, b, lower=True)[0]
+
+            if m >= n:  # full column rank: JᵀJ x = Jᵀ r, corrected once
+                x = solve(J.T @ r)
+                return x + solve(J.T @ (r - J @ x))
+            y = solve(r)  # full row rank: x = Jᵀ y with JJᵀ y = r
+            y = y + solve(r - J @ (J.T @ y))
+            return J.T @ y
+    if (m, n) not in _GELSY_WORK:
+        _GELSY_WORK[(m, n)] = int(lapack.dgelsy_lwork(m, n, 1, STEP_COND)[0])
+    b = np.zeros(max(m, n))
+    b[:m] = r
+    x, _, _, info = lapack.dgelsy(J, b, np.zeros((n, 1), dtype=np.int32), STEP_COND, _GELSY_WORK[(m, n)],
+                                  False, True)[1:]
+    if info < 0:
+        raise ValueError(f"illegal value in argument {-info} of gelsy")
+    return x[:n]
+
+
+#: gelsy's workspace per shape of the system.
+_GELSY_WORK: dict[tuple[int, int], int] = {}
 
 
 class PoseError(AnalysisError):
@@ -53,25 +99,65 @@ def describe_task(task: np.ndarray, coordinates) -> str:
     ) + ")"
 
 
+#: The equations whose residual at the continuation's last try is at least
+#: this share of the largest are the ones that fail.
+FAILING = 0.1
+
+
 def unreachable(what: str, reached: float, rs: np.ndarray, names: list[str], length: float) -> PoseError:
     """The error of a pose that continuation stopped short of, at fraction
     ``reached`` of the way, with scaled residuals ``rs`` (one per equation,
-    of joint ``names[k]`` or ``"tcp"``) at its last try: it names the
-    joint that cannot close rather than the target where a joint's residual
-    is not negligible."""
-    k = int(np.argmax(np.abs(rs)))
-    joints = [i for i, n in enumerate(names) if n != "tcp"]
-    if names[k] == "tcp" and joints:
-        k2 = joints[int(np.argmax(np.abs(rs[joints])))]
-        k = k2 if abs(rs[k2]) > 1e-3 * abs(rs[k]) else k
-    who = names[k]
-    chain = f" (chain {who.rsplit('.', 1)[0]!r})" if "." in who else ""
-    where = "in the TCP's equations" if who == "tcp" else f"in the equations of joint {who!r}{chain}"
+    of joint ``names[k]`` or ``"tcp"``) at its last try. At a least-squares
+    floor the residual spreads over every equation of the loops that cannot
+    close, so the message names all the joints whose closure equations fail
+    (:data:`FAILING`) and their chains -- every stretched chain, not one
+    joint of one of them; the TCP's equations only when no joint's residual
+    is more than round-off next to theirs."""
+    rs = np.abs(np.asarray(rs, dtype=float))
+    joint = np.array([n != "tcp" for n in names], dtype=bool)
+    top_joint = float(rs[joint].max(initial=0.0))
+    top_tcp = float(rs[~joint].max(initial=0.0))
+    if top_joint > 1e-3 * top_tcp:
+        failing = dict.fromkeys(names[k] for k in np.flatnonzero(joint & (rs >= FAILING * top_joint)))
+        where, top = "the closure equations " + _failing_joints(list(failing)), top_joint
+    else:
+        where, top = "the TCP's equations fail", top_tcp
     return PoseError(
         f"{what} is unreachable: the pose solver stops at {100 * reached:.1f}% of the way "
-        f"from the file's configuration with a residual of {abs(rs[k]) * length:.3g} m {where}",
+        f"from the file's configuration, where {where}; residual up to {top * length:.3g} m",
         Failure.UNREACHABLE,
     )
+
+
+def _failing_joints(joints: list[str]) -> str:
+    """``fail in chain 'c1' (at joints 'c1.a', 'c1.b')``: failing joints by
+    chain (the template instance a joint's name starts with); chains that
+    fail at the same joints, ``fail alike in chains 'c1', 'c2' (at joints
+    a, b of each)``."""
+    chains: dict[str, list[str]] = {}
+    loose = []
+    for name in joints:
+        if "." in name:
+            chain, local = name.rsplit(".", 1)
+            chains.setdefault(chain, []).append(local)
+        else:
+            loose.append(name)
+
+    def quoted(items) -> str:
+        return ", ".join(repr(i) for i in items)
+
+    def plural(n: int, word: str) -> str:
+        return word if n == 1 else word + "s"
+
+    parts = []
+    if len(chains) > 1 and len({tuple(v) for v in chains.values()}) == 1:
+        local = next(iter(chains.values()))
+        parts.append(f"alike in chains {quoted(chains)} (at {plural(len(local), 'joint')} {', '.join(local)} of each)")
+    else:
+        parts += [f"in chain {c!r} (at {plural(len(v), 'joint')} {quoted(c + '.' + j for j in v)})" for c, v in chains.items()]
+    if loose:
+        parts.append(f"at {plural(len(loose), 'joint')} {quoted(loose)}")
+    return "fail " + " and ".join(parts)
 
 
 @dataclass(frozen=True)
@@ -149,12 +235,15 @@ class PoseSolver:
 
         def system(pose: Pose):
             r, J, lengths, names = self._closure(pose)
-            x, Jt, R = self.mech.tcp_pose(pose)
+            x, Jt, R = self.mech.tcp_frame(pose)
             if len(rots) == 3:
                 err_r, J_r = log_rotation(R @ R_target.T), Jt[3:]
+            elif rots:
+                phi = log_rotation(R)
+                err_r = wrap_angle(phi[rots] - target[3:][rots])
+                J_r = (log_jacobian(phi) @ Jt[3:])[rots]
             else:
-                err_r = wrap_angle(x[3:][rots] - target[3:][rots])
-                J_r = (log_jacobian(x[3:]) @ Jt[3:])[rots]
+                err_r, J_r = np.zeros(0), Jt[3:3]
             r = np.concatenate([r, x[trans] - target[trans], err_r])
             J = np.vstack([J, Jt[trans], J_r])
             lengths = np.concatenate([lengths, lengths_t])
@@ -177,8 +266,6 @@ class PoseSolver:
 
     # -- Newton -----------------------------------------------------------------------
     def _newton(self, pose: Pose, system: Callable, iterations: int = 25):
-        import scipy.linalg as la  # the exact solver only: maps start without SciPy
-
         mech = self.mech
         cols = (np.arange(6 * mech.nb) % 6) < 3
         r, J, lengths, names = system(pose)
@@ -201,7 +288,7 @@ class PoseSolver:
             Js = mech.scale(J, lengths)
             # rank-revealing least squares (QR with column pivoting): redundant
             # equations and idle motions do no harm
-            step = -la.lstsq(Js, rs, cond=1e-12, lapack_driver="gelsy", check_finite=False)[0]
+            step = -least_squares(Js, rs)
             step[cols] *= mech.length
             alpha = 1.0
             while alpha > 1e-3:
