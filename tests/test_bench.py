@@ -103,15 +103,28 @@ def test_table_lists_the_same_numbers():
     r = run("bench", ROBOTS / "logan-5-8.yaml")
     assert r.exit_code == 0, r.output + r.stderr
     heads = [line.split("  ")[0] for line in r.stdout.splitlines()]
-    assert heads == ["robot", "poses", "batch path", "single pose", "OpenSees", "ratio vs OpenSees", "failing pose"]
+    assert heads == ["robot", "poses", "batch path", "single pose", "exact path", "OpenSees", "ratio vs OpenSees",
+                     "failing pose"]
 
 
 def test_structure_with_idle_motions_is_not_timed_in_opensees():
-    out = bench_json(ROBOTS / "delta-clavel.yaml", "--poses", "2")
+    """At a point of a spinning rod the file's structure is analysed, with
+    its 12 idle spins, which OpenSees cannot remove."""
+    out = bench_json(ROBOTS / "delta-clavel.yaml", "--poses", "2", "--point", "c1.long1.top")
     assert out["opensees_ms_per_pose"] is None and out["ratio_vs_opensees"] is None
     assert _positive(out["poses_per_second"])
     if _has_opensees():
-        assert "idle" in out["opensees_note"]
+        assert "12 idle" in out["opensees_note"]
+
+
+def test_gauged_idle_spins_are_timed_in_opensees_and_exact_path_timed():
+    """At the TCP, Clavel's Delta is solved with its spins gauged: OpenSees
+    times the same gauged graph, and its displacements agree."""
+    out = bench_json(ROBOTS / "delta-clavel.yaml", "--poses", "8")
+    assert out["batched"] == 8 and _positive(out["exact_pose_ms"]) and out["exact_poses"] == 8
+    if _has_opensees():
+        assert _positive(out["opensees_ms_per_pose"]) and _positive(out["ratio_vs_opensees"])
+        assert out["opensees_difference"] < 1e-3
 
 
 def test_missing_file_exits_2(tmp_path):
