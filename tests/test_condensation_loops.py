@@ -201,3 +201,19 @@ def test_ill_conditioned_legs_are_refused():
         K = [model.stiffness(apart, compiled=use) for use in (True, False)]
         assert K[0][1][0] and K[1][1][0]
         assert _relative(K[0][0], K[1][0])[0] < ROUND_OFF
+
+
+def test_gough_stewart_pivots_on_whole_legs():
+    """The pivots of Gough–Stewart's closing rows (five rigid ties of legs
+    to the platform, 30 rows on the six legs' 36 joint parameters) are the
+    parameters of the five legs that close loops, each leg's on its own
+    loop's rows: C_pp is block diagonal, five 6×6 blocks the kernel solves
+    one by one, singular only where a leg is; the free unknowns are the
+    six of the leg that carries the platform in the tree."""
+    model = pkmcli.load(ROBOTS / "gough-stewart.yaml").compiled().model
+    cp = model.components[0]
+    leg = {lk.relation: lk for lk in cp.links}
+    free_links = {lk.relation for lk in cp.links if set(lk.params) & set(cp.pivots.free)}
+    assert len(cp.pivots.free) == 6 and len(free_links) == 3  # universal, prismatic, spherical
+    assert sum(len(leg[k].params) for k in free_links) == 6
+    np.testing.assert_array_equal(model.kernel_tables().pivot_bounds, [0, 6, 12, 18, 24, 30])

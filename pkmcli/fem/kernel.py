@@ -58,8 +58,10 @@ class Tables:
     b, relation; ``closure_dirs`` a joint's held directions), their rows
     (``row_order``: the r independent ones first), tree columns
     (``col_order``: the r pivots first; ``col_scale`` in tree order), basis
-    columns (``point_order``: the point's six pivots first) and
-    ``loop_slots``.
+    columns (``point_order``: the point's six pivots first),
+    ``loop_slots`` and ``pivot_bounds``: the first r rows and columns of
+    the orders are the pivot block C_pp, block diagonal, its blocks from
+    bound to bound.
     Blocks (i, j), i <= j, are stored row-major in one buffer at
     ``block_offset[i, j]`` (−1: never coupled); of a diagonal block only
     its lower triangle is kept up to date (the elimination reads no other).
@@ -93,7 +95,7 @@ class Tables:
     tree_nz_row: np.ndarray
     tree_nz_col: np.ndarray
     loop_dims: np.ndarray  # (loops, 4)
-    loop_start: np.ndarray  # (loops + 1, 5)
+    loop_start: np.ndarray  # (loops + 1, 6)
     closure_info: np.ndarray  # (closures, 6)
     closure_dirs: np.ndarray  # (closures, 6), −1 padding
     row_order: np.ndarray
@@ -101,6 +103,7 @@ class Tables:
     col_scale: np.ndarray
     point_order: np.ndarray
     loop_slots: np.ndarray
+    pivot_bounds: np.ndarray
     block_size: np.ndarray  # (blocks,)
     block_offset: np.ndarray  # (blocks, blocks)
     buffer: int
@@ -165,6 +168,27 @@ def _pattern_arrays(nz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
             np.concatenate([w[1] for w in where]).astype(np.int64))
 
 
+def _pivot_blocks(pattern: np.ndarray, rows: tuple[int, ...], cols: tuple[int, ...]):
+    """The pivot rows and columns of a loop component grouped into the
+    diagonal blocks of C_pp (the connected components of its pattern,
+    ``pattern`` (m, n) C's), and the blocks' bounds [0, ..., r]: the kernel
+    factors them one by one (a parallel robot's legs)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    r = len(rows)
+    i, j = np.nonzero(pattern[np.ix_(rows, cols)])
+    graph = coo_matrix((np.ones(i.size), (i, r + j)), shape=(2 * r, 2 * r))
+    label = connected_components(graph, directed=False)[1]
+    order = sorted(set(label[:r]), key=lambda g: np.flatnonzero(label[:r] == g)[0])
+    block_rows = [[rows[k] for k in range(r) if label[k] == g] for g in order]
+    block_cols = [[cols[k] for k in range(r) if label[r + k] == g] for g in order]
+    if any(len(a) != len(b) for a, b in zip(block_rows, block_cols)):
+        raise ValueError("the pivot block of the closing rows is structurally singular")
+    bounds = np.cumsum([0] + [len(b) for b in block_rows])
+    return [x for b in block_rows for x in b], [x for b in block_cols for x in b], list(bounds)
+
+
 def _loop_arrays(model, slot, used: set[int], nz: np.ndarray) -> dict[str, np.ndarray]:
     """The arrays of the loop components (see :class:`Tables`); ``nz``, the
     tree pattern, becomes the pattern of the changed maps (every column of
@@ -172,32 +196,39 @@ def _loop_arrays(model, slot, used: set[int], nz: np.ndarray) -> dict[str, np.nd
     from pkmcli.fem.graph import RelationKind
 
     graph = model.graph
-    dims, info, dirs, rows, cols, scale, point, slots = ([] for _ in range(8))
-    start = [[0, 0, 0, 0, 0]]
+    tree = nz.copy()
+    dims, info, dirs, rows, cols, scale, point, slots, bounds = ([] for _ in range(9))
+    start = [[0, 0, 0, 0, 0, 0]]
     for c, cp in enumerate(model.components):
         pv = cp.pivots
         if pv is None:
             continue
         dims.append([cp.tree_size, cp.size, len(pv.rows), slot(model.point) if cp.through_point else -1])
+        pattern = []  # of C: a closure's rows may reach every column its two nodes' maps do
         for k in cp.closures:
             rel = graph.relations[k]
             a, b = rel.nodes
-            info.append([RIGID if rel.kind is RelationKind.RIGID else JOINT, slot(-1 if graph.fixed[a] else a),
-                         slot(-1 if graph.fixed[b] else b), a, b, k])
+            sa, sb = slot(-1 if graph.fixed[a] else a), slot(-1 if graph.fixed[b] else b)
+            info.append([RIGID if rel.kind is RelationKind.RIGID else JOINT, sa, sb, a, b, k])
             dirs.append(list(rel.directions) + [-1] * (6 - len(rel.directions)))
-        rows += list(pv.rows) + list(pv.dependent)
-        cols += list(pv.pivots) + list(pv.free)
+            reach = (tree[sa] | tree[sb]).any(axis=0)[: cp.tree_size]
+            pattern += [reach] * (6 if rel.kind is RelationKind.RIGID else len(rel.directions))
+        pivot_rows, pivot_cols, block = _pivot_blocks(np.array(pattern).reshape(-1, cp.tree_size), pv.rows, pv.pivots)
+        rows += pivot_rows + list(pv.dependent)
+        cols += pivot_cols + list(pv.free)
+        bounds += block
         scale += list(model._column_scale(c))
         point += list(pv.point_pivots) + list(pv.point_free)
         members = [s_ for s_ in sorted(used) if model.comp_of[s_ - 1] == c]
         slots += members
         for s_ in members:
             nz[s_] = nz[s_].any(axis=1)[:, None] & (np.arange(nz.shape[2]) < cp.size)[None, :]
-        start.append([len(info), len(rows), len(cols), len(point), len(slots)])
+        start.append([len(info), len(rows), len(cols), len(point), len(slots), len(bounds)])
     as_int = lambda x, w=None: np.array(x, dtype=np.int64).reshape(-1, w) if w else np.array(x, dtype=np.int64)  # noqa: E731
-    return dict(loop_dims=as_int(dims, 4), loop_start=as_int(start, 5), closure_info=as_int(info, 6),
+    return dict(loop_dims=as_int(dims, 4), loop_start=as_int(start, 6), closure_info=as_int(info, 6),
                 closure_dirs=as_int(dirs, 6), row_order=as_int(rows), col_order=as_int(cols),
-                col_scale=np.array(scale, dtype=float), point_order=as_int(point), loop_slots=as_int(slots))
+                col_scale=np.array(scale, dtype=float), point_order=as_int(point), loop_slots=as_int(slots),
+                pivot_bounds=as_int(bounds))
 
 
 def _element_arrays(model, node_slot) -> tuple[dict[str, np.ndarray], list[list[tuple[int, int]]]]:
@@ -338,7 +369,7 @@ def stiffness(t: Tables, positions, beam_frames, relation_frames, spring_frames)
         t.elem_kind, t.elem_index, t.elem_rows, t.elem_B, t.elem_v, t.elem_w, t.elem_same, t.elem_width,
         t.nz_start, t.nz_row, t.nz_col, t.tree_nz_start, t.tree_nz_row, t.tree_nz_col,
         t.loop_dims, t.loop_start, t.closure_info, t.closure_dirs, t.row_order, t.col_order, t.col_scale,
-        t.point_order, t.loop_slots,
+        t.point_order, t.loop_slots, t.pivot_bounds,
         t.block_size, t.block_offset, t.buffer, t.step_pivot, t.step_start, t.step_neighbours,
         t.gram_width, t.pair_start, t.pair_dst, t.kept,
         # the reference's thresholds, as arguments: numba would freeze them in its cache
@@ -506,26 +537,26 @@ def _lu(A, s, perm):
 
 
 @njit(cache=True)
-def _lu_solve(LU, s, X, k):
-    """``X[:s, :k] ← A⁻¹ X`` by the factors of :func:`_lu`, the right-hand
-    sides' rows already in the factors' order (row i from row ``perm[i]``).
-    Row updates over all k columns at once (independent, vectorised),
-    skipping the factors' zeros (the closing rows are sparse)."""
+def _lu_solve(LU, s, X, o, k):
+    """``X[o:o + s, :k] ← A⁻¹ X`` by the factors of :func:`_lu`, the
+    right-hand sides' rows already in the factors' order (row i from row
+    ``perm[i]``). Row updates over all k columns at once (independent,
+    vectorised), skipping the factors' zeros."""
     for j in range(s):
         for i in range(j + 1, s):
             f = LU[i, j]
             if f != 0.0:
                 for c in range(k):
-                    X[i, c] -= f * X[j, c]
+                    X[o + i, c] -= f * X[o + j, c]
     for j in range(s - 1, -1, -1):
         d = LU[j, j]
         for c in range(k):
-            X[j, c] /= d
+            X[o + j, c] /= d
         for i in range(j):
             f = LU[i, j]
             if f != 0.0:
                 for c in range(k):
-                    X[i, c] -= f * X[j, c]
+                    X[o + i, c] -= f * X[o + j, c]
 
 
 @njit(cache=True)
@@ -544,42 +575,50 @@ def _pivot_block(LU, A, rows, cols, s):
 
 
 @njit(cache=True)
-def _solve_pivots(LU, A, rows, cols, s, k, perm, X, clear_rank):
-    """``X[:s, :k + s] = A_pp⁻¹ [A_pf  I]`` with ``A_pp = A[rows[:s]][:,
-    cols[:s]]`` and ``A_pf`` the columns ``cols[s:s + k]`` of those rows;
-    False unless A_pp is clearly regular: ``‖A_pp‖₁ ‖A_pp⁻¹‖₁`` below
-    1/``clear_rank`` (the reference's rule, exact: the inverse is at hand)."""
-    norm = _pivot_block(LU, A, rows, cols, s)
-    if not (norm == norm and _lu(LU, s, perm)):
-        return False
-    for i in range(s):
-        src = rows[perm[i]]
-        for j in range(k):
-            X[i, j] = A[src, cols[s + j]]
-        for j in range(s):
-            X[i, k + j] = 1.0 if perm[i] == j else 0.0
-    _lu_solve(LU, s, X, k + s)
-    inverse_norm = 0.0
-    for j in range(s):
-        acc = 0.0
-        for i in range(s):
-            acc += abs(X[i, k + j])
-        inverse_norm = max(inverse_norm, acc)
+def _solve_pivots(LU, A, rows, cols, bounds, k, perm, X, clear_rank):
+    """``X[:s, :k] = A_pp⁻¹ A_pf`` with ``A_pp = A[rows[:s]][:, cols[:s]]``,
+    s = ``bounds[-1]``, block diagonal (block b from ``bounds[b]`` to
+    ``bounds[b + 1]``), and ``A_pf`` the columns ``cols[s:s + k]`` of those
+    rows; each block's inverse beside, ``X[block, k:k + its size]``. False
+    unless A_pp is clearly regular: ``‖A_pp‖₁ ‖A_pp⁻¹‖₁`` below
+    1/``clear_rank`` (the reference's rule; the norms of a block diagonal
+    are its blocks' largest)."""
+    s = bounds[bounds.size - 1]
+    norm, inverse_norm = 0.0, 0.0
+    for b in range(bounds.size - 1):
+        o, size = bounds[b], bounds[b + 1] - bounds[b]
+        block = _pivot_block(LU, A, rows[o:], cols[o:], size)
+        if not (block == block and _lu(LU, size, perm)):
+            return False
+        norm = max(norm, block)
+        for i in range(size):
+            src = rows[o + perm[i]]
+            for j in range(k):
+                X[o + i, j] = A[src, cols[s + j]]
+            for j in range(size):
+                X[o + i, k + j] = 1.0 if perm[i] == j else 0.0
+        _lu_solve(LU, size, X, o, k + size)
+        for j in range(size):
+            acc = 0.0
+            for i in range(size):
+                acc += abs(X[o + i, k + j])
+            inverse_norm = max(inverse_norm, acc)
     return norm * inverse_norm < 1.0 / clear_rank
 
 
 @njit(cache=True)
-def _null_basis(Nt, C, m, n, r, rows, cols, scale, LU, perm, X, rank_tol, clear_rank):
+def _null_basis(Nt, C, m, n, r, rows, cols, bounds, scale, LU, perm, X, rank_tol, clear_rank):
     """Nt (n, k = n − r): the null basis ``scale·[−C_pp⁻¹ C_pf; I]`` of the
     closing rows C (m, n), pivots ``cols[:r]`` on the independent rows
-    ``rows[:r]``, free columns ``cols[r:]``. False unless C_pp is clearly
+    ``rows[:r]`` (blocks by ``bounds``), free columns ``cols[r:]``. False
+    unless C_pp is clearly
     regular and the dependent rows ``rows[r:]`` hold on every column to
     ``rank_tol`` of its length: the reference's ``_null_basis``."""
     k = n - r
     for i in range(n):
         for j in range(k):
             Nt[i, j] = 0.0
-    if r > 0 and not _solve_pivots(LU, C, rows, cols, r, k, perm, X, clear_rank):
+    if r > 0 and not _solve_pivots(LU, C, rows, cols, bounds, k, perm, X, clear_rank):
         return False
     for j in range(k):
         fj = cols[r + j]
@@ -600,13 +639,13 @@ def _null_basis(Nt, C, m, n, r, rows, cols, scale, LU, perm, X, rank_tol, clear_
 
 
 @njit(cache=True)
-def _point_first(B, Nt, M, point, n, k, order, tree_nz_start, tree_nz_row, tree_nz_col, A, six, LU, perm, X,
-                 clear_rank):
+def _point_first(B, Nt, M, point, n, k, order, tree_nz_start, tree_nz_row, tree_nz_col, A, six, one_block, LU,
+                 perm, X, clear_rank):
     """B (n, k): the basis Nt changed so that its first six unknowns are
     the point's DOFs ``A = M_point Nt`` (6, k), solved on the basis columns
     ``order[:6]``, and the others (``order[6:]``) leave the point in place;
     False unless that 6×6 block is clearly regular. The reference's
-    ``_point_first``; ``six`` is 0, ..., 5."""
+    ``_point_first``; ``six`` is 0, ..., 5, ``one_block`` [0, 6]."""
     for i in range(6):
         for j in range(k):
             A[i, j] = 0.0
@@ -616,7 +655,7 @@ def _point_first(B, Nt, M, point, n, k, order, tree_nz_start, tree_nz_row, tree_
         for j in range(k):
             A[i, j] += v * Nt[c, j]
     # X = A_pp⁻¹ [A_pf  I]: the columns of B after the six, then A_pp⁻¹
-    if not _solve_pivots(LU, A, six, order, 6, k - 6, perm, X, clear_rank):
+    if not _solve_pivots(LU, A, six, order, one_block, k - 6, perm, X, clear_rank):
         return False
     for i in range(n):
         for j in range(6):  # B[:, :6] = Nt[:, pivots] A_pp⁻¹
@@ -652,26 +691,25 @@ def _change_maps(M, B, k, slots, tree_nz_start, tree_nz_row, tree_nz_col, T):
 
 @njit(cache=True)
 def _loop_bases(M, pos, rel_frames, loop_dims, loop_start, closure_info, closure_dirs, row_order, col_order,
-                col_scale, point_order, loop_slots, tree_nz_start, tree_nz_row, tree_nz_col,
-                C, length, R, LU, perm, X, Nt, B, A, six, T, rank_tol, clear_rank):
+                col_scale, point_order, loop_slots, pivot_bounds, tree_nz_start, tree_nz_row, tree_nz_col,
+                C, length, R, LU, perm, X, Nt, B, A, six, one_block, T, rank_tol, clear_rank):
     """The maps of the loop components' slots on their unknowns (closing
     relations eliminated, the point's DOFs first), from the tree maps in
     M; False unless every elimination is certain."""
     for c in range(loop_dims.shape[0]):
         n, k, r, point = loop_dims[c, 0], loop_dims[c, 1], loop_dims[c, 2], loop_dims[c, 3]
-        q0, r0, c0, p0, s0 = loop_start[c, 0], loop_start[c, 1], loop_start[c, 2], loop_start[c, 3], loop_start[c, 4]
-        q1, r1, c1, p1, s1 = (loop_start[c + 1, 0], loop_start[c + 1, 1], loop_start[c + 1, 2], loop_start[c + 1, 3],
-                              loop_start[c + 1, 4])
+        q0, r0, c0, p0, s0, b0 = loop_start[c]
+        q1, r1, c1, p1, s1, b1 = loop_start[c + 1]
         scale = col_scale[c0:c1]
         m = _closure_matrix(C, R, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, tree_nz_start, tree_nz_row,
                             tree_nz_col, scale, n, length, rank_tol)
-        if not _null_basis(Nt, C, m, n, r, row_order[r0:r1], col_order[c0:c1], scale, LU, perm, X, rank_tol,
-                           clear_rank):
+        if not _null_basis(Nt, C, m, n, r, row_order[r0:r1], col_order[c0:c1], pivot_bounds[b0:b1], scale, LU, perm,
+                           X, rank_tol, clear_rank):
             return False
         basis = Nt
         if point >= 0:
             if not _point_first(B, Nt, M, point, n, k, point_order[p0:p1], tree_nz_start, tree_nz_row, tree_nz_col,
-                                A, six, LU, perm, X, clear_rank):
+                                A, six, one_block, LU, perm, X, clear_rank):
                 return False
             basis = B
         _change_maps(M, basis, k, loop_slots[s0:s1], tree_nz_start, tree_nz_row, tree_nz_col, T)
@@ -813,7 +851,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
                link_parent, link_kind, link_sign, link_relation, link_slave, link_master, link_free, link_column,
                elem_kind, elem_index, elem_rows, elem_B, elem_v, elem_w, elem_same, elem_width, nz_start, nz_row,
                nz_col, tree_nz_start, tree_nz_row, tree_nz_col, loop_dims, loop_start, closure_info, closure_dirs,
-               row_order, col_order, col_scale, point_order, loop_slots,
+               row_order, col_order, col_scale, point_order, loop_slots, pivot_bounds,
                block_size, block_offset, buffer, step_pivot, step_start, step_neighbours,
                gram_width, pair_start, pair_dst, kept, pivot_ratio, empty_diagonal, rank_tol, clear_rank):
     P = pos.shape[0]
@@ -840,13 +878,13 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
     C, length, R = np.zeros((m_max, n_max)), np.zeros(m_max), np.zeros((6, 12))
     LU, perm = np.zeros((s_max, s_max)), np.zeros(s_max, np.int64)
     X, Nt, B = np.zeros((s_max, s_max + k_max)), np.zeros((n_max, k_max)), np.zeros((n_max, k_max))
-    A, six, T = np.zeros((6, k_max)), np.arange(6), np.zeros((6, k_max))
+    A, six, one_block, T = np.zeros((6, k_max)), np.arange(6), np.array([0, 6]), np.zeros((6, k_max))
     for p in range(P):
         _node_maps(M, pos[p], rel_frames[p], slot_tree, roots, link_child, link_parent, link_kind, link_sign,
                    link_relation, link_slave, link_master, link_free, link_column)
         if not _loop_bases(M, pos[p], rel_frames[p], loop_dims, loop_start, closure_info, closure_dirs, row_order,
-                           col_order, col_scale, point_order, loop_slots, tree_nz_start, tree_nz_row, tree_nz_col,
-                           C, length, R, LU, perm, X, Nt, B, A, six, T, rank_tol, clear_rank):
+                           col_order, col_scale, point_order, loop_slots, pivot_bounds, tree_nz_start, tree_nz_row,
+                           tree_nz_col, C, length, R, LU, perm, X, Nt, B, A, six, one_block, T, rank_tol, clear_rank):
             continue
         _assemble(buf, M, beam_frames[p], spring_frames[p], elem_kind, elem_index, elem_rows, elem_B, elem_v,
                   elem_w, elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_dst, Zt, BF)

@@ -51,6 +51,10 @@ DENSE_SIZE = 400
 #: Relative singular value below which closing relation rows are dependent
 #: (as in :mod:`pkmcli.fem.solve`).
 RANK_TOL = 1e-10
+#: QR with column pivoting may take, instead of the column of largest norm
+#: (orthogonal to those taken), any within this factor of it that has fewer
+#: nonzeros (:func:`pivot_columns`).
+PIVOT_THRESHOLD = 0.1
 #: Relative singular value above which they are clearly independent; in
 #: between, the geometry is left to the general solver. Per geometry, the
 #: pivot blocks of the eliminations must have a condition number
@@ -122,7 +126,7 @@ class _Group:
 @dataclass(frozen=True)
 class _Pivots:
     """The fixed pivots of a component's eliminations, chosen in the
-    reference geometry by QR with column pivoting.
+    reference geometry by QR with column pivoting (:func:`pivot_columns`).
 
     Closing relations: ``rows`` r independent rows of their matrix C
     (``dependent`` the others, which follow from them), solved for the tree
@@ -190,6 +194,32 @@ def _inverse(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _norm1(A: np.ndarray) -> np.ndarray:
     """(P,) the 1-norms (largest column sum) of (P, r, s) matrices."""
     return np.abs(A).sum(axis=1).max(axis=1, initial=0.0)
+
+
+def pivot_columns(A: np.ndarray, count: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """``count`` independent columns of A (rows × columns), sorted, and the
+    others: QR with column pivoting (Businger–Golub, by Gram–Schmidt twice)
+    with a threshold -- each step takes, among the columns whose norm
+    orthogonal to those taken is at least :data:`PIVOT_THRESHOLD` of the
+    largest, one with the fewest nonzeros, then the longest. A parallel
+    robot's closing rows C then pivot on whole legs, each leg's unknowns on
+    its own loop's rows: C_pp is block diagonal (the kernel solves leg by
+    leg), singular only where a leg is, and better conditioned than QR's
+    own choice, which mixes the legs (Gough–Stewart: 2.8 against 16)."""
+    R = np.array(A, dtype=float)
+    nonzeros = np.count_nonzero(R, axis=0)
+    taken: list[int] = []
+    for _ in range(count):
+        norm = np.linalg.norm(R, axis=0)
+        norm[taken] = -1.0
+        near = np.flatnonzero(norm >= PIVOT_THRESHOLD * norm.max())
+        j = int(near[np.lexsort((-norm[near], nonzeros[near]))[0]])
+        taken.append(j)
+        q = R[:, j] / norm[j]
+        for _ in range(2):  # once more: what rounding left along q
+            R -= np.outer(q, q @ R)
+    rest = sorted(set(range(R.shape[1])) - set(taken))
+    return tuple(sorted(taken)), tuple(rest)
 
 
 def _null_basis(C: np.ndarray, pv: _Pivots) -> tuple[np.ndarray, np.ndarray]:
@@ -450,15 +480,9 @@ class ReducedModel:
         the one geometry ``geo`` (the reference): the rank of the closing
         rows by their singular values (clearly r, else Unsupported), r
         independent rows and their r pivot columns, then the six basis
-        columns the point's DOFs are solved for, each by QR with column
-        pivoting. Unsupported where these eliminations cannot be certified
-        in ``geo`` itself."""
-        from scipy.linalg import qr  # once per model; the poses need no SciPy
-
-        def pivoted(A, count):  # the first ``count`` pivots of A's columns, and the others
-            order = qr(A, mode="r", pivoting=True)[1] if count else np.arange(A.shape[1])
-            return tuple(int(i) for i in sorted(order[:count])), tuple(int(i) for i in sorted(order[count:]))
-
+        columns the point's DOFs are solved for, each by
+        :func:`pivot_columns`. Unsupported where these eliminations cannot
+        be certified in ``geo`` itself."""
         cp = self.components[c]
         M = self._tree_maps(c, geo)
         scale = self._column_scale(c)
@@ -471,14 +495,14 @@ class ReducedModel:
             if np.any((sv > RANK_TOL * top) & (sv < CLEAR_RANK * top)):
                 raise Unsupported("the closing relations are not clearly independent")
             r = int(np.sum(sv > RANK_TOL * top))
-            rows, dependent = pivoted(C[0].T, r)
-            pivots, free = pivoted(C[0, list(rows)], r)
+            rows, dependent = pivot_columns(C[0].T, r)
+            pivots, free = pivot_columns(C[0, list(rows)], r)
             pv = dataclasses.replace(pv, rows=rows, dependent=dependent, pivots=pivots, free=free)
             N = _null_basis(C, pv)[0] * scale[:, None]
         if cp.through_point:
             if len(pv.free) < 6:
                 raise Unsupported("the point is held in some direction by relations")
-            point_pivots, point_free = pivoted((M[self.point] @ N)[0], 6)
+            point_pivots, point_free = pivot_columns((M[self.point] @ N)[0], 6)
             pv = dataclasses.replace(pv, point_pivots=point_pivots, point_free=point_free)
         cp = self.components[c] = dataclasses.replace(cp, pivots=pv)
         if not self._constraint_basis(c, geo, M)[1][0]:
