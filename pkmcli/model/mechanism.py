@@ -93,6 +93,13 @@ def _columns(body: np.ndarray) -> np.ndarray:
     return 6 * body[:, None] + np.arange(6)
 
 
+def _flat(row: np.ndarray, cols: np.ndarray, nb: int) -> np.ndarray:
+    """(k·c,) the positions of the entries (``row``, ``cols``) (k,), (k, c) in
+    a Jacobian buffer of 6·nb + 6 columns read as one row: one assignment
+    writes a whole block of rows."""
+    return (row[:, None] * (6 * nb + 6) + cols).ravel()
+
+
 def _rows_of(entries, i: int, width: int | None = None, dtype=float) -> np.ndarray:
     values = np.array([e[i] for e in entries], dtype=dtype)
     return values if width is None else values.reshape(-1, width)
@@ -109,8 +116,8 @@ class _TransRows:
     carrier: np.ndarray  # the body turning u: a, or the ground (nb) for a world axis
     u: np.ndarray
     carried: np.ndarray
-    cols_a: np.ndarray
-    cols_b: np.ndarray
+    flat_a: np.ndarray  # (see _flat)
+    flat_b: np.ndarray
 
     @staticmethod
     def of(mech: "Mechanism", entries) -> "_TransRows":
@@ -118,21 +125,21 @@ class _TransRows:
         joint = _rows_of(entries, 1, dtype=int)
         carried = _rows_of(entries, 3, dtype=bool)
         ja, jb = mech._ja[joint], mech._jb[joint]
-        return _TransRows(_rows_of(entries, 0, dtype=int), joint, np.where(carried, ja, mech.nb),
-                          _rows_of(entries, 2, 3), carried, _columns(ja), _columns(jb))
+        row = _rows_of(entries, 0, dtype=int)
+        return _TransRows(row, joint, np.where(carried, ja, mech.nb), _rows_of(entries, 2, 3), carried,
+                          _flat(row, _columns(ja), mech.nb), _flat(row, _columns(jb), mech.nb))
 
     def fill(self, placed: _Placed, res: np.ndarray, J: np.ndarray) -> None:
-        """Write the residuals into ``res`` and the Jacobian rows into ``J``."""
+        """Write the residuals into ``res`` and the Jacobian rows into ``J``
+        (C-contiguous, 6·nb + 6 columns)."""
         u = np.einsum("eij,ej->ei", placed.R[self.carrier], self.u)
         d = placed.d[self.joint]
-        A = np.empty((self.row.size, 6))
-        B = np.empty((self.row.size, 6))
-        B[:, :3], B[:, 3:] = u, cross(placed.rb[self.joint], u)
-        A[:, :3], A[:, 3:] = -u, -cross(placed.ra[self.joint], u)
-        A[self.carried, 3:] += cross(u[self.carried], d[self.carried])
+        turn_a = -cross(placed.ra[self.joint], u)
+        turn_a = np.where(self.carried[:, None], turn_a + cross(u, d), turn_a)
         res[self.row] = np.einsum("ei,ei->e", u, d)
-        J[self.row[:, None], self.cols_b] = B
-        J[self.row[:, None], self.cols_a] = A
+        flat = J.reshape(-1)
+        flat[self.flat_b] = np.concatenate([u, cross(placed.rb[self.joint], u)], axis=1).ravel()
+        flat[self.flat_a] = np.concatenate([-u, turn_a], axis=1).ravel()
 
 
 @dataclass(frozen=True)
@@ -145,24 +152,26 @@ class _RotRows:
     cb: np.ndarray
     u: np.ndarray
     w: np.ndarray
-    cols_a: np.ndarray
-    cols_b: np.ndarray
+    flat_a: np.ndarray  # the rotation columns (see _flat)
+    flat_b: np.ndarray
 
     @staticmethod
     def of(mech: "Mechanism", entries) -> "_RotRows":
         """From (row, joint index, u (3,), w (3,)) entries."""
         joint = _rows_of(entries, 1, dtype=int)
         ja, jb = mech._ja[joint], mech._jb[joint]
-        return _RotRows(_rows_of(entries, 0, dtype=int), ja, jb, _rows_of(entries, 2, 3), _rows_of(entries, 3, 3),
-                        _columns(ja)[:, 3:], _columns(jb)[:, 3:])
+        row = _rows_of(entries, 0, dtype=int)
+        return _RotRows(row, ja, jb, _rows_of(entries, 2, 3), _rows_of(entries, 3, 3),
+                        _flat(row, _columns(ja)[:, 3:], mech.nb), _flat(row, _columns(jb)[:, 3:], mech.nb))
 
     def fill(self, placed: _Placed, res: np.ndarray, J: np.ndarray) -> None:
         u = np.einsum("eij,ej->ei", placed.R[self.ca], self.u)
         w = np.einsum("eij,ej->ei", placed.R[self.cb], self.w)
         c = cross(u, w)
         res[self.row] = np.einsum("ei,ei->e", u, w)
-        J[self.row[:, None], self.cols_a] = c
-        J[self.row[:, None], self.cols_b] = -c
+        flat = J.reshape(-1)
+        flat[self.flat_a] = c.ravel()
+        flat[self.flat_b] = -c.ravel()
 
 
 @dataclass(frozen=True)
@@ -178,8 +187,8 @@ class _ValueRows:
     ca: np.ndarray
     cb: np.ndarray
     frames: np.ndarray
-    cols_a: np.ndarray
-    cols_b: np.ndarray
+    flat_a: np.ndarray  # the revolute joints' rotation columns (see _flat)
+    flat_b: np.ndarray
     reference: np.ndarray
     revolute: np.ndarray  # (size,) bool
 
@@ -192,7 +201,7 @@ class _ValueRows:
         ja, jb = mech._ja[index[rev]], mech._jb[index[rev]]
         frames = np.array([joints[i].frame for i in rev], dtype=float).reshape(-1, 3, 3)
         return _ValueRows(len(joints), _TransRows.of(mech, prismatic), rev, ja, jb, frames,
-                          _columns(ja)[:, 3:], _columns(jb)[:, 3:],
+                          _flat(rev, _columns(ja)[:, 3:], mech.nb), _flat(rev, _columns(jb)[:, 3:], mech.nb),
                           np.array([je.reference for je in joints], dtype=float), revolute)
 
     def evaluate(self, placed: _Placed, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
@@ -208,8 +217,9 @@ class _ValueRows:
         if previous is not None:
             turns = np.round((np.asarray(previous, dtype=float) - v) / (2 * np.pi))
             v = np.where(self.revolute, v + 2 * np.pi * turns, v)
-        J[self.row[:, None], self.cols_b] = U[:, 0]
-        J[self.row[:, None], self.cols_a] = -U[:, 0]
+        flat = J.reshape(-1)
+        flat[self.flat_b] = U[:, 0].ravel()
+        flat[self.flat_a] = -U[:, 0].ravel()
         return v, J[:, : n - 6]
 
 
@@ -409,11 +419,9 @@ class Mechanism:
     # -- rank ------------------------------------------------------------------
     def scale(self, J: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         """Dimensionless Jacobian: length rows / L, δt columns · L."""
-        Js = J.copy()
-        Js[lengths] /= self.length
-        cols = (np.arange(Js.shape[1]) % 6) < 3
-        Js[:, cols] *= self.length
-        return Js
+        rows = np.where(lengths, self.length, 1.0)
+        cols = np.where((np.arange(J.shape[1]) % 6) < 3, self.length, 1.0)
+        return J / rows[:, None] * cols  # (÷ 1 and × 1 change nothing)
 
 
 def _rank_of(s: np.ndarray, tol: float) -> int:
@@ -452,13 +460,12 @@ def clear_gram(J: np.ndarray, tol: float) -> np.ndarray | None:
     far below), so every singular value counts in :func:`rank`. Ten times
     cheaper than an SVD for the Jacobians of the pose solver (their
     condition is 10²–10³)."""
+    from scipy.linalg import lapack  # the exact solver only: maps start without SciPy
+
     G = J @ J.T if J.shape[0] < J.shape[1] else J.T @ J
-    shifted = G - max((100.0 * tol) ** 2, 1e-10) * np.trace(G) * np.eye(G.shape[0])
-    try:
-        np.linalg.cholesky(shifted)
-    except np.linalg.LinAlgError:
-        return None
-    return G
+    shifted = G.copy()
+    shifted[np.diag_indices_from(G)] -= max((100.0 * tol) ** 2, 1e-10) * np.trace(G)
+    return G if lapack.dpotrf(shifted, lower=True, clean=False, overwrite_a=True)[1] == 0 else None
 
 
 @dataclass(frozen=True)
