@@ -22,6 +22,7 @@ Steps:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as la
@@ -92,15 +93,9 @@ def independent_rows(
     m = A.shape[0]
     if m == 0:
         return np.zeros(0, dtype=np.int64)
-    verts, inv = np.unique(row_nodes.ravel(), return_inverse=True)
-    inv = inv.reshape(-1, 2)
-    graph = sp.coo_matrix((np.ones(m), (inv[:, 0], inv[:, 1])), shape=(verts.size,) * 2)
-    n_comp, label = connected_components(graph, directed=False)
-    comp_of_row = label[inv[:, 0]]
-    n_vert = np.bincount(label, minlength=n_comp)
-    rel_ids = np.unique(np.stack([comp_of_row, row_relation], axis=1), axis=0)
-    n_edge = np.bincount(rel_ids[:, 0], minlength=n_comp)
-    cyclic = n_edge >= n_vert  # a connected graph with as many edges as vertices has a cycle
+    nodes = np.ascontiguousarray(row_nodes, dtype=np.int64)
+    relations = np.ascontiguousarray(row_relation, dtype=np.int64)
+    comp_of_row, cyclic = _components(nodes.tobytes(), relations.tobytes(), m)
 
     keep = [np.flatnonzero(~cyclic[comp_of_row])]
     for c in np.flatnonzero(cyclic):
@@ -120,6 +115,27 @@ def independent_rows(
             rest = dense[late] - (dense[late] @ basis) @ basis.T
             keep.append(rows[late][_independent(rest, scale=1.0)])
     return np.sort(np.concatenate(keep))
+
+
+@lru_cache(maxsize=64)
+def _components(row_nodes: bytes, row_relation: bytes, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The connected component of each row (m,) of the relation graph (rows
+    ``row_nodes`` (m, 2) int64 join nodes, relation ``row_relation`` (m,))
+    and which components contain a cycle: the same at every pose of a
+    structure, so cached by the arrays' bytes (read-only results)."""
+    row_nodes = np.frombuffer(row_nodes, dtype=np.int64).reshape(m, 2)
+    row_relation = np.frombuffer(row_relation, dtype=np.int64)
+    verts, inv = np.unique(row_nodes.ravel(), return_inverse=True)
+    inv = inv.reshape(-1, 2)
+    graph = sp.coo_matrix((np.ones(m), (inv[:, 0], inv[:, 1])), shape=(verts.size,) * 2)
+    n_comp, label = connected_components(graph, directed=False)
+    comp_of_row = label[inv[:, 0]]
+    n_vert = np.bincount(label, minlength=n_comp)
+    rel_ids = np.unique(np.stack([comp_of_row, row_relation], axis=1), axis=0)
+    n_edge = np.bincount(rel_ids[:, 0], minlength=n_comp)
+    cyclic = n_edge >= n_vert  # a connected graph with as many edges as vertices has a cycle
+    comp_of_row.flags.writeable = cyclic.flags.writeable = False
+    return comp_of_row, cyclic
 
 
 def _unit_rows(block: sp.csr_matrix, col_scale: np.ndarray) -> sp.csr_matrix:
