@@ -439,66 +439,64 @@ def _node_maps(M, pos, rel_frames, slot_tree, roots, link_child, link_parent, li
 
 
 @njit(cache=True)
-def _relation_rows(R, pos, rel_frames, info, dirs):
-    """The rows (count, 12) of the closing relation ``info`` (a row of
-    :attr:`Tables.closure_info`) into R, on ``[ΔX_a; ΔX_b]``: a rigid
-    body's ties of slave a to master b (:func:`pkmcli.fem.relations.rigid_rows`)
-    or a joint's held directions ``dirs`` (:func:`~pkmcli.fem.relations.joint_rows`);
-    returns the count."""
-    for i in range(6):
-        for j in range(12):
-            R[i, j] = 0.0
+def _closure_rows(C, length, m, M, pos, rel_frames, info, dirs, scale, n):
+    """Rows m, ... of C: closing relation ``info`` (a row of
+    :attr:`Tables.closure_info`) on the n tree unknowns, ``R_a M_a + R_b
+    M_b`` written out -- a rigid body's ties of slave a to master b
+    (:func:`pkmcli.fem.relations.rigid_rows`: ``dP_a − dP_b + r × δ_b``,
+    ``δ_a − δ_b``), a joint's held directions e of ``dirs``
+    (:func:`~pkmcli.fem.relations.joint_rows`: ``e·(ΔX_b − ΔX_a)``) --
+    columns times ``scale``, their squared lengths into ``length``. Every
+    row at once along the columns: independent sums. Returns the count."""
+    a, b = info[1], info[2]
     if info[0] == RIGID:
-        s, m = info[3], info[4]
-        rx, ry, rz = pos[s, 0] - pos[m, 0], pos[s, 1] - pos[m, 1], pos[s, 2] - pos[m, 2]
-        for i in range(3):
-            R[i, i], R[i, 6 + i] = 1.0, -1.0
-            R[3 + i, 3 + i], R[3 + i, 9 + i] = 1.0, -1.0
-        # skew(r) on the master's rotation: dP_s − dP_m − δ_m × r = 0
-        R[0, 10], R[0, 11] = -rz, ry
-        R[1, 9], R[1, 11] = rz, -rx
-        R[2, 9], R[2, 10] = -ry, rx
+        s, t = info[3], info[4]
+        rx, ry, rz = pos[s, 0] - pos[t, 0], pos[s, 1] - pos[t, 1], pos[s, 2] - pos[t, 2]
+        for i in range(6):
+            length[m + i] = 0.0
+        for j in range(n):
+            u, v, w = M[b, 3, j], M[b, 4, j], M[b, 5, j]
+            c0 = (M[a, 0, j] - M[b, 0, j] + (ry * w - rz * v)) * scale[j]
+            c1 = (M[a, 1, j] - M[b, 1, j] + (rz * u - rx * w)) * scale[j]
+            c2 = (M[a, 2, j] - M[b, 2, j] + (rx * v - ry * u)) * scale[j]
+            c3, c4, c5 = (M[a, 3, j] - u) * scale[j], (M[a, 4, j] - v) * scale[j], (M[a, 5, j] - w) * scale[j]
+            C[m, j], C[m + 1, j], C[m + 2, j], C[m + 3, j], C[m + 4, j], C[m + 5, j] = c0, c1, c2, c3, c4, c5
+            length[m] += c0 * c0
+            length[m + 1] += c1 * c1
+            length[m + 2] += c2 * c2
+            length[m + 3] += c3 * c3
+            length[m + 4] += c4 * c4
+            length[m + 5] += c5 * c5
         return 6
     F = rel_frames[info[5]]
     count = 0
     while count < 6 and dirs[count] >= 0:
         d = dirs[count]
-        off = 0 if d < 3 else 3
-        for i in range(3):
-            R[count, off + i] = -F[d % 3, i]
-            R[count, 6 + off + i] = F[d % 3, i]
+        off, e0, e1, e2 = (0 if d < 3 else 3), F[d % 3, 0], F[d % 3, 1], F[d % 3, 2]
+        acc = 0.0
+        for j in range(n):
+            c = (e0 * (M[b, off, j] - M[a, off, j]) + e1 * (M[b, off + 1, j] - M[a, off + 1, j])
+                 + e2 * (M[b, off + 2, j] - M[a, off + 2, j])) * scale[j]
+            C[m + count, j] = c
+            acc += c * c
+        length[m + count] = acc
         count += 1
     return count
 
 
 @njit(cache=True)
-def _closure_matrix(C, R, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, tree_nz_start, tree_nz_row,
-                    tree_nz_col, scale, n, length, rank_tol):
+def _closure_matrix(C, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, scale, n, length, rank_tol):
     """C (m, n): the rows of closures q0 to q1 on their component's n tree
-    unknowns (tree maps of both nodes, over their patterns), columns times
-    ``scale``, rows of unit length or zero: the reference's
-    ``_closure_matrix``; ``length`` (m,) scratch. Returns m."""
+    unknowns, columns times ``scale``, rows of unit length or zero: the
+    reference's ``_closure_matrix``; ``length`` (m,) scratch. Returns m.
+    The tree maps are read whole: every column of the component's is
+    written (:func:`_node_maps`)."""
     m = 0
     for q in range(q0, q1):
-        count = _relation_rows(R, pos, rel_frames, closure_info[q], closure_dirs[q])
-        for i in range(count):
-            for j in range(n):
-                C[m + i, j] = 0.0
-        for half in range(2):
-            s = closure_info[q, 1 + half]
-            for t in range(tree_nz_start[s], tree_nz_start[s + 1]):
-                j, col = tree_nz_row[t], tree_nz_col[t]
-                v = M[s, j, col]
-                for i in range(count):
-                    C[m + i, col] += R[i, 6 * half + j] * v
-        m += count
+        m += _closure_rows(C, length, m, M, pos, rel_frames, closure_info[q], closure_dirs[q], scale, n)
     top = 0.0
     for i in range(m):
-        acc = 0.0
-        for j in range(n):
-            C[i, j] *= scale[j]
-            acc += C[i, j] * C[i, j]
-        length[i] = np.sqrt(acc)
+        length[i] = np.sqrt(length[i])
         top = max(top, length[i]) if np.isfinite(length[i]) else np.nan
     for i in range(m):  # round-off rows are zero (see the reference); not a number, all rows
         f = 1.0 / length[i] if length[i] > rank_tol * top else (0.0 if length[i] <= rank_tol * top else np.nan)
@@ -692,7 +690,7 @@ def _change_maps(M, B, k, slots, tree_nz_start, tree_nz_row, tree_nz_col, T):
 @njit(cache=True)
 def _loop_bases(M, pos, rel_frames, loop_dims, loop_start, closure_info, closure_dirs, row_order, col_order,
                 col_scale, point_order, loop_slots, pivot_bounds, tree_nz_start, tree_nz_row, tree_nz_col,
-                C, length, R, LU, perm, X, Nt, B, A, six, one_block, T, rank_tol, clear_rank):
+                C, length, LU, perm, X, Nt, B, A, six, one_block, T, rank_tol, clear_rank):
     """The maps of the loop components' slots on their unknowns (closing
     relations eliminated, the point's DOFs first), from the tree maps in
     M; False unless every elimination is certain."""
@@ -701,8 +699,7 @@ def _loop_bases(M, pos, rel_frames, loop_dims, loop_start, closure_info, closure
         q0, r0, c0, p0, s0, b0 = loop_start[c]
         q1, r1, c1, p1, s1, b1 = loop_start[c + 1]
         scale = col_scale[c0:c1]
-        m = _closure_matrix(C, R, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, tree_nz_start, tree_nz_row,
-                            tree_nz_col, scale, n, length, rank_tol)
+        m = _closure_matrix(C, M, pos, rel_frames, q0, q1, closure_info, closure_dirs, scale, n, length, rank_tol)
         if not _null_basis(Nt, C, m, n, r, row_order[r0:r1], col_order[c0:c1], pivot_bounds[b0:b1], scale, LU, perm,
                            X, rank_tol, clear_rank):
             return False
@@ -875,7 +872,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
         n_max, k_max = max(n_max, loop_dims[c, 0]), max(k_max, loop_dims[c, 1])
         m_max = max(m_max, loop_start[c + 1, 1] - loop_start[c, 1])
     s_max = max(n_max, 6)
-    C, length, R = np.zeros((m_max, n_max)), np.zeros(m_max), np.zeros((6, 12))
+    C, length = np.zeros((m_max, n_max)), np.zeros(m_max)
     LU, perm = np.zeros((s_max, s_max)), np.zeros(s_max, np.int64)
     X, Nt, B = np.zeros((s_max, s_max + k_max)), np.zeros((n_max, k_max)), np.zeros((n_max, k_max))
     A, six, one_block, T = np.zeros((6, k_max)), np.arange(6), np.array([0, 6]), np.zeros((6, k_max))
@@ -884,7 +881,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
                    link_relation, link_slave, link_master, link_free, link_column)
         if not _loop_bases(M, pos[p], rel_frames[p], loop_dims, loop_start, closure_info, closure_dirs, row_order,
                            col_order, col_scale, point_order, loop_slots, pivot_bounds, tree_nz_start, tree_nz_row,
-                           tree_nz_col, C, length, R, LU, perm, X, Nt, B, A, six, one_block, T, rank_tol, clear_rank):
+                           tree_nz_col, C, length, LU, perm, X, Nt, B, A, six, one_block, T, rank_tol, clear_rank):
             continue
         _assemble(buf, M, beam_frames[p], spring_frames[p], elem_kind, elem_index, elem_rows, elem_B, elem_v,
                   elem_w, elem_same, elem_width, slot_size, nz_start, nz_row, nz_col, pair_start, pair_dst, Zt, BF)
