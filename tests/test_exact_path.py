@@ -177,6 +177,9 @@ def test_the_unreachable_message_groups_the_failing_equations_by_chain():
     assert "fail alike in chains 'a', 'b' (at joint j of each); residual up to 0.001 m" in alike, alike
     tcp = str(unreachable("x", 0.25, np.array([1e-12, 1e-3]), ["a.j", "tcp"], 1.0))
     assert "where the TCP's equations fail; residual up to 0.001 m" in tcp, tcp
+    # no residual left anywhere (the last try converged, its step turned a body too far)
+    none = str(unreachable("q = (1°)", 0.5, np.zeros(3), ["a.j1", "a.j2", "b.j1"], 1.0))
+    assert "where the closure equations fail in chain 'a' (at joint 'a.j1'); residual up to 0 m" in none, none
 
 
 def test_time_exact_times_each_pose_of_the_exact_path(delta):

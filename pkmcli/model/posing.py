@@ -46,8 +46,8 @@ def least_squares(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     Where J clearly has full rank (:func:`~pkmcli.model.mechanism.clear_gram`),
     gelsy would leave nothing out, and the same solution comes from the
     Cholesky factor of the smaller Gram matrix with one correction step (the
-    corrected semi-normal equations, as accurate at these conditions, at
-    half the cost)."""
+    corrected semi-normal equations, as accurate at these conditions, in
+    two thirds of the time)."""
     from scipy.linalg import lapack  # the exact solver only: maps start without SciPy
 
     m, n = J.shape
@@ -117,8 +117,11 @@ def unreachable(what: str, reached: float, rs: np.ndarray, names: list[str], len
     joint = np.array([n != "tcp" for n in names], dtype=bool)
     top_joint = float(rs[joint].max(initial=0.0))
     top_tcp = float(rs[~joint].max(initial=0.0))
-    if top_joint > 1e-3 * top_tcp:
-        failing = dict.fromkeys(names[k] for k in np.flatnonzero(joint & (rs >= FAILING * top_joint)))
+    if joint.any() and (top_joint > 1e-3 * top_tcp or joint.all()):
+        rows = np.flatnonzero(joint & (rs >= FAILING * top_joint) & (rs > 0.0))
+        if rows.size == 0:  # no residual at all (the last try converged): the largest, as it is
+            rows = np.flatnonzero(joint)[:1]
+        failing = dict.fromkeys(names[k] for k in rows)
         where, top = "the closure equations " + _failing_joints(list(failing)), top_joint
     else:
         where, top = "the TCP's equations fail", top_tcp
