@@ -186,17 +186,23 @@ def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: f
     in machine code. ``start``: the poses solved before
     (a BatchPose of the inverse kinematics) whose placements, scaled
     Jacobian and closure residuals are the first evaluation, the TCP rows
-    taken against the new target (``BatchPoseSolver._warm``), or None.
-    Returns theta, balls, which poses converged, and the last scaled
-    evaluation (R, t with the ground appended, Js, rs)."""
+    taken against the new target (``BatchPoseSolver._warm``), or None;
+    poses of one start share the factor of its first step. Returns theta,
+    balls, which poses converged, and the last scaled evaluation (R, t
+    with the ground appended, Js, rs)."""
     P = theta.shape[0]
     warm = start is not None
     if warm:
         R0, t0, J0, r0 = (np.ascontiguousarray(a, dtype=float) for a in (start.R, start.t, start.jacobian, start.closure))
+        # poses of one start next to each other (a projection of its Jacobian as the key), so that they
+        # share its first step's factor (the kernel compares the Jacobians themselves)
+        key = J0.reshape(P, -1) @ np.sin(np.arange(J0[0].size) + 1.0)
+        order = np.argsort(key, kind="stable")
     else:
         R0, t0, J0, r0 = np.zeros((P, 0, 3, 3)), np.zeros((P, 0, 3)), np.zeros((P, 0, 0)), np.zeros((P, 0))
+        order = np.arange(P)
     return _newton(np.array(theta, dtype=float), np.array(balls, dtype=float), np.ascontiguousarray(target, dtype=float),
-                   warm, R0, t0, J0, r0, iterations, tolerance, length, np.asarray(row_scale, dtype=float),
+                   warm, R0, t0, J0, r0, order, iterations, tolerance, length, np.asarray(row_scale, dtype=float),
                    np.asarray(col_scale, dtype=float), damping, t.u_theta, t.u_coords, t.b_index, t.b_col,
                    t.b_frame, _arrays(t))
 
@@ -225,7 +231,7 @@ def _regular(J, e, gap, G, Li, s):
     column rank (see :func:`clearly_regular`); G, Li (n, n), s (n,) scratch."""
     _fill(G, 0.0)
     _add_rows(G, J, 0, e)
-    return _certify(G, gap, Li, s)
+    return _certainly_regular(G, gap, Li, s)
 
 
 @njit(cache=True)
@@ -291,6 +297,29 @@ def _certify(G, gap, Li, s):
     return 1.0 / trace > gap * n
 
 
+@njit(cache=True)
+def _certainly_regular(G, gap, Li, s):
+    """:func:`_certify`'s verdict, mostly from a single Cholesky factor:
+    if S G S − μ I (S G S the unit-diagonal G, μ = 2 gap n²) has one,
+    λ_min(S G S) > μ, so trace((S G S)⁻¹) < n / μ, half the bound's
+    threshold: certain without L⁻¹ (half the work). Else (or to within
+    round-off of it) :func:`_certify` decides. G read from its upper
+    triangle and left alone unless :func:`_certify` runs; Li (n, n) scratch."""
+    n = G.shape[0]
+    for i in range(n):
+        if not G[i, i] > 0.0:
+            return False
+        s[i] = 1.0 / np.sqrt(G[i, i])
+    shrink = 1.0 - 2.0 * gap * n * n  # S (G − μ diag(G)) S = S G S − μ I
+    for i in range(n):
+        Li[i, i] = G[i, i] * shrink
+        for j in range(i + 1, n):
+            Li[i, j] = G[i, j]
+    if shrink > 0.0 and _cholesky(Li, s):
+        return True
+    return _certify(G, gap, Li, s)
+
+
 def clearly_definite(K: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
     """(P,) the symmetric matrices K (P, m, m) scaled to unit diagonal
     certainly have their smallest eigenvalue above ``threshold``: by the
@@ -331,27 +360,21 @@ def gram_eigenvalues(J: np.ndarray) -> np.ndarray:
 def _gram_eigenvalues(Js):
     P, e, n = Js.shape
     out = np.empty((P, n))
-    A, d, off = np.empty((n, n)), np.empty(n), np.empty(n)
+    A, d, off, v, w = np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for p in range(P):
-        _gram_eig(Js[p], e, A, d, off)
+        _fill(A, 0.0)
+        _add_rows(A, Js[p], 0, e)
+        _eig(A, d, off, v, w)
         for i in range(n):
             out[p, i] = d[i]
     return out
 
 
 @njit(cache=True)
-def _gram_eig(J, e, A, d, off):
-    """Ascending eigenvalues into ``d`` (n,) of the Gram matrix of the first
-    ``e`` rows of J (·, n); A (n, n), off (n,) scratch."""
-    _fill(A, 0.0)
-    _add_rows(A, J, 0, e)
-    _eig(A, d, off)
-
-
-@njit(cache=True)
-def _eig(A, d, off):
-    """Ascending eigenvalues into ``d`` of the symmetric A (overwritten)."""
-    _tridiagonal(A, d, off)
+def _eig(A, d, off, v, w):
+    """Ascending eigenvalues into ``d`` of the symmetric A (both triangles,
+    overwritten); off, v, w (n,) scratch."""
+    _tridiagonal(A, d, off, v, w)
     _ql_eigenvalues(d, off)
     _sort(d)
 
@@ -389,73 +412,50 @@ def finish(t: Tables, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nu
     ground appended, the scaled Jacobian ``Js`` (P, e, n)) the actuated
     values (P, na), unwrapped next to ``q_near``, the task (P, 6: TCP
     position and rotation vector of its body), whether the FK and IK
-    Jacobians are both clearly regular (P,), and the kinematic condition
-    (P,) of the ``ok`` poses, NaN elsewhere and where it needs an SVD
-    (``exact``, (P,)). ``row_scale`` (na,) scales the actuated rows,
-    ``col_scale`` (n,) the coordinates; ``task_rows`` are the rows of Js of
-    the task coordinates; ``nulls`` the FK and IK null counts; ``gap``
-    REGULAR_GAP, ``limit`` GRAM_CONDITION."""
+    Jacobians are both clearly regular (P,; only ``ok`` poses are
+    certified, the others are False), and the kinematic condition (P,) of
+    the ``ok`` poses, NaN elsewhere and where it needs an SVD (``exact``,
+    (P,)). ``row_scale`` (na,) scales the actuated rows, ``col_scale``
+    (n,) the coordinates; ``task_rows`` are the rows of Js of the task
+    coordinates (the closures first); ``nulls`` the FK and IK null counts;
+    ``gap`` REGULAR_GAP, ``limit`` GRAM_CONDITION."""
     act = (t.q_revolute, t.q_a, t.q_b, t.q_pa, t.q_pb, t.q_frame, t.q_ref)
+    task_rows = np.asarray(task_rows, dtype=np.int64)
+    tcp_task = task_rows[task_rows >= t.rows]
+    others = np.setdiff1d(np.arange(t.rows, Js.shape[1]), tcp_task).astype(np.int64)
     return _finish(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(t_, dtype=float),
                    np.ascontiguousarray(Js, dtype=float), np.ascontiguousarray(ok, dtype=np.bool_),
                    np.ascontiguousarray(q_near, dtype=float), np.asarray(row_scale, dtype=float),
-                   np.asarray(col_scale, dtype=float), np.asarray(task_rows, dtype=np.int64), nulls[0], nulls[1],
-                   gap, limit, _arrays(t), act)
+                   np.asarray(col_scale, dtype=float), tcp_task, others, nulls[0], nulls[1], gap, limit,
+                   _arrays(t), act)
 
 
 @njit(cache=True)
-def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, null_task, gap, limit, tb, act):
+def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, tcp_task, others, null_fk, null_task, gap, limit, tb, act):
     rows, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves = tb[26], tb[11], tb[12], tb[13], tb[14], tb[15], \
         tb[16], tb[17]
     tcp_body, tcp_point, near_half_turn = tb[27], tb[28], tb[29]
-    q_revolute, q_a, q_b, q_pa, q_pb, q_frame, q_ref = act
-    P, n = R.shape[0], c_axis.shape[0]
-    na = q_ref.size
-    e_ik = Js.shape[1]
+    P, n, na = R.shape[0], c_axis.shape[0], act[6].size
     q = np.empty((P, na))
     task = np.empty((P, 6))
     regular = np.zeros(P, dtype=np.bool_)
     condition = np.full(P, np.nan)
     exact = np.zeros(P, dtype=np.bool_)
     Jq = np.empty((na, n))
-    om, v0 = np.empty((n, 3)), np.empty((n, 3))
-    va, vb, xa, xb, d, x, rv = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    u0, u1, u2, w1 = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    om, v0, w3 = np.empty((n, 3)), np.empty((n, 3)), np.empty((8, 3))
     Gc, G, A, Li = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    s, lam, off = np.empty(n), np.empty(n), np.empty(n)
-    two_pi = 2.0 * np.pi
+    s, lam, off, v, w = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for p in range(P):
         Rp, tp, J = R[p], tt[p], Js[p]
-        _twists(Rp, tp, om, v0, va, vb, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot)
-        # the FK Jacobian's actuated rows (scaled); its closure rows are J's
-        for k in range(na):
-            a_, b_ = q_a[k], q_b[k]
-            _carried(Rp, a_, q_frame[k, 0], u0)  # the joint's axes carried by body a, world
-            if q_revolute[k]:
-                _carried(Rp, a_, q_frame[k, 1], u1)
-                _carried(Rp, a_, q_frame[k, 2], u2)
-                _carried(Rp, b_, q_frame[k, 1], w1)
-                v = np.arctan2(u2[0] * w1[0] + u2[1] * w1[1] + u2[2] * w1[2],
-                               u1[0] * w1[0] + u1[1] * w1[1] + u1[2] * w1[2]) + q_ref[k]
-                v = v + two_pi * np.round((q_near[p, k] - v) / two_pi)
-                for c in range(n):
-                    f = (1.0 if moves[c, b_] else 0.0) - (1.0 if moves[c, a_] else 0.0)
-                    Jq[k, c] = (om[c, 0] * u0[0] + om[c, 1] * u0[1] + om[c, 2] * u0[2]) * f
-            else:
-                _place(Rp, tp, a_, q_pa[k], xa)
-                _place(Rp, tp, b_, q_pb[k], xb)
-                for i in range(3):
-                    d[i] = xb[i] - xa[i]
-                v = u0[0] * d[0] + u0[1] * d[1] + u0[2] * d[2] + q_ref[k]
-                _projection_row(om, v0, moves, a_, b_, xa, xb, d, u0, va, vb, Jq[k])
-            q[p, k] = v
-            for c in range(n):
-                Jq[k, c] *= row_scale[k] * col_scale[c]
-        _place(Rp, tp, tcp_body, tcp_point, x)
-        _log_rotation(Rp[tcp_body], rv, near_half_turn)
+        _twists(Rp, tp, om, v0, w3[0], w3[1], c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot)
+        _actuated(Rp, tp, om, v0, q_near[p], moves, act, row_scale, col_scale, q[p], Jq, w3)
+        _place(Rp, tp, tcp_body, tcp_point, w3[0])
+        _log_rotation(Rp[tcp_body], w3[1], near_half_turn)
         for i in range(3):
-            task[p, i] = x[i]
-            task[p, 3 + i] = rv[i]
+            task[p, i] = w3[0, i]
+            task[p, 3 + i] = w3[1, i]
+        if not ok[p]:
+            continue  # neither certified nor conditioned: left to the exact solver
         # the Gram matrices of the three systems share the closure rows
         # (added first, in order: the sums of each system's own rows)
         _fill(Gc, 0.0)
@@ -463,27 +463,166 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, task_rows, null_fk, nul
         _copy(G, Gc)
         _add_rows(G, Jq, 0, na)  # FK
         kc = 0.0
-        if ok[p] and n - null_fk >= 1:
+        if n - null_fk >= 1:
             _copy(A, G)
-            _eig(A, lam, off)
-            kc = _condition_of(lam, null_fk, limit)
-        regular[p] = _certify(G, gap, Li, s)
+            kc = _gram_condition(A, null_fk, limit, lam, off, v, w)
+        regular[p] = _certainly_regular(G, gap, Li, s)
         _copy(G, Gc)
-        _add_rows(G, J, rows, e_ik)  # IK, all six TCP rows
-        regular[p] = _certify(G, gap, Li, s) and regular[p]
-        if ok[p]:
-            if n - null_task >= 1:  # IK restricted to the task coordinates
-                _copy(A, Gc)
-                for i in range(rows, task_rows.size):
-                    _add_rows(A, J, task_rows[i], task_rows[i] + 1)
-                _eig(A, lam, off)
-                c2 = _condition_of(lam, null_task, limit)
-                kc = c2 if c2 != c2 or c2 > kc else kc  # NaN stays NaN (numba's max would drop it)
-            if kc != kc:
-                exact[p] = True
-            else:
-                condition[p] = kc
+        for r in tcp_task:  # IK restricted to the task coordinates
+            _add_rows(G, J, r, r + 1)
+        if n - null_task >= 1:
+            _copy(A, G)
+            c2 = _gram_condition(A, null_task, limit, lam, off, v, w)
+            kc = c2 if c2 != c2 or c2 > kc else kc  # NaN stays NaN (numba's max would drop it)
+        if regular[p]:
+            for r in others:  # the whole IK: the free coordinates' rows weigh nothing (zeros, skipped)
+                _add_rows(G, J, r, r + 1)
+            regular[p] = _certainly_regular(G, gap, Li, s)
+        if kc != kc:
+            exact[p] = True
+        else:
+            condition[p] = kc
     return q, task, regular, condition, exact
+
+
+@njit(cache=True)
+def _actuated(Rp, tp, om, v0, q_near, moves, act, row_scale, col_scale, q, Jq, w3):
+    """The actuated values ``q`` (na,), angles unwrapped next to ``q_near``,
+    and the FK Jacobian's actuated rows ``Jq`` (na, n), scaled, at one
+    pose's placements and twists; ``w3`` (8, 3) scratch."""
+    q_revolute, q_a, q_b, q_pa, q_pb, q_frame, q_ref = act
+    n = Jq.shape[1]
+    u0, u1, u2, w1, xa, xb, d, va = w3[0], w3[1], w3[2], w3[3], w3[4], w3[5], w3[6], w3[7]
+    two_pi = 2.0 * np.pi
+    for k in range(q_ref.size):
+        a_, b_ = q_a[k], q_b[k]
+        _carried(Rp, a_, q_frame[k, 0], u0)  # the joint's axes carried by body a, world
+        if q_revolute[k]:
+            _carried(Rp, a_, q_frame[k, 1], u1)
+            _carried(Rp, a_, q_frame[k, 2], u2)
+            _carried(Rp, b_, q_frame[k, 1], w1)
+            value = np.arctan2(u2[0] * w1[0] + u2[1] * w1[1] + u2[2] * w1[2],
+                               u1[0] * w1[0] + u1[1] * w1[1] + u1[2] * w1[2]) + q_ref[k]
+            value = value + two_pi * np.round((q_near[k] - value) / two_pi)
+            for c in range(n):
+                f = (1.0 if moves[c, b_] else 0.0) - (1.0 if moves[c, a_] else 0.0)
+                Jq[k, c] = (om[c, 0] * u0[0] + om[c, 1] * u0[1] + om[c, 2] * u0[2]) * f
+        else:
+            _place(Rp, tp, a_, q_pa[k], xa)
+            _place(Rp, tp, b_, q_pb[k], xb)
+            for i in range(3):
+                d[i] = xb[i] - xa[i]
+            value = u0[0] * d[0] + u0[1] * d[1] + u0[2] * d[2] + q_ref[k]
+            _projection_row(om, v0, moves, a_, b_, xa, xb, d, u0, va, u1, Jq[k])
+        q[k] = value
+        for c in range(n):
+            Jq[k, c] *= row_scale[k] * col_scale[c]
+
+
+@njit(cache=True)
+def _gram_condition(A, null, limit, d, off, v, w):
+    """:func:`_condition_of` the eigenvalues of the symmetric A (both
+    triangles; overwritten): from its two extreme eigenvalues alone where
+    they are certain (:func:`_extreme_condition`), else from all of them
+    (QL); d, off, v, w (n,) scratch."""
+    _tridiagonal(A, d, off, v, w)
+    if null == 0:
+        c = _extreme_condition(d, off, v, w)
+        if c >= 0.0:
+            return c if c < limit else np.nan
+    _ql_eigenvalues(d, off)
+    _sort(d)
+    return _condition_of(d, null, limit)
+
+
+@njit(cache=True)
+def _extreme_condition(d, e, ds, b2):
+    """√(λ_max / λ_min) of the positive semi-definite tridiagonal matrix T
+    (diagonal d, subdiagonal e[1:]; left alone) from its extreme
+    eigenvalues, by :func:`_laguerre` from above and from 0, on T scaled by
+    a power of two (exact; ``ds``, ``b2`` (n,) scratch); inf where T has an
+    eigenvalue at or below 0 (a pivot of T that is not positive), −1 where
+    it is not certain (the caller then takes every eigenvalue)."""
+    n = d.size
+    norm = 0.0
+    for i in range(n):
+        norm = max(norm, abs(d[i]), abs(e[i]))
+    if not 0.0 < norm < 1e300:  # (NaN fails too)
+        return -1.0
+    scale = math.ldexp(1.0, -math.frexp(norm)[1])  # entries below 1 in magnitude
+    top = 0.0  # Gershgorin's bound of λ_max, a little above
+    for i in range(n):
+        ds[i] = d[i] * scale
+        b2[i] = (e[i] * scale) ** 2
+        top = max(top, ds[i] + abs(e[i]) * scale + (abs(e[i + 1]) * scale if i + 1 < n else 0.0))
+    top += 2.0 ** -20
+    eps = np.finfo(np.float64).eps
+    hi = _laguerre(ds, b2, top, False, 64.0 * eps * top)
+    if not hi > 0.0:
+        return -1.0
+    lo = _laguerre(ds, b2, 0.0, True, 64.0 * eps * hi)
+    if lo != lo:
+        return -1.0
+    return np.sqrt(hi / lo) if lo > 0.0 else np.inf
+
+
+@njit(cache=True)
+def _laguerre(d, b2, x, below, tol):
+    """The eigenvalue of the tridiagonal matrix T (diagonal d, squared
+    subdiagonal b2[1:]) next to x, with x below every eigenvalue (the
+    smallest) or above them (the largest), by Laguerre's method on
+    det(T − x I): for a polynomial with real roots each iterate stays on
+    x's side of that eigenvalue and converges cubically; it is within
+    n / |Σ 1/(x − λ_i)| of x, the bracket that must fall below ``tol``.
+    The last step may land on the eigenvalue, or by round-off just across:
+    then it must be within ``tol`` of it (counted at ``tol`` back). −inf
+    where from below a pivot at x is not positive (T has an eigenvalue at
+    or below x); NaN where not certain (no convergence)."""
+    n = d.size
+    side = 0 if below else n  # eigenvalues below x, by Sylvester's law of inertia
+    for it in range(40):
+        neg, g, h = _pivot_sums(d, b2, x)
+        if neg != side:
+            if it == 0:
+                return -np.inf if below and neg > 0 else np.nan
+            back = _pivot_sums(d, b2, x - tol if below else x + tol)[0]
+            return x if back == side else np.nan
+        root = np.sqrt(max((n - 1.0) * (n * h - g * g), 0.0))
+        a = n / (g - root) if below else n / (g + root)
+        if n / abs(g) <= tol:
+            return x - a
+        x = x - a
+    return np.nan
+
+
+@njit(cache=True)
+def _pivot_sums(d, b2, x):
+    """At x, for the tridiagonal matrix T (diagonal d, squared subdiagonal
+    b2[1:]): the number of negative pivots of T − x I = L D Lᵀ (of
+    eigenvalues below x), −1 at a zero pivot or an overflow; and
+    g = Σ 1/(x − λ_i), h = Σ 1/(x − λ_i)², the first two log-derivatives of
+    det(T − x I) = Π D_i, from the pivots' derivatives."""
+    n = d.size
+    D, D1, D2 = d[0] - x, -1.0, 0.0
+    neg, g, h = 0, 0.0, 0.0
+    r = 0.0
+    for i in range(n):
+        if i > 0:  # D_i = d_i − x − b²_i / D_{i−1}, and its first two derivatives
+            f = b2[i] * r * r
+            D2 = f * (D2 - 2.0 * r * D1 * D1)
+            D1 = -1.0 + f * D1
+            D = d[i] - x - b2[i] * r
+        if D == 0.0:
+            return -1, 0.0, 0.0
+        r = 1.0 / D
+        if D < 0.0:
+            neg += 1
+        u = D1 * r
+        g += u
+        h += u * u - D2 * r
+    if not (abs(g) < 1e300 and abs(h) < 1e300):
+        return -1, 0.0, 0.0
+    return neg, g, h
 
 
 @njit(cache=True)
@@ -497,50 +636,61 @@ def _hypot(a, b):
 
 
 @njit(cache=True)
-def _tridiagonal(a, d, e):
-    """Householder reduction of the symmetric ``a`` (n, n; overwritten) to
-    tridiagonal form: diagonal ``d``, subdiagonal ``e[1:]`` (``e[0]`` = 0)."""
+def _tridiagonal(a, d, e, v, w):
+    """Householder reduction of the symmetric ``a`` (n, n; both triangles,
+    overwritten) to tridiagonal form: diagonal ``d``, subdiagonal ``e[1:]``
+    (``e[0]`` = 0); ``v``, ``w`` (n,) scratch. Column by column from the
+    first, as LAPACK's dsytrd of the lower triangle (which
+    ``numpy.linalg.eigvalsh`` runs; EISPACK's tred2, from the last,
+    lost up to 4× more of the smallest eigenvalue here); each reflection
+    updates the whole trailing square, row by row: contiguous row
+    operations, which vectorise (twice the flops of one triangle, in less
+    time)."""
     n = d.size
-    for i in range(n - 1, 0, -1):
-        m = i - 1
-        h = 0.0
-        if m > 0:
-            scale = 0.0
-            for k in range(m + 1):
-                scale += abs(a[i, k])
-            if scale == 0.0:
-                e[i] = a[i, m]
-            else:
-                for k in range(m + 1):
-                    a[i, k] /= scale
-                    h += a[i, k] * a[i, k]
-                f = a[i, m]
-                g = -np.sqrt(h) if f >= 0.0 else np.sqrt(h)
-                e[i] = scale * g
-                h -= f * g
-                a[i, m] = f - g
-                f = 0.0
-                for j in range(m + 1):
-                    g = 0.0
-                    for k in range(j + 1):
-                        g += a[j, k] * a[i, k]
-                    for k in range(j + 1, m + 1):
-                        g += a[k, j] * a[i, k]
-                    e[j] = g / h
-                    f += e[j] * a[i, j]
-                hh = f / (h + h)
-                for j in range(m + 1):
-                    f = a[i, j]
-                    g = e[j] - hh * f
-                    e[j] = g
-                    for k in range(j + 1):
-                        a[j, k] -= f * e[k] + g * a[i, k]
-        else:
-            e[i] = a[i, m]
-        d[i] = h
     e[0] = 0.0
-    for i in range(n):
-        d[i] = a[i, i]
+    for k in range(n - 1):
+        o, m = k + 1, n - k - 1  # the column below the diagonal, a[k, o:] (a row: symmetric)
+        d[k] = a[k, k]
+        h = 0.0
+        for i in range(m):
+            v[i] = a[k, o + i]
+            h += v[i] * v[i]
+        scale = 1.0
+        if not 1e-280 < h < 1e280:  # squares out of range (or none, or NaN): scaled first
+            scale = 0.0
+            for i in range(m):
+                scale = max(scale, abs(v[i]))
+            if not 0.0 < scale < np.inf:
+                e[o] = v[0]
+                continue
+            h = 0.0
+            for i in range(m):
+                v[i] /= scale
+                h += v[i] * v[i]
+        if not h - v[0] * v[0] > 0.0:  # already tridiagonal in this column
+            e[o] = v[0] * scale
+            continue
+        alpha = -np.sqrt(h) if v[0] >= 0.0 else np.sqrt(h)
+        e[o] = alpha * scale
+        v[0] -= alpha
+        tau = -1.0 / (alpha * v[0])  # 2 / |v|², |v|² = −2 α v0
+        for j in range(m):
+            w[j] = 0.0
+        for i in range(m):  # w = τ B v, B the trailing square, by its rows
+            f = tau * v[i]
+            for j in range(m):
+                w[j] += f * a[o + i, o + j]
+        K = 0.0
+        for j in range(m):
+            K += v[j] * w[j]
+        K *= 0.5 * tau
+        for j in range(m):
+            w[j] -= K * v[j]
+        for i in range(m):  # B ← H B H = B − v wᵀ − w vᵀ
+            vi, wi = v[i], w[i]
+            for j in range(m):
+                a[o + i, o + j] -= vi * w[j] + wi * v[j]
+    d[n - 1] = a[n - 1, n - 1]
 
 
 @njit(cache=True)
@@ -551,7 +701,8 @@ def _ql_eigenvalues(d, e):
     which ``numpy.linalg.eigvalsh`` runs: no square root per rotation),
     after scaling by a power of two (exact) so that the squares neither
     overflow nor underflow; a matrix that does not converge in 30n sweeps
-    gets NaN (the caller then falls back to an SVD)."""
+    gets NaN (the caller then falls back to an SVD). (d, e are reversed
+    first where that keeps more digits: :func:`_larger_end_last`.)"""
     n = d.size
     norm = 0.0
     for i in range(n):
@@ -562,6 +713,7 @@ def _ql_eigenvalues(d, e):
                 d[i] = np.nan
         return
     scale = math.ldexp(1.0, -math.frexp(norm)[1])  # norm · scale in [1/2, 1)
+    _larger_end_last(d, e)
     for i in range(n):
         d[i] *= scale
     for i in range(1, n):
@@ -619,6 +771,20 @@ def _ql_eigenvalues(d, e):
         d[l] = sigma + gamma
     for i in range(n):
         d[i] /= scale
+
+
+@njit(cache=True)
+def _larger_end_last(d, e):
+    """The tridiagonal matrix (d, e[1:]) reversed (the same eigenvalues)
+    where its first diagonal entry is the larger in magnitude: the QL
+    iteration deflates from the first and keeps the most digits with the
+    larger entries last (LAPACK's dsterf turns to QR instead)."""
+    n = d.size
+    if abs(d[n - 1]) < abs(d[0]):
+        for i in range(n // 2):
+            d[i], d[n - 1 - i] = d[n - 1 - i], d[i]
+        for i in range(1, (n + 1) // 2):  # e[i] joins i − 1 and i
+            e[i], e[n - i] = e[n - i], e[i]
 
 
 @njit(cache=True)
@@ -718,25 +884,29 @@ def _lu_solve(A, b):
 
 
 @njit(cache=True)
-def _normal_equations(J, r, G, step, damping):
+def _normal_equations(J, r, G, step, damping, gram=True):
     """The damped normal equations of a Newton step: G = JᵀJ + (δ tr(JᵀJ)
     + 1e-300) I and step = −Jᵀ r, row by row of J skipping its zeros (the
-    whole square: see :func:`_add_rows`)."""
+    whole square: see :func:`_add_rows`); without ``gram`` only the step's
+    right-hand side (G known)."""
     e, n = J.shape
-    _fill(G, 0.0)
+    if gram:
+        _fill(G, 0.0)
     _fill(step, 0.0)
     for k in range(e):
         for i in range(n):
             f = J[k, i]
             if f != 0.0:
                 step[i] -= f * r[k]
-                for j in range(n):
-                    G[i, j] += f * J[k, j]
-    trace = 0.0
-    for i in range(n):
-        trace += G[i, i]
-    for i in range(n):
-        G[i, i] += damping * trace + 1e-300
+                if gram:
+                    for j in range(n):
+                        G[i, j] += f * J[k, j]
+    if gram:
+        trace = 0.0
+        for i in range(n):
+            trace += G[i, i]
+        for i in range(n):
+            G[i, i] += damping * trace + 1e-300
 
 
 @njit(cache=True)
@@ -745,7 +915,8 @@ def _spd_solve(G, b, diagonal, ones):
     :func:`_normal_equations`, read from its upper triangle, by Cholesky:
     half the work of Gaussian elimination; should a pivot not be positive
     (G numerically singular), by :func:`_lu_solve` of the whole matrix.
-    ``diagonal`` (n,) scratch, ``ones`` (n,) ones."""
+    ``diagonal`` (n,) scratch, ``ones`` (n,) ones. Whether G now holds
+    the Cholesky factor (for :func:`_substitute`)."""
     n = b.size
     for i in range(n):
         diagonal[i] = G[i, i]
@@ -755,24 +926,32 @@ def _spd_solve(G, b, diagonal, ones):
             for k in range(i):
                 G[i, k] = G[k, i]
         _lu_solve(G, b)
-        return
-    for i in range(n):  # L y = b
-        acc = b[i]
-        for q in range(i):
-            acc -= G[i, q] * b[q]
-        b[i] = acc / G[i, i]
-    for i in range(n - 1, -1, -1):  # Lᵀ x = y
-        acc = b[i]
-        for q in range(i + 1, n):
-            acc -= G[q, i] * b[q]
-        b[i] = acc / G[i, i]
+        return False
+    _substitute(G, b)
+    return True
 
 
 @njit(cache=True)
-def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, row_scale, col_scale, damping,
+def _substitute(L, b):
+    """Solve L Lᵀ x = b in place, L the Cholesky factor in the lower
+    triangle and diagonal of ``L`` (:func:`_cholesky` with unit scaling)."""
+    n = b.size
+    for i in range(n):  # L y = b
+        acc = b[i]
+        for q in range(i):
+            acc -= L[i, q] * b[q]
+        b[i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):  # Lᵀ x = y
+        acc = b[i]
+        for q in range(i + 1, n):
+            acc -= L[q, i] * b[q]
+        b[i] = acc / L[i, i]
+
+
+@njit(cache=True)
+def _newton(theta, balls, target, warm, R0, t0, J0, r0, order, iterations, floor, L, row_scale, col_scale, damping,
             u_theta, u_coords, b_index, b_col, b_frame, tb):
     nb, rows, n = tb[0], tb[26], tb[12].shape[0]
-    tcp_body, tcp_point, near_half_turn = tb[27], tb[28], tb[29]
     P = theta.shape[0]
     e = rows + 6
     with_tcp = P >= 0  # True, typed as a plain bool: one compiled _eval_pose for both callers
@@ -782,58 +961,38 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
     rs = np.zeros((P, e))
     converged = np.zeros(P, dtype=np.bool_)
     work = _work(n)
-    x_tcp, R_err, E_tcp, rv = np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     Rt, tt, Jt, rt = np.zeros((nb + 1, 3, 3)), np.zeros((nb + 1, 3)), np.zeros((e, n)), np.zeros(e)
     th = np.empty(theta.shape[1])
     bt = np.empty((balls.shape[1], 3, 3))
-    G = np.empty((n, n))
+    G, F = np.empty((n, n)), np.empty((n, n))
     step, diagonal, ones = np.empty(n), np.empty(n), np.ones(n)
-    phi = np.empty(3)
-    E = np.empty((3, 3))
-    for p in range(P):
-        if warm:  # the start's placements (the ground appended), Jacobian and closures
-            for k in range(nb + 1):
-                for i in range(3):
-                    t[p, k, i] = t0[p, k, i] if k < nb else 0.0
-                    for j in range(3):
-                        R[p, k, i, j] = R0[p, k, i, j] if k < nb else (1.0 if i == j else 0.0)
-            _copy(Js[p], J0[p])
-            for i in range(rows):
-                rs[p, i] = r0[p, i]
-            _tcp_error(R[p], t[p], target[p], rs[p], rows, tcp_body, tcp_point, near_half_turn, x_tcp, R_err, E_tcp,
-                       rv)
-            for i in range(rows, e):
-                rs[p, i] *= row_scale[i]
+    shared = -1  # the pose whose start's first step F holds factored
+    for p in order:
+        if warm:
+            _warm_start(p, R0, t0, J0, r0, target, row_scale, R[p], t[p], Js[p], rs[p], work, tb)
         else:
             _eval_pose(theta[p], balls[p], with_tcp, target[p], R[p], t[p], rs[p], Js[p], work, tb)
             _scale(rs[p], Js[p], row_scale, col_scale)
         norm = _max_abs(rs[p])
         tol = floor * (1.0 + _max_abs(t[p]) / L)
         done = norm < tol
-        for _ in range(iterations):
+        for it in range(iterations):
             if done:
                 break
-            _normal_equations(Js[p], rs[p], G, step, damping)
-            _spd_solve(G, step, diagonal, ones)
+            if it == 0 and shared >= 0 and _same(J0[p], J0[shared]):
+                _normal_equations(Js[p], rs[p], F, step, damping, False)
+                _substitute(F, step)
+            else:
+                _normal_equations(Js[p], rs[p], G, step, damping)
+                if _spd_solve(G, step, diagonal, ones) and it == 0 and warm:
+                    _copy(F, G)
+                    shared = p
             for i in range(n):  # back to coordinates: translations · L
                 step[i] *= col_scale[i]
             alpha = 1.0
             accepted = False
             for _try in range(4):
-                _copy(th, theta[p])
-                for k in range(u_theta.size):
-                    th[u_theta[k]] += alpha * step[u_coords[k]]
-                _copy(bt, balls[p])
-                for q in range(b_index.size):
-                    for j in range(3):
-                        phi[j] = 0.0
-                        for i in range(3):
-                            phi[j] += alpha * step[b_col[q] + i] * b_frame[q, i, j]
-                    _exp_rotation(phi, E)
-                    b = b_index[q]
-                    for i in range(3):
-                        for j in range(3):
-                            bt[b, i, j] = E[i, 0] * balls[p, b, 0, j] + E[i, 1] * balls[p, b, 1, j] + E[i, 2] * balls[p, b, 2, j]
+                _stepped(theta[p], balls[p], alpha, step, th, bt, u_theta, u_coords, b_index, b_col, b_frame, work)
                 _eval_pose(th, bt, with_tcp, target[p], Rt, tt, rt, Jt, work, tb)
                 _scale(rt, Jt, row_scale, col_scale)
                 n2 = _max_abs(rt)
@@ -854,6 +1013,57 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, iterations, floor, L, ro
                 break  # no descent: stuck, left to the exact solver
         converged[p] = done
     return theta, balls, converged, R, t, Js, rs
+
+
+@njit(cache=True)
+def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
+    """Pose p's first Newton evaluation from its start (``BatchPoseSolver._warm``):
+    the start's placements (the ground appended), scaled Jacobian and
+    closure residuals, and the TCP rows against the new target."""
+    nb, rows, tcp_body, tcp_point, near_half_turn = tb[0], tb[26], tb[27], tb[28], tb[29]
+    for k in range(nb + 1):
+        for i in range(3):
+            t[k, i] = t0[p, k, i] if k < nb else 0.0
+            for j in range(3):
+                R[k, i, j] = R0[p, k, i, j] if k < nb else (1.0 if i == j else 0.0)
+    _copy(Js, J0[p])
+    for i in range(rows):
+        rs[i] = r0[p, i]
+    _tcp_error(R, t, target[p], rs, rows, tcp_body, tcp_point, near_half_turn, work[13], work[14], work[15],
+               work[16])
+    for i in range(rows, rs.size):
+        rs[i] *= row_scale[i]
+
+
+@njit(cache=True)
+def _stepped(theta, balls, alpha, step, th, bt, u_theta, u_coords, b_index, b_col, b_frame, work):
+    """The state ``th``, ``bt`` after ``alpha`` times the coordinate
+    increments ``step`` from ``theta``, ``balls`` (``TreeKinematics.update``)."""
+    phi, E = work[6], work[14]
+    _copy(th, theta)
+    for k in range(u_theta.size):
+        th[u_theta[k]] += alpha * step[u_coords[k]]
+    _copy(bt, balls)
+    for q in range(b_index.size):
+        for j in range(3):
+            phi[j] = 0.0
+            for i in range(3):
+                phi[j] += alpha * step[b_col[q] + i] * b_frame[q, i, j]
+        _exp_rotation(phi, E)
+        b = b_index[q]
+        for i in range(3):
+            for j in range(3):
+                bt[b, i, j] = E[i, 0] * balls[b, 0, j] + E[i, 1] * balls[b, 1, j] + E[i, 2] * balls[b, 2, j]
+
+
+@njit(cache=True)
+def _same(a, b):
+    """Whether two arrays of one shape hold the same numbers."""
+    fa, fb = a.reshape(a.size), b.reshape(b.size)
+    for i in range(fa.size):
+        if fa[i] != fb[i]:
+            return False
+    return True
 
 
 @njit(cache=True)

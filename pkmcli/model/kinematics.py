@@ -494,6 +494,41 @@ GRAM_CONDITION = 1e4
 ROTATION_CHECK = 1e-10
 
 
+@dataclass(frozen=True)
+class _Evaluation:
+    """The last Newton evaluation of some poses as a warm start (the fields
+    of :class:`BatchPose` that :meth:`BatchPoseSolver._warm` and the kernel
+    read): placements without the ground, the scaled Jacobian and closure
+    residuals."""
+
+    R: np.ndarray
+    t: np.ndarray
+    jacobian: np.ndarray
+    closure: np.ndarray
+
+    @classmethod
+    def of(cls, last: tuple, idx: np.ndarray, e: int) -> "_Evaluation":
+        """Poses ``idx`` of a last evaluation (R, t with the ground appended,
+        Js, rs) whose first ``e`` residuals are the closures."""
+        R, t, Js, rs = last
+        return cls(R[idx, :-1], t[idx, :-1], Js[idx], rs[idx, :e])
+
+    @classmethod
+    def joined(cls, warm, own: np.ndarray, last: tuple | None, src: np.ndarray, e: int) -> "_Evaluation":
+        """Rows ``own`` of a warm start (its fields as this class's),
+        followed by poses ``src`` of a last evaluation (see :meth:`of`; None
+        with none of them), each copied once."""
+        fields = (warm.R, warm.t, warm.jacobian, warm.closure)
+        more = fields if last is None else (last[0][:, :-1], last[1][:, :-1], last[2], last[3][:, :e])
+        out = []
+        for a, b in zip(fields, more):
+            both = np.empty((own.size + src.size,) + a.shape[1:])
+            np.take(a, own, axis=0, out=both[:own.size])
+            np.take(b, src, axis=0, out=both[own.size:])
+            out.append(both)
+        return cls(*out)
+
+
 @dataclass
 class BatchPose:
     """Solved poses of a batch.
@@ -573,6 +608,7 @@ class BatchPoseSolver:
         self._closure_lengths = self.tk.closure(*self._frame(self.tk.reference(1)))[2]
         self._tcp_lengths = np.array([True] * 3 + [False] * 3)
         self._kernel = None  # see compile()
+        self._home_R = None  # see _home()
         self._lengths_ik = np.concatenate([self._closure_lengths, self._tcp_lengths])
         # the TCP rows of the posed coordinates (task and held) count, those
         # of the free ones weigh nothing: the mechanism sets them
@@ -795,7 +831,7 @@ class BatchPoseSolver:
         far = ~(np.abs(v1 - v0).max(axis=1, initial=0.0) <= self.max_steps * max_step)
         if far.any():
             v1 = np.where(far[:, None], v0, v1)
-        state, ok, last = self._march(start, v0, v1, system, max_step, R0, warm)
+        state, ok, last = self._near_first(start, v0, v1, system, max_step, R0, warm)
         step = max_step
         for _ in range(retries):
             bad = np.flatnonzero(~ok)
@@ -824,6 +860,60 @@ class BatchPoseSolver:
             reached[bad], stop[bad] = s, rs
         ok &= ~far
         return state, ok, last, reached, stop
+
+    def _near_first(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
+                    warm: BatchPose | None):
+        """:meth:`_march`, for inverse kinematics from warm starts in rounds:
+        the poses within one continuation step of their starts first, each
+        other pose then from the nearest pose solved so far where that is
+        nearer than its start, until every pose is a step from its start or
+        none is (those then march in several steps). Each step is a Newton
+        solve: in a grid seeded every few poses most poses are a step from a
+        solved neighbour and two or more from their seed."""
+        P = len(v0)
+        span = np.abs(v1 - v0).max(axis=1, initial=0.0)  # to each pose's start
+        near = span <= max_step
+        if warm is None or system != self._ik or near.all() or not near.any():
+            return self._march(start, v0, v1, system, max_step, R0, warm)
+        e = len(self._closure_lengths)
+        source = np.full(P, -1)  # the solved pose each starts from, −1: its own start
+        state, ok, last = start.copy(), np.zeros(P, dtype=bool), None
+        todo, new = np.ones(P, dtype=bool), np.zeros(0, dtype=int)
+        while todo.any():
+            pending = np.flatnonzero(todo)
+            if new.size:  # nearer starts among the poses solved in the last round
+                j = self._nearest(v1[pending], v1[new])
+                d = np.abs(v1[pending] - v1[new[j]]).max(axis=1, initial=0.0)
+                better = d < span[pending]
+                span[pending[better]], source[pending[better]] = d[better], new[j[better]]
+            now = pending[span[pending] <= max_step]
+            if now.size == 0 or now.size == pending.size:
+                now = pending  # the rest, in as many steps as they need
+            own, src = now[source[now] < 0], source[now][source[now] >= 0]
+            order = np.concatenate([own, now[source[now] >= 0]])
+            seed = _Evaluation.joined(warm, own, last, src, e)
+            begin = State(np.concatenate([start.theta[own], state.theta[src]]),
+                          np.concatenate([start.balls[own], state.balls[src]]))
+            sub, good, ev = self._march(begin, np.concatenate([v0[own], v1[src]]), v1[order], system, max_step,
+                                        np.concatenate([R0[own], seed.R[own.size:]]), seed)
+            if last is None:
+                last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
+            state.put(order, sub)
+            ok[order] = good
+            for full, part in zip(last, ev):
+                full[order] = part
+            new = order[good]
+            todo[now] = False
+        return state, ok, last
+
+    def _nearest(self, points: np.ndarray, among: np.ndarray) -> np.ndarray:
+        """(n,) for each of ``points`` (n, k) the index of the nearest of
+        ``among`` (m, k) in the maximum norm, the first on ties."""
+        if self._kernel is not None:
+            from pkmcli.model import kernel
+
+            return kernel.nearest(points, among, np.ones(points.shape[1]))
+        return np.argmin(np.abs(points[:, None, :] - among[None, :, :]).max(axis=2), axis=1)
 
     def _adapt(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0):
         """The exact solver's continuation (:meth:`PoseSolver._continue
@@ -865,6 +955,15 @@ class BatchPoseSolver:
 
     def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
                warm: BatchPose | None = None):
+        """Continuation from ``start`` (values ``v0``, placements ``R0``) to
+        ``v1`` in equal steps of at most ``max_step``, each converged and
+        turning no body by more than ``max_turn``. The first Newton
+        evaluation of the first step comes from ``warm`` if given (see
+        :meth:`_warm`); an inverse kinematic step after it starts from the
+        previous step's last evaluation, at the same state (its TCP rows
+        against the new target): the same numbers without evaluating them
+        again. Returns the state, which poses got there, and the last
+        evaluation (see :meth:`_newton`)."""
         P = v0.shape[0]
         span = np.abs(v1 - v0).max(axis=1, initial=0.0)
         steps = np.maximum(1, np.ceil(span / max_step - 1e-12)).astype(int)
@@ -872,6 +971,7 @@ class BatchPoseSolver:
         ok = np.ones(P, dtype=bool)
         R_prev = R0
         last = None
+        ik = system == self._ik
         for k in range(1, int(steps.max(initial=1)) + 1):
             idx = np.flatnonzero((k <= steps) & ok)
             if idx.size == 0:
@@ -879,12 +979,14 @@ class BatchPoseSolver:
             lam = (k / steps[idx])[:, None]
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
             everyone = idx.size == P  # the usual first step: no copies in and out
+            seed = (warm if everyone or warm is None else warm.take(idx)) if k == 1 else \
+                (_Evaluation.of(last, idx, len(self._closure_lengths)) if ik else None)
             first = begin = None
-            if k == 1 and warm is not None:
-                if self._kernel is not None and system == self._ik:
-                    begin = warm if everyone else warm.take(idx)  # the kernel takes the first evaluation from it
+            if seed is not None:
+                if self._kernel is not None and ik:
+                    begin = seed  # the kernel takes the first evaluation from it
                 else:
-                    first = self._warm(warm if everyone else warm.take(idx), target, system == self._ik)
+                    first = self._warm(seed, target, ik)
             sub, conv, ev = self._newton(state if everyone else state.take(idx), system, target, first=first,
                                          start=begin)
             if last is None and everyone:
@@ -988,8 +1090,11 @@ class BatchPoseSolver:
         return out
 
     def _home(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The file's configuration as a start: its values and placements (1, nb, 3, 3)."""
-        return values, self.tk.placements(self.tk.reference(1))[0]
+        """The file's configuration as a start: its values and placements
+        (1, nb, 3, 3), computed once (every batch passes them)."""
+        if self._home_R is None:
+            self._home_R = self.tk.placements(self.tk.reference(1))[0]
+        return values, self._home_R
 
     # -- public ---------------------------------------------------------------------
     def unreachable(self, bp: BatchPose, i: int, values: np.ndarray):
