@@ -24,7 +24,7 @@ def _grams(rng, count=200, rows=24, n=16):
 
 def _condition(G, null=0, limit=1e4):
     n = G.shape[0]
-    return kernel._gram_condition(G.copy(), null, limit, *(np.empty(n) for _ in range(4)))
+    return kernel._gram_condition(G.copy(), null, limit, *(np.empty(n) for _ in range(4)))[0]
 
 
 def test_condition_from_the_extreme_eigenvalues_is_lapacks():
@@ -66,16 +66,19 @@ def test_condition_of_singular_and_tiny_matrices():
 
 
 def test_regularity_shortcut_decides_as_the_trace_bound():
-    """The one-factor certificate (Cholesky of the unit-diagonal Gram
-    matrix shifted by 2·gap·n²) accepts and refuses exactly what the trace
-    bound does, around its threshold too."""
+    """The certificate's shortcuts (from the Gram matrix's smallest
+    eigenvalue, else from a Cholesky factor of its unit-diagonal form
+    shifted by 2·gap·n²) accept and refuse exactly what the trace bound
+    does, around its threshold too."""
     rng = np.random.default_rng(5)
     G = _grams(rng, count=400)
     n = G.shape[1]
     for g in G:
         Li, s = np.empty((n, n)), np.empty(n)
-        assert kernel._certainly_regular(g.copy(), REGULAR_GAP, Li, s) == \
-            kernel._certify(g.copy(), REGULAR_GAP, Li, s)
+        expected = kernel._certify(g.copy(), REGULAR_GAP, Li, s)
+        lowest = kernel._gram_condition(g.copy(), 0, 1e4, *(np.empty(n) for _ in range(4)))[1]
+        for known in (np.nan, lowest):
+            assert kernel._certainly_regular(g.copy(), REGULAR_GAP, Li, s, known) == expected
     sure = [kernel._certify(g.copy(), REGULAR_GAP, np.empty((n, n)), np.empty(n)) for g in G]
     assert 0 < sum(sure) < len(G)
 
@@ -147,7 +150,7 @@ def test_far_starts_give_way_to_solved_neighbours(gough):
     coords = robot.structure.task_coordinates
     seed = kin.inverse(robot.task_values(kin.task_ref)[None], coords)
     ref = robot.task_values(kin.task_ref)
-    values = ref + np.linspace(-1, 1, 24)[:, None] * np.where(np.array(coords) >= 3, 0.2, 0.2 * kin.L)
+    values = ref + np.linspace(-1, 1, 64)[:, None] * np.where(np.array(coords) >= 3, 0.2, 0.2 * kin.L)
     starts = seed.take(np.zeros(len(values), dtype=int))
     solves = []
     newton = kin._newton

@@ -183,26 +183,29 @@ def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: f
     the steps of ``BatchPoseSolver._newton`` (damped normal equations, up
     to four halvings of the step, the same convergence test; the step
     solved by Cholesky rather than LU, equal to round-off) but pose by pose
-    in machine code. ``start``: the poses solved before
-    (a BatchPose of the inverse kinematics) whose placements, scaled
-    Jacobian and closure residuals are the first evaluation, the TCP rows
-    taken against the new target (``BatchPoseSolver._warm``), or None;
-    poses of one start share the factor of its first step. Returns theta,
+    in machine code. ``start``: the poses solved before (a BatchPose of
+    the inverse kinematics, or evaluations with an ``index``: each pose's
+    row) whose placements, scaled Jacobian and closure residuals are the
+    first evaluation, the TCP rows taken against the new target
+    (``BatchPoseSolver._warm``), or None; poses of one start share the
+    factor of its first step. Returns theta,
     balls, which poses converged, and the last scaled evaluation (R, t
     with the ground appended, Js, rs)."""
     P = theta.shape[0]
     warm = start is not None
     if warm:
         R0, t0, J0, r0 = (np.ascontiguousarray(a, dtype=float) for a in (start.R, start.t, start.jacobian, start.closure))
+        index = getattr(start, "index", None)
+        source = np.arange(P) if index is None else np.asarray(index, dtype=np.int64)
         # poses of one start next to each other (a projection of its Jacobian as the key), so that they
         # share its first step's factor (the kernel compares the Jacobians themselves)
-        key = J0.reshape(P, -1) @ np.sin(np.arange(J0[0].size) + 1.0)
+        key = (J0.reshape(len(J0), -1) @ np.sin(np.arange(J0[0].size) + 1.0))[source]
         order = np.argsort(key, kind="stable")
     else:
         R0, t0, J0, r0 = np.zeros((P, 0, 3, 3)), np.zeros((P, 0, 3)), np.zeros((P, 0, 0)), np.zeros((P, 0))
-        order = np.arange(P)
+        source = order = np.arange(P)
     return _newton(np.array(theta, dtype=float), np.array(balls, dtype=float), np.ascontiguousarray(target, dtype=float),
-                   warm, R0, t0, J0, r0, order, iterations, tolerance, length, np.asarray(row_scale, dtype=float),
+                   warm, R0, t0, J0, r0, source, order, iterations, tolerance, length, np.asarray(row_scale, dtype=float),
                    np.asarray(col_scale, dtype=float), damping, t.u_theta, t.u_coords, t.b_index, t.b_col,
                    t.b_frame, _arrays(t))
 
@@ -231,7 +234,7 @@ def _regular(J, e, gap, G, Li, s):
     column rank (see :func:`clearly_regular`); G, Li (n, n), s (n,) scratch."""
     _fill(G, 0.0)
     _add_rows(G, J, 0, e)
-    return _certainly_regular(G, gap, Li, s)
+    return _certainly_regular(G, gap, Li, s, np.nan)
 
 
 @njit(cache=True)
@@ -298,24 +301,31 @@ def _certify(G, gap, Li, s):
 
 
 @njit(cache=True)
-def _certainly_regular(G, gap, Li, s):
-    """:func:`_certify`'s verdict, mostly from a single Cholesky factor:
-    if S G S − μ I (S G S the unit-diagonal G, μ = 2 gap n²) has one,
-    λ_min(S G S) > μ, so trace((S G S)⁻¹) < n / μ, half the bound's
-    threshold: certain without L⁻¹ (half the work). Else (or to within
-    round-off of it) :func:`_certify` decides. G read from its upper
-    triangle and left alone unless :func:`_certify` runs; Li (n, n) scratch."""
+def _certainly_regular(G, gap, Li, s, lowest):
+    """:func:`_certify`'s verdict, mostly without L⁻¹: where ``lowest``,
+    λ_min(G) if known (to within 64ε λ_max, the Gram condition's; else
+    NaN), exceeds 2 gap n² max G_ii, λ_min(S G S) ≥ λ_min(G) / max G_ii
+    (S G S the unit-diagonal G) puts trace((S G S)⁻¹) below half the
+    bound's threshold; else where
+    S G S − μ I (μ = 2 gap n²) has a Cholesky factor, λ_min(S G S) > μ
+    does (half the work of the bound). Otherwise (or to within round-off
+    of it) :func:`_certify` decides. G read from its upper triangle and
+    left alone unless :func:`_certify` runs; Li (n, n) scratch."""
     n = G.shape[0]
+    top = 0.0
     for i in range(n):
         if not G[i, i] > 0.0:
             return False
         s[i] = 1.0 / np.sqrt(G[i, i])
-    shrink = 1.0 - 2.0 * gap * n * n  # S (G − μ diag(G)) S = S G S − μ I
-    for i in range(n):
-        Li[i, i] = G[i, i] * shrink
+        top = max(top, G[i, i])
+    mu = 2.0 * gap * n * n
+    if lowest > mu * top:  # (not for NaN)
+        return True
+    for i in range(n):  # S (G − μ diag(G)) S = S G S − μ I
+        Li[i, i] = G[i, i] * (1.0 - mu)
         for j in range(i + 1, n):
             Li[i, j] = G[i, j]
-    if shrink > 0.0 and _cholesky(Li, s):
+    if mu < 1.0 and _cholesky(Li, s):
         return True
     return _certify(G, gap, Li, s)
 
@@ -422,7 +432,9 @@ def finish(t: Tables, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nu
     act = (t.q_revolute, t.q_a, t.q_b, t.q_pa, t.q_pb, t.q_frame, t.q_ref)
     task_rows = np.asarray(task_rows, dtype=np.int64)
     tcp_task = task_rows[task_rows >= t.rows]
-    others = np.setdiff1d(np.arange(t.rows, Js.shape[1]), tcp_task).astype(np.int64)
+    free = np.ones(Js.shape[1], dtype=bool)
+    free[:t.rows], free[tcp_task] = False, False
+    others = np.flatnonzero(free)
     return _finish(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(t_, dtype=float),
                    np.ascontiguousarray(Js, dtype=float), np.ascontiguousarray(ok, dtype=np.bool_),
                    np.ascontiguousarray(q_near, dtype=float), np.asarray(row_scale, dtype=float),
@@ -462,22 +474,23 @@ def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, tcp_task, others, null_
         _add_rows(Gc, J, 0, rows)
         _copy(G, Gc)
         _add_rows(G, Jq, 0, na)  # FK
-        kc = 0.0
+        kc, lowest = 0.0, np.nan
         if n - null_fk >= 1:
             _copy(A, G)
-            kc = _gram_condition(A, null_fk, limit, lam, off, v, w)
-        regular[p] = _certainly_regular(G, gap, Li, s)
+            kc, lowest = _gram_condition(A, null_fk, limit, lam, off, v, w)
+        regular[p] = _certainly_regular(G, gap, Li, s, lowest)
         _copy(G, Gc)
         for r in tcp_task:  # IK restricted to the task coordinates
             _add_rows(G, J, r, r + 1)
+        lowest = np.nan
         if n - null_task >= 1:
             _copy(A, G)
-            c2 = _gram_condition(A, null_task, limit, lam, off, v, w)
+            c2, lowest = _gram_condition(A, null_task, limit, lam, off, v, w)
             kc = c2 if c2 != c2 or c2 > kc else kc  # NaN stays NaN (numba's max would drop it)
         if regular[p]:
-            for r in others:  # the whole IK: the free coordinates' rows weigh nothing (zeros, skipped)
-                _add_rows(G, J, r, r + 1)
-            regular[p] = _certainly_regular(G, gap, Li, s)
+            for r in others:  # the whole IK: the free coordinates' rows weigh nothing (zeros, skipped;
+                _add_rows(G, J, r, r + 1)  # other rows would only raise λ_min above the task's)
+            regular[p] = _certainly_regular(G, gap, Li, s, lowest)
         if kc != kc:
             exact[p] = True
         else:
@@ -522,33 +535,37 @@ def _actuated(Rp, tp, om, v0, q_near, moves, act, row_scale, col_scale, q, Jq, w
 @njit(cache=True)
 def _gram_condition(A, null, limit, d, off, v, w):
     """:func:`_condition_of` the eigenvalues of the symmetric A (both
-    triangles; overwritten): from its two extreme eigenvalues alone where
-    they are certain (:func:`_extreme_condition`), else from all of them
-    (QL); d, off, v, w (n,) scratch."""
+    triangles; overwritten), and its smallest eigenvalue (NaN with
+    ``null`` > 0): from its two extreme eigenvalues alone where they are
+    certain (:func:`_extremes`), else from all of them (QL); d, off, v, w
+    (n,) scratch."""
     _tridiagonal(A, d, off, v, w)
     if null == 0:
-        c = _extreme_condition(d, off, v, w)
-        if c >= 0.0:
-            return c if c < limit else np.nan
+        lo, hi = _extremes(d, off, v, w)
+        if lo == lo:
+            if not lo > 0.0:
+                return np.nan, lo
+            c = np.sqrt(hi / lo)
+            return (c if c < limit else np.nan), lo
     _ql_eigenvalues(d, off)
     _sort(d)
-    return _condition_of(d, null, limit)
+    return _condition_of(d, null, limit), (d[0] if null == 0 else np.nan)
 
 
 @njit(cache=True)
-def _extreme_condition(d, e, ds, b2):
-    """√(λ_max / λ_min) of the positive semi-definite tridiagonal matrix T
-    (diagonal d, subdiagonal e[1:]; left alone) from its extreme
-    eigenvalues, by :func:`_laguerre` from above and from 0, on T scaled by
-    a power of two (exact; ``ds``, ``b2`` (n,) scratch); inf where T has an
-    eigenvalue at or below 0 (a pivot of T that is not positive), −1 where
-    it is not certain (the caller then takes every eigenvalue)."""
+def _extremes(d, e, ds, b2):
+    """λ_min, λ_max of the positive semi-definite tridiagonal matrix T
+    (diagonal d, subdiagonal e[1:]; left alone), by :func:`_laguerre`
+    from above and from 0, on T scaled by a power of two (exact; ``ds``,
+    ``b2`` (n,) scratch); λ_min −inf where T has an eigenvalue at or below
+    0 (a pivot at 0 that is not positive); NaN, NaN where not certain (the
+    caller then takes every eigenvalue)."""
     n = d.size
     norm = 0.0
     for i in range(n):
         norm = max(norm, abs(d[i]), abs(e[i]))
     if not 0.0 < norm < 1e300:  # (NaN fails too)
-        return -1.0
+        return np.nan, np.nan
     scale = math.ldexp(1.0, -math.frexp(norm)[1])  # entries below 1 in magnitude
     top = 0.0  # Gershgorin's bound of λ_max, a little above
     for i in range(n):
@@ -559,11 +576,9 @@ def _extreme_condition(d, e, ds, b2):
     eps = np.finfo(np.float64).eps
     hi = _laguerre(ds, b2, top, False, 64.0 * eps * top)
     if not hi > 0.0:
-        return -1.0
+        return np.nan, np.nan
     lo = _laguerre(ds, b2, 0.0, True, 64.0 * eps * hi)
-    if lo != lo:
-        return -1.0
-    return np.sqrt(hi / lo) if lo > 0.0 else np.inf
+    return lo / scale, hi / scale
 
 
 @njit(cache=True)
@@ -949,7 +964,7 @@ def _substitute(L, b):
 
 
 @njit(cache=True)
-def _newton(theta, balls, target, warm, R0, t0, J0, r0, order, iterations, floor, L, row_scale, col_scale, damping,
+def _newton(theta, balls, target, warm, R0, t0, J0, r0, source, order, iterations, floor, L, row_scale, col_scale, damping,
             u_theta, u_coords, b_index, b_col, b_frame, tb):
     nb, rows, n = tb[0], tb[26], tb[12].shape[0]
     P = theta.shape[0]
@@ -966,10 +981,10 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, order, iterations, floor
     bt = np.empty((balls.shape[1], 3, 3))
     G, F = np.empty((n, n)), np.empty((n, n))
     step, diagonal, ones = np.empty(n), np.empty(n), np.ones(n)
-    shared = -1  # the pose whose start's first step F holds factored
+    shared = -1  # the start (row of J0) whose first step F holds factored
     for p in order:
         if warm:
-            _warm_start(p, R0, t0, J0, r0, target, row_scale, R[p], t[p], Js[p], rs[p], work, tb)
+            _warm_start(source[p], R0, t0, J0, r0, target[p], row_scale, R[p], t[p], Js[p], rs[p], work, tb)
         else:
             _eval_pose(theta[p], balls[p], with_tcp, target[p], R[p], t[p], rs[p], Js[p], work, tb)
             _scale(rs[p], Js[p], row_scale, col_scale)
@@ -979,14 +994,14 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, order, iterations, floor
         for it in range(iterations):
             if done:
                 break
-            if it == 0 and shared >= 0 and _same(J0[p], J0[shared]):
+            if it == 0 and shared >= 0 and (source[p] == shared or _same(J0[source[p]], J0[shared])):
                 _normal_equations(Js[p], rs[p], F, step, damping, False)
                 _substitute(F, step)
             else:
                 _normal_equations(Js[p], rs[p], G, step, damping)
                 if _spd_solve(G, step, diagonal, ones) and it == 0 and warm:
                     _copy(F, G)
-                    shared = p
+                    shared = source[p]
             for i in range(n):  # back to coordinates: translations · L
                 step[i] *= col_scale[i]
             alpha = 1.0
@@ -1017,9 +1032,10 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, order, iterations, floor
 
 @njit(cache=True)
 def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
-    """Pose p's first Newton evaluation from its start (``BatchPoseSolver._warm``):
-    the start's placements (the ground appended), scaled Jacobian and
-    closure residuals, and the TCP rows against the new target."""
+    """A pose's first Newton evaluation from row p of the starts
+    (``BatchPoseSolver._warm``): their placements (the ground appended),
+    scaled Jacobian and closure residuals, and the TCP rows against the
+    pose's ``target``."""
     nb, rows, tcp_body, tcp_point, near_half_turn = tb[0], tb[26], tb[27], tb[28], tb[29]
     for k in range(nb + 1):
         for i in range(3):
@@ -1029,7 +1045,7 @@ def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
     _copy(Js, J0[p])
     for i in range(rows):
         rs[i] = r0[p, i]
-    _tcp_error(R, t, target[p], rs, rows, tcp_body, tcp_point, near_half_turn, work[13], work[14], work[15],
+    _tcp_error(R, t, target, rs, rows, tcp_body, tcp_point, near_half_turn, work[13], work[14], work[15],
                work[16])
     for i in range(rows, rs.size):
         rs[i] *= row_scale[i]

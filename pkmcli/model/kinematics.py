@@ -21,6 +21,7 @@ point x moves by ``v0 + ω × x``.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from dataclasses import dataclass
 
@@ -492,41 +493,40 @@ GRAM_CONDITION = 1e4
 #: A posed rotation component (rad) the batched equations must meet this
 #: closely when only part of the orientation is posed (see ``inverse``).
 ROTATION_CHECK = 1e-10
+#: Fewest poses of a round of :meth:`BatchPoseSolver._near_first` before
+#: the others: a round costs about what 16 poses' second continuation step
+#: does (a call of the kernel and the batch's bookkeeping).
+ROUND = 16
 
 
 @dataclass(frozen=True)
 class _Evaluation:
-    """The last Newton evaluation of some poses as a warm start (the fields
-    of :class:`BatchPose` that :meth:`BatchPoseSolver._warm` and the kernel
-    read): placements without the ground, the scaled Jacobian and closure
-    residuals."""
+    """Newton evaluations as warm starts (what :meth:`BatchPoseSolver._warm`
+    and the kernel read): rows of placements ``R``, ``t`` (the ground
+    appended or not), scaled Jacobians and residuals (the closures first),
+    actuated values ``q`` (forward kinematics only, else None); pose i
+    starts from row ``index[i]`` (row i if None), so that a start is
+    picked without copying it."""
 
     R: np.ndarray
     t: np.ndarray
     jacobian: np.ndarray
     closure: np.ndarray
+    q: np.ndarray | None = None
+    index: np.ndarray | None = None
 
-    @classmethod
-    def of(cls, last: tuple, idx: np.ndarray, e: int) -> "_Evaluation":
-        """Poses ``idx`` of a last evaluation (R, t with the ground appended,
-        Js, rs) whose first ``e`` residuals are the closures."""
-        R, t, Js, rs = last
-        return cls(R[idx, :-1], t[idx, :-1], Js[idx], rs[idx, :e])
+    def rows(self) -> np.ndarray:
+        return np.arange(len(self.jacobian)) if self.index is None else self.index
 
-    @classmethod
-    def joined(cls, warm, own: np.ndarray, last: tuple | None, src: np.ndarray, e: int) -> "_Evaluation":
-        """Rows ``own`` of a warm start (its fields as this class's),
-        followed by poses ``src`` of a last evaluation (see :meth:`of`; None
-        with none of them), each copied once."""
-        fields = (warm.R, warm.t, warm.jacobian, warm.closure)
-        more = fields if last is None else (last[0][:, :-1], last[1][:, :-1], last[2], last[3][:, :e])
-        out = []
-        for a, b in zip(fields, more):
-            both = np.empty((own.size + src.size,) + a.shape[1:])
-            np.take(a, own, axis=0, out=both[:own.size])
-            np.take(b, src, axis=0, out=both[own.size:])
-            out.append(both)
-        return cls(*out)
+    def take(self, idx) -> "_Evaluation":
+        return dataclasses.replace(self, index=self.rows()[idx])
+
+    def gathered(self, nb: int, e: int) -> tuple:
+        """R, t without the ground, the Jacobians, the e closure residuals
+        and q (or None) of each pose."""
+        i = self.rows()
+        return self.R[i, :nb], self.t[i, :nb], self.jacobian[i], self.closure[i, :e], \
+            None if self.q is None else self.q[i]
 
 
 @dataclass
@@ -559,6 +559,10 @@ class BatchPose:
     #: residuals of its last try (see BatchPoseSolver.unreachable)
     reached: np.ndarray | None = None
     stop_residual: np.ndarray | None = None
+
+    def evaluation(self) -> _Evaluation:
+        """Its poses as warm starts (see :meth:`BatchPoseSolver._warm`)."""
+        return _Evaluation(self.R, self.t, self.jacobian, self.closure, None if self.ik else self.q)
 
     def take(self, index) -> "BatchPose":
         pick = lambda a: None if a is None else a[index]  # noqa: E731
@@ -687,21 +691,22 @@ class BatchPoseSolver:
         return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
                 np.concatenate([ln, self._tcp_lengths]), R, t)
 
-    def _warm(self, start: BatchPose, target: np.ndarray, ik: bool):
+    def _warm(self, start: _Evaluation, target: np.ndarray, ik: bool):
         """The first Newton evaluation at the start poses for a new target,
         from what they were solved with: the closure rows and the Jacobian
         are the start's, the target rows change."""
-        P = start.R.shape[0]
-        R = np.concatenate([start.R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)
-        t = np.concatenate([start.t, np.zeros((P, 1, 3))], axis=1)
+        R, t, J, closure, q = start.gathered(self.mech.nb, len(self._closure_lengths))
+        P = R.shape[0]
+        R = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)
+        t = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)
         if ik:
             body, p = self.mech.tcp
             x = R[:, body] @ p + t[:, body]
             err = np.concatenate([x - target[:, :3], rotation_error(R[:, body], target[:, 3:])], axis=1)
             rows = err * self._tcp_scale
         else:
-            rows = (start.q - target) * self._row_scale(self.prismatic)
-        return R, t, start.jacobian, np.concatenate([start.closure, rows], axis=1)
+            rows = (q - target) * self._row_scale(self.prismatic)
+        return R, t, J, np.concatenate([closure, rows], axis=1)
 
     def _row_scale(self, lengths: np.ndarray) -> np.ndarray:
         return np.where(lengths, 1.0 / self.L, 1.0)
@@ -821,7 +826,7 @@ class BatchPoseSolver:
         return state, converged, (R, t, Js, rs)
 
     def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2,
-                  warm: BatchPose | None = None, home: tuple | None = None):
+                  warm: _Evaluation | None = None, home: tuple | None = None):
         """Continuation from ``start`` (values ``v0``) to ``v1`` in equal
         steps of at most ``max_step``; poses that fail are tried again with
         four times as many steps, ``retries`` times. Returns the state,
@@ -862,22 +867,26 @@ class BatchPoseSolver:
         return state, ok, last, reached, stop
 
     def _near_first(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
-                    warm: BatchPose | None):
+                    warm: _Evaluation | None):
         """:meth:`_march`, for inverse kinematics from warm starts in rounds:
         the poses within one continuation step of their starts first, each
         other pose then from the nearest pose solved so far where that is
         nearer than its start, until every pose is a step from its start or
-        none is (those then march in several steps). Each step is a Newton
-        solve: in a grid seeded every few poses most poses are a step from a
-        solved neighbour and two or more from their seed."""
+        fewer than ROUND are (those then march with the rest, in several
+        steps). Each step is a Newton solve: in a grid seeded every few
+        poses most poses are a step from a solved neighbour and two or more
+        from their seed. The starts and then the solved poses' last
+        evaluations are rows of one table, which becomes the last
+        evaluation."""
         P = len(v0)
         span = np.abs(v1 - v0).max(axis=1, initial=0.0)  # to each pose's start
         near = span <= max_step
-        if warm is None or system != self._ik or near.all() or not near.any():
+        if warm is None or system != self._ik or near.all() or near.sum() < min(ROUND, P):
             return self._march(start, v0, v1, system, max_step, R0, warm)
-        e = len(self._closure_lengths)
-        source = np.full(P, -1)  # the solved pose each starts from, −1: its own start
-        state, ok, last = start.copy(), np.zeros(P, dtype=bool), None
+        nb = self.mech.nb
+        last = self._table(warm, P)  # (its placements are R0's: the warm starts')
+        source = np.arange(P)  # the row each starts from: its own start, or a solved pose
+        state, ok = start.copy(), np.zeros(P, dtype=bool)
         todo, new = np.ones(P, dtype=bool), np.zeros(0, dtype=int)
         while todo.any():
             pending = np.flatnonzero(todo)
@@ -887,24 +896,31 @@ class BatchPoseSolver:
                 better = d < span[pending]
                 span[pending[better]], source[pending[better]] = d[better], new[j[better]]
             now = pending[span[pending] <= max_step]
-            if now.size == 0 or now.size == pending.size:
+            if now.size < min(ROUND, pending.size):
                 now = pending  # the rest, in as many steps as they need
-            own, src = now[source[now] < 0], source[now][source[now] >= 0]
-            order = np.concatenate([own, now[source[now] >= 0]])
-            seed = _Evaluation.joined(warm, own, last, src, e)
-            begin = State(np.concatenate([start.theta[own], state.theta[src]]),
-                          np.concatenate([start.balls[own], state.balls[src]]))
-            sub, good, ev = self._march(begin, np.concatenate([v0[own], v1[src]]), v1[order], system, max_step,
-                                        np.concatenate([R0[own], seed.R[own.size:]]), seed)
-            if last is None:
-                last = tuple(np.zeros((P,) + a.shape[1:]) for a in ev)
-            state.put(order, sub)
-            ok[order] = good
+            src = source[now]
+            # a solved pose's state and evaluation, or the pose's start (its row not yet overwritten)
+            sub, good, ev = self._march(state.take(src), np.where((src != now)[:, None], v1[src], v0[now]), v1[now],
+                                        system, max_step, last[0][src, :nb], _Evaluation(*last, index=src))
+            state.put(now, sub)
+            ok[now] = good
             for full, part in zip(last, ev):
-                full[order] = part
-            new = order[good]
+                full[now] = part
+            new = now[good]
             todo[now] = False
         return state, ok, last
+
+    def _table(self, warm: _Evaluation, P: int) -> tuple:
+        """A last evaluation's arrays (see :meth:`_newton`) holding the warm
+        starts (R, t, the ground appended, Js, the closure residuals, the
+        TCP rows zero), each copied once."""
+        nb, e = self.mech.nb, len(self._closure_lengths)
+        R, t = np.empty((P, nb + 1, 3, 3)), np.zeros((P, nb + 1, 3))
+        J, rs = np.empty((P,) + warm.jacobian.shape[1:]), np.zeros((P, len(self._lengths_ik)))
+        i = slice(None) if warm.index is None else warm.index
+        R[:, :nb], t[:, :nb], J[:], rs[:, :e] = warm.R[i, :nb], warm.t[i, :nb], warm.jacobian[i], warm.closure[i, :e]
+        R[:, nb] = np.eye(3)
+        return R, t, J, rs
 
     def _nearest(self, points: np.ndarray, among: np.ndarray) -> np.ndarray:
         """(n,) for each of ``points`` (n, k) the index of the nearest of
@@ -954,15 +970,15 @@ class BatchPoseSolver:
         return state, done, last, np.where(done, np.nan, s), np.where(done[:, None], np.nan, stop)
 
     def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
-               warm: BatchPose | None = None):
+               warm: _Evaluation | None = None):
         """Continuation from ``start`` (values ``v0``, placements ``R0``) to
         ``v1`` in equal steps of at most ``max_step``, each converged and
         turning no body by more than ``max_turn``. The first Newton
-        evaluation of the first step comes from ``warm`` if given (see
-        :meth:`_warm`); an inverse kinematic step after it starts from the
-        previous step's last evaluation, at the same state (its TCP rows
-        against the new target): the same numbers without evaluating them
-        again. Returns the state, which poses got there, and the last
+        evaluation of the first step comes from ``warm`` if given (one a
+        pose, see :meth:`_warm`); an inverse kinematic step after it starts
+        from the previous step's last evaluation, at the same state (its TCP
+        rows against the new target): the same numbers without evaluating
+        them again. Returns the state, which poses got there, and the last
         evaluation (see :meth:`_newton`)."""
         P = v0.shape[0]
         span = np.abs(v1 - v0).max(axis=1, initial=0.0)
@@ -980,7 +996,7 @@ class BatchPoseSolver:
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
             everyone = idx.size == P  # the usual first step: no copies in and out
             seed = (warm if everyone or warm is None else warm.take(idx)) if k == 1 else \
-                (_Evaluation.of(last, idx, len(self._closure_lengths)) if ik else None)
+                (_Evaluation(*last, index=idx) if ik else None)
             first = begin = None
             if seed is not None:
                 if self._kernel is not None and ik:
@@ -1140,7 +1156,7 @@ class BatchPoseSolver:
         s0 = self.tk.reference(P) if start is None else start.state
         q0 = np.tile(self.q_ref, (P, 1)) if start is None else start.q
         R0 = self.tk.placements(s0)[0] if start is None else start.R
-        warm = start if start is not None and start.jacobian is not None and not start.ik else None
+        warm = start.evaluation() if start is not None and start.jacobian is not None and not start.ik else None
         state, ok, last, reached, stop = self._continue(s0, q0, q, self._fk, np.radians(10.0), R0, warm=warm,
                                                         home=self._home(self.q_ref))
         return self._finish(state, ok, q, last, ik=False, reached=reached, stop=stop)
@@ -1159,7 +1175,7 @@ class BatchPoseSolver:
         target[:, list(coordinates) + [i for i, _ in held]] = np.concatenate(
             [task, np.tile([v for _, v in held], (P, 1))], axis=1)
         R0 = self.tk.placements(s0)[0] if start is None else start.R
-        warm = start if start is not None and start.jacobian is not None and start.ik else None
+        warm = start.evaluation() if start is not None and start.jacobian is not None and start.ik else None
         state, ok, last, reached, stop = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm,
                                                         home=self._home(self.task_ref))
         # actuated angles unwrapped next to the file's configuration, as the
