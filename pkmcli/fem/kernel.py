@@ -644,14 +644,7 @@ def _point_first(B, Nt, M, point, n, k, order, tree_nz_start, tree_nz_row, tree_
     ``order[:6]``, and the others (``order[6:]``) leave the point in place;
     False unless that 6×6 block is clearly regular. The reference's
     ``_point_first``; ``six`` is 0, ..., 5, ``one_block`` [0, 6]."""
-    for i in range(6):
-        for j in range(k):
-            A[i, j] = 0.0
-    for t in range(tree_nz_start[point], tree_nz_start[point + 1]):
-        i, c = tree_nz_row[t], tree_nz_col[t]
-        v = M[point, i, c]
-        for j in range(k):
-            A[i, j] += v * Nt[c, j]
+    _map_times(A, M, point, Nt, k, tree_nz_start, tree_nz_row, tree_nz_col)
     # X = A_pp⁻¹ [A_pf  I]: the columns of B after the six, then A_pp⁻¹
     if not _solve_pivots(LU, A, six, order, one_block, k - 6, perm, X, clear_rank):
         return False
@@ -670,18 +663,24 @@ def _point_first(B, Nt, M, point, n, k, order, tree_nz_start, tree_nz_row, tree_
 
 
 @njit(cache=True)
+def _map_times(out, M, s, X, k, tree_nz_start, tree_nz_row, tree_nz_col):
+    """``out (6, k) = M_s X[:, :k]`` over slot s's tree pattern."""
+    for i in range(6):
+        for j in range(k):
+            out[i, j] = 0.0
+    for t in range(tree_nz_start[s], tree_nz_start[s + 1]):
+        i, c = tree_nz_row[t], tree_nz_col[t]
+        v = M[s, i, c]
+        for j in range(k):
+            out[i, j] += v * X[c, j]
+
+
+@njit(cache=True)
 def _change_maps(M, B, k, slots, tree_nz_start, tree_nz_row, tree_nz_col, T):
     """``M_v ← M_v B`` (k columns) for the slots v of ``slots``, over their
     tree patterns; T (6, k) scratch."""
     for s in slots:
-        for i in range(6):
-            for j in range(k):
-                T[i, j] = 0.0
-        for t in range(tree_nz_start[s], tree_nz_start[s + 1]):
-            i, c = tree_nz_row[t], tree_nz_col[t]
-            v = M[s, i, c]
-            for j in range(k):
-                T[i, j] += v * B[c, j]
+        _map_times(T, M, s, B, k, tree_nz_start, tree_nz_row, tree_nz_col)
         for i in range(6):
             for j in range(k):
                 M[s, i, j] = T[i, j]
