@@ -1030,7 +1030,7 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, source, order, iteration
     return theta, balls, converged, R, t, Js, rs
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')  # (a call per pose and step: inlined, 6 % of Newton's time)
 def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
     """A pose's first Newton evaluation from row p of the starts
     (``BatchPoseSolver._warm``): their placements (the ground appended),
@@ -1051,7 +1051,7 @@ def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
         rs[i] *= row_scale[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')  # (a call per pose and step: inlined, 6 % of Newton's time)
 def _stepped(theta, balls, alpha, step, th, bt, u_theta, u_coords, b_index, b_col, b_frame, work):
     """The state ``th``, ``bt`` after ``alpha`` times the coordinate
     increments ``step`` from ``theta``, ``balls`` (``TreeKinematics.update``)."""
