@@ -168,7 +168,7 @@ class Robot:
     def mobility(self) -> tuple[Mobility, list[list[str]]]:
         """Mobility, redundancy and idle motions in the file's configuration,
         with each idle motion described body by body."""
-        mech = Mechanism(self.structure) if self.gauged.spins else self.mechanism
+        mech = self.gauged.file_mechanism if self.gauged.spins else self.mechanism
         mob = mobility(mech)
         ref = mech.reference()
         return mob, [describe_body_motion(mech, ref, mob.idle[:, k]) for k in range(mob.idle.shape[1])]

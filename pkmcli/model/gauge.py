@@ -50,10 +50,12 @@ class Spin:
 
 @dataclass(frozen=True)
 class Gauged:
-    """The structure to solve (``structure``, gauged) and its ``spins``."""
+    """The structure to solve (``structure``, gauged) and its ``spins``;
+    ``file_mechanism``: the file's own mechanism, where the search built it."""
 
     structure: Structure
     spins: tuple[Spin, ...]
+    file_mechanism: Mechanism | None = None
 
     def touches(self, bodies) -> bool:
         """Whether any of ``bodies`` belongs to a gauged chain."""
@@ -162,12 +164,14 @@ def gauge(structure: Structure) -> Gauged:
     mech = Mechanism(structure)
     modes, own = _motions(mech)
     if modes.shape[0] == 0 or _strains_a_spring(mech, modes):
-        return Gauged(structure, ())
+        return Gauged(structure, (), mech)
     spins: list[Spin] = []
     joints = {je.name: je for je in mech.joints}
     for name in balls:
         if modes.shape[0] == 0:
             break
+        if name not in joints:  # between two ground bodies: it moves nothing
+            continue
         rel = _relative(mech, modes, joints[name])[:, 3:]
         _, sv, Vt = np.linalg.svd(rel)
         r = int(np.sum(sv > MOTION_TOL * max(sv.max(initial=0.0), 1.0)))
@@ -183,4 +187,4 @@ def gauge(structure: Structure) -> Gauged:
         structure = _held_joint(structure, name, Vt[:r], _relative(mech, own, joints[name])[:, 3:])
         keep = np.linalg.svd(Vt[:r] @ rel.T)[2][r:]
         modes = np.einsum("jk,kbs->jbs", keep, modes)
-    return Gauged(structure, tuple(spins))
+    return Gauged(structure, tuple(spins), mech)

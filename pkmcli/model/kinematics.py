@@ -619,7 +619,6 @@ class BatchPoseSolver:
         self._posed = tuple(mech.structure.posed_coordinates)
         posed = np.zeros(6, dtype=bool)
         posed[list(self._posed)] = True
-        self._posed_mask = posed
         self._tcp_scale = self._row_scale(self._tcp_lengths) * posed
         self._scales = {self._fk: self._row_scale(np.concatenate([self._closure_lengths, self.prismatic])),
                         self._ik: np.concatenate([self._row_scale(self._closure_lengths), self._tcp_scale])}
@@ -1168,12 +1167,7 @@ class BatchPoseSolver:
         P = task.shape[0]
         s0 = self.tk.reference(P) if start is None else start.state
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
-        # free coordinates start and end where they are: only the posed ones
-        # set the continuation's way
-        target = t0.copy()
-        held = self.mech.structure.hold
-        target[:, list(coordinates) + [i for i, _ in held]] = np.concatenate(
-            [task, np.tile([v for _, v in held], (P, 1))], axis=1)
+        target, _ = self.mech.structure.posed_target(t0, task, coordinates)
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start.evaluation() if start is not None and start.jacobian is not None and start.ik else None
         state, ok, last, reached, stop = self._continue(s0, t0, target, self._ik, 0.1 * self.L, R0, warm=warm,

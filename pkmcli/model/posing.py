@@ -387,13 +387,8 @@ class PoseSolver:
         the file's configuration or from ``start``."""
         if self.mech.tcp is None:
             raise AnalysisError("inverse kinematics needs a tcp")
-        held = self.mech.structure.hold
-        posed = tuple(coordinates) + tuple(i for i, _ in held)
         t0 = self.task_ref if start is None else start.task
-        # free coordinates start and end where they are: only the posed ones
-        # set the continuation's way
-        target = t0.copy()
-        target[list(posed)] = np.concatenate([np.asarray(task, dtype=float), [v for _, v in held]])
+        target, posed = self.mech.structure.posed_target(t0, task, coordinates)
         what = describe_task(task, coordinates)
         pose = self._continue(t0, target, lambda t: self._ik_system(t, posed), 0.1 * self.mech.length, what,
                               None if start is None else start.pose)

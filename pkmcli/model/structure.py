@@ -146,12 +146,17 @@ class Structure:
         coordinates, then the held ones; the others are free."""
         return self.task_coordinates + tuple(i for i, _ in self.hold)
 
-    def posed_values(self, task: np.ndarray) -> np.ndarray:
-        """Values (..., len(posed_coordinates)) of the posed coordinates for
-        task values (..., len(task_coordinates)), SI."""
+    def posed_target(self, start: np.ndarray, task: np.ndarray, coordinates) -> tuple[np.ndarray, tuple[int, ...]]:
+        """Inverse kinematics' TCP targets (..., 6) from ``start`` (..., 6):
+        task ``coordinates`` set to ``task`` (..., k), the held ones to their
+        values, the free ones left where they start (so that only the posed
+        ones set a continuation's way); and the posed coordinates. SI."""
+        posed = tuple(coordinates) + tuple(i for i, _ in self.hold)
         task = np.asarray(task, dtype=float)
         held = np.broadcast_to(np.array([v for _, v in self.hold], dtype=float), task.shape[:-1] + (len(self.hold),))
-        return np.concatenate([task, held], axis=-1)
+        target = np.array(start, dtype=float)
+        target[..., list(posed)] = np.concatenate([task, held], axis=-1)
+        return target, posed
 
     def point(self, key: PointKey) -> np.ndarray:
         """Reference coordinates (3,) of a body point."""
