@@ -21,10 +21,10 @@ __all__ = [
 __version__ = "0.1.0"
 
 _LAZY = {
-    "load": "pkmcli.analysis.robot",
-    "Robot": "pkmcli.analysis.robot",
-    "StaticResult": "pkmcli.analysis.static",
-    "JointReaction": "pkmcli.analysis.static",
+    "load": "pkmcli.robot",
+    "Robot": "pkmcli.robot",
+    "StaticResult": "pkmcli.engine.exact",
+    "JointReaction": "pkmcli.engine.exact",
 }
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import yaml
 from click.testing import CliRunner
 
-from pkmcli.analysis.robot import Robot
+from pkmcli.robot import Robot
 from pkmcli.cli.main import cli
 from pkmcli.io.robot_file import validate_document
 from pkmcli.io.yaml_source import SourceMap, parse_yaml

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from helpers import ROBOTS, run
-from pkmcli.analysis import bench
-from pkmcli.analysis.maps import PoseKind
-from pkmcli.analysis.robot import Robot, load
+from pkmcli.studies import bench
+from pkmcli.studies.maps import PoseKind
+from pkmcli.robot import Robot, load
 
 KEYS = ("poses_per_second", "single_pose_ms", "opensees_ms_per_pose", "ratio_vs_opensees")
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from helpers import ROBOTS, run
-from pkmcli.analysis.compensation import compensate, loaded_task
-from pkmcli.analysis.robot import load
+from pkmcli.studies.compensation import compensate, loaded_task
+from pkmcli.robot import load
 
 
 @pytest.mark.parametrize("name", ["delta.yaml", "delta-joint-stiffness.yaml"])

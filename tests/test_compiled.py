@@ -13,7 +13,7 @@ import pytest
 
 import pkmcli
 from helpers import ROBOTS
-from pkmcli.analysis.maps import PoseKind
+from pkmcli.studies.maps import PoseKind
 
 #: Issue 6: batched equals the plain Lagrange solve to 1e-10.
 RTOL = 1e-10
@@ -201,7 +201,7 @@ ROUND_OFF = 1e-11
 
 @pytest.mark.parametrize("name", KERNEL_FILES)
 def test_compiled_condensation_equals_the_numpy_reference(name):
-    """The condensation compiled to machine code (:mod:`pkmcli.fem.kernel`)
+    """The condensation compiled to machine code (:mod:`pkmcli.engine.kernels.condensation`)
     computes what the NumPy block elimination computes, on the same
     geometries, to round-off; both certify the same poses."""
     robot = pkmcli.load(ROBOTS / name)
@@ -249,10 +249,10 @@ KINEMATIC_FILES = [ROBOTS / n for n in KERNEL_FILES] + sorted((ROBOTS.parent / "
 @pytest.mark.parametrize("path", KINEMATIC_FILES, ids=lambda p: p.name)
 def test_compiled_kinematic_equations_equal_the_numpy_reference(path):
     """The inverse kinematic equations compiled to machine code
-    (:mod:`pkmcli.model.kernel`) -- placements, closures, TCP and their
+    (:mod:`pkmcli.engine.kernels.kinematics`) -- placements, closures, TCP and their
     Jacobians -- equal the NumPy reference to round-off at states away
     from the file's configuration (ball joints turned too)."""
-    from pkmcli.model import kernel
+    from pkmcli.engine.kernels import kinematics as kernel
 
     robot = pkmcli.load(path)
     if not robot.actuated or robot.structure.tcp is None:
@@ -276,7 +276,7 @@ def test_compiled_kinematic_equations_equal_the_numpy_reference(path):
 @pytest.mark.parametrize("limit", [None, 10.0])
 @pytest.mark.parametrize("path", KINEMATIC_FILES, ids=lambda p: p.name)
 def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
-    """The compiled end of the inverse kinematics (:func:`pkmcli.model.kernel.finish`:
+    """The compiled end of the inverse kinematics (:func:`pkmcli.engine.kernels.kinematics.finish`:
     actuated values, task, regularity of the FK and IK Jacobians and the
     kinematic condition) equals the NumPy reference on the same Newton
     result; with the Gram limit lowered to 10, every condition comes from
@@ -359,7 +359,7 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
     at every angle, half turns (where the axis comes from the symmetric
     part) and tiny angles included."""
     from pkmcli.fem.frames import NEAR_HALF_TURN, exp_rotation, log_rotation
-    from pkmcli.model import kernel
+    from pkmcli.engine.kernels import kinematics as kernel
 
     rng = np.random.default_rng(3)
     axes = rng.normal(size=(300, 3))
@@ -384,7 +384,7 @@ def test_newton_step_solve_equals_lapacks():
     """The kernel's Newton step solves its normal equations by Cholesky
     (from their upper triangle), and by Gaussian elimination where a pivot
     is not positive: both equal ``np.linalg.solve`` to round-off."""
-    from pkmcli.model import kernel
+    from pkmcli.engine.kernels import kinematics as kernel
 
     rng = np.random.default_rng(4)
     for definite in (True, False):
@@ -404,8 +404,8 @@ def test_definiteness_of_the_batch_stiffness_is_decided_as_by_eigenvalues():
     smallest eigenvalue above DEFINITE: the compiled bound accepts only
     such matrices (never one below), and with the eigenvalues of the
     others the decision is exactly the eigenvalue test."""
-    from pkmcli.analysis.compiled import DEFINITE, CompiledRobot, unit_diagonal
-    from pkmcli.model import kernel
+    from pkmcli.engine.batched import DEFINITE, CompiledRobot, unit_diagonal
+    from pkmcli.engine.kernels import kinematics as kernel
 
     rng = np.random.default_rng(9)
     Q = np.linalg.qr(rng.normal(size=(400, 6, 6)))[0]
@@ -433,7 +433,7 @@ def test_compiled_regularity_certificate_equals_the_numpy_one():
     """The kernel's regularity certificate (Cholesky bound on the scaled
     Gram matrix) accepts and refuses the same Jacobians as the NumPy one:
     random ones, nearly dependent columns and zero columns among them."""
-    from pkmcli.model import kernel
+    from pkmcli.engine.kernels import kinematics as kernel
     from pkmcli.model.kinematics import REGULAR_GAP, BatchPoseSolver
 
     rng = np.random.default_rng(0)
@@ -450,9 +450,9 @@ def test_compiled_regularity_certificate_equals_the_numpy_one():
 @pytest.mark.parametrize("path", KINEMATIC_FILES, ids=lambda p: p.name)
 def test_compiled_geometry_equals_the_numpy_reference(path):
     """Node positions, beam, joint and spring frames by the geometry kernel
-    (:mod:`pkmcli.model.geometry_kernel`) equal GeometryMap's to round-off
+    (:mod:`pkmcli.engine.kernels.geometry`) equal GeometryMap's to round-off
     at poses around the file's configuration."""
-    from pkmcli.model.geometry_kernel import geometry
+    from pkmcli.engine.kernels.geometry import geometry
 
     robot = pkmcli.load(path)
     if not robot.actuated:
@@ -475,7 +475,7 @@ def test_compiled_geometry_equals_the_numpy_reference(path):
 def test_compiled_geometry_marks_a_degenerate_beam():
     """A beam of zero length at a pose (NumPy would raise) is marked, so
     that the exact path handles that pose."""
-    from pkmcli.model.geometry_kernel import geometry
+    from pkmcli.engine.kernels.geometry import geometry
 
     robot = pkmcli.load(ROBOTS / "delta.yaml")
     compiled = robot.compiled()
@@ -498,7 +498,7 @@ def test_compiled_gram_eigenvalues_equal_lapacks():
     rank-deficient Jacobians included, and Jacobians scaled far from 1
     (the QL squares the off-diagonals: they must neither overflow nor
     underflow)."""
-    from pkmcli.model import kernel
+    from pkmcli.engine.kernels import kinematics as kernel
 
     rng = np.random.default_rng(0)
     for shape, scale in (((100, 31, 16), 1.0), ((100, 28, 16), 1.0), ((100, 6, 3), 1.0), ((50, 40, 21), 1.0),
@@ -525,7 +525,7 @@ def test_kernels_give_the_same_bits_compiled_or_cached(tmp_path):
 
     script = (
         "import hashlib, numpy as np, pkmcli\n"
-        "from pkmcli.analysis.compiled import PoseKind\n"
+        "from pkmcli.engine.batched import PoseKind\n"
         f"c = pkmcli.load({str(ROBOTS / 'delta.yaml')!r}).compiled()\n"
         "xs = np.linspace(-0.3, 0.3, 5)\n"
         "g = np.array([(x, y, -1.1) for x in xs for y in xs])\n"
@@ -585,7 +585,7 @@ def test_kernels_read_the_reference_thresholds_when_called(monkeypatch):
 def test_newton_kernel_does_not_take_nan_for_converged():
     """A NaN residual is not convergence, in the kernel as in NumPy (numba's
     max skips NaN)."""
-    from pkmcli.model import kernel
+    from pkmcli.engine.kernels import kinematics as kernel
 
     assert np.isnan(kernel._max_abs(np.array([0.0, np.nan, 1.0])))
     robot = pkmcli.load(ROBOTS / "delta.yaml")

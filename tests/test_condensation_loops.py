@@ -7,7 +7,7 @@ geometry (:class:`pkmcli.fem.reduced._Pivots`): ``N = [−C_pp⁻¹ C_pf; I]``
 and a 6×6 solve, per pose, instead of two SVDs. The condensed stiffness
 does not depend on the basis: it equals the SVD basis' (orthonormal null
 space, the point's DOFs by its pseudo-inverse), the exact Lagrange solve,
-and the compiled kernel (:mod:`pkmcli.fem.kernel`) computes the same.
+and the compiled kernel (:mod:`pkmcli.engine.kernels.condensation`) computes the same.
 """
 
 import numpy as np

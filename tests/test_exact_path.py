@@ -14,8 +14,8 @@ from threadpoolctl import threadpool_limits
 
 import pkmcli
 from helpers import ROBOTS
-from pkmcli.analysis.compiled import PoseKind
-from pkmcli.analysis.exact_timing import time_exact
+from pkmcli.engine.batched import PoseKind
+from pkmcli.studies.exact_timing import time_exact
 from pkmcli.errors import Failure
 from pkmcli.fem.frames import exp_rotation
 from pkmcli.fem.solve import _clearly_independent, _independent, _unit_rows

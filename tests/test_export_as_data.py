@@ -47,7 +47,7 @@ def _robot(tmp_path, name: str):
 
 
 def _name_of(path) -> str:
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
 
     return load(path).name
 

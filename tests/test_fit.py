@@ -83,7 +83,7 @@ def test_a_parameter_the_data_barely_see_is_reported_as_such(experiment):
     tmp, meas, valid = experiment
     # the premise: +5 % on K_a moves the readings by about 0.05 µm RMS
     ident = list(csv.DictReader(open(meas)))
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
     from pkmcli.io.overrides import parse_override
 
     base, more = load(FILE), load(FILE, (parse_override(f"K_a={1.05 * TRUE['K_a']}"),))

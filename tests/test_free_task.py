@@ -26,7 +26,7 @@ import pytest
 from click.testing import CliRunner
 
 import pkmcli
-from pkmcli.analysis.compiled import PoseKind
+from pkmcli.engine.batched import PoseKind
 from pkmcli.cli.main import cli
 from pkmcli.errors import InputError
 from helpers import ROBOTS, write_yaml

@@ -27,8 +27,8 @@ import numpy as np
 import yaml
 
 import pkmcli
-from pkmcli.analysis.compiled import PoseKind
-from pkmcli.analysis.static import analyse
+from pkmcli.engine.batched import PoseKind
+from pkmcli.engine.exact import analyse
 from pkmcli.model.compile import compile_graph
 from helpers import ROBOTS, robot_from_dict, run
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from helpers import ROBOTS, robot_from_dict, run, write_yaml
-from pkmcli.analysis.robot import load
+from pkmcli.robot import load
 from pkmcli.errors import InputError, MechanismError
 from pkmcli.fem.frames import exp_rotation
 from pkmcli.model.structure import DirectionState

@@ -1,4 +1,4 @@
-"""The batched pose solver's shortcuts (pkmcli/model/kernel.py,
+"""The batched pose solver's shortcuts (pkmcli/engine/kernels/kinematics.py,
 BatchPoseSolver): each gives the numbers of the longer way it replaces, to
 round-off or bit for bit, and certifies exactly what the long way did."""
 
@@ -7,7 +7,7 @@ import pytest
 
 import pkmcli
 from helpers import ROBOTS
-from pkmcli.model import kernel
+from pkmcli.engine.kernels import kinematics as kernel
 from pkmcli.model.kinematics import REGULAR_GAP, State
 
 

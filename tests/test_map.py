@@ -237,9 +237,9 @@ _BLAS_SCRIPT = """
 import json, multiprocessing, os, sys
 import numpy as np, scipy.linalg  # both OpenBLAS libraries loaded in the caller
 from threadpoolctl import threadpool_info
-import pkmcli.analysis.batch as batch
-from pkmcli.analysis import maps
-from pkmcli.analysis.robot import load
+import pkmcli.studies.batch as batch
+from pkmcli.studies import maps
+from pkmcli.robot import load
 
 def blas():
     return sorted((lib["filepath"], lib["num_threads"]) for lib in threadpool_info() if lib["user_api"] == "blas")

@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 
 from helpers import ROOT, robot_from_yaml, run
-from pkmcli.analysis.robot import load
+from pkmcli.robot import load
 from pkmcli.cli.render import result_table
 from pkmcli.errors import AnalysisError, MechanismError
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from helpers import ROBOTS, ROOT, run
-from pkmcli.analysis.robot import load
-from pkmcli.analysis.sensitivity import Method, sensitivities
+from pkmcli.robot import load
+from pkmcli.studies.sensitivity import Method, sensitivities
 from pkmcli.errors import Location
 from pkmcli.io.overrides import Override, parse_path
 

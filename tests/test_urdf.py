@@ -370,8 +370,8 @@ def test_mimic_errors_are_located(tmp_path):
 
 
 def test_the_batched_path_equals_the_exact_one_with_a_mimic_joint(tmp_path):
-    from pkmcli.analysis.compiled import PoseKind
-    from pkmcli.analysis.robot import load
+    from pkmcli.engine.batched import PoseKind
+    from pkmcli.robot import load
 
     robot = load(_mimic_arm(tmp_path))
     q = np.radians(np.array([[10, 40], [30, -20], [-50, 70.0]]))

@@ -1,7 +1,7 @@
 """``pkm bench FILE [--poses N] [--format table|json] [--scaling] [--map]``:
 how fast the compiled robot evaluates poses, in batches and one by one,
 against the same model in OpenSees, measured in one process
-(:func:`pkmcli.analysis.bench.run` does the work; this module parses and
+(:func:`pkmcli.studies.bench.run` does the work; this module parses and
 renders); with ``--map``, also ``pkm map`` itself, end to end, in a fresh
 process over the same poses (:func:`time_map`). Exit 0; invalid input
 raises :class:`~pkmcli.errors.InputError` (exit 2) for the caller's guard
@@ -65,7 +65,7 @@ class MapTiming:
 def time_map(file: str, poses, wrench, point: str | None, overrides, workers: int) -> MapTiming:
     """Wall time of ``pkm map FILE --poses P.csv --wrench ... --workers N -o
     OUT.csv`` in a fresh Python process, as a user runs it: ``poses`` (a
-    :class:`~pkmcli.analysis.maps.Poses`, written exactly) in a temporary
+    :class:`~pkmcli.studies.maps.Poses`, written exactly) in a temporary
     directory, the same ``point`` and ``--set`` overrides."""
     if poses is None:
         return MapTiming(None, 0, workers, "a structure without actuated joints has no poses to map")
@@ -199,8 +199,8 @@ def bench(file, n, wrench, point, with_scaling, with_map, workers, fmt, override
     """Poses per second of the batch path, ms of a single pose, and the
     same model in OpenSees, measured in one process (and with --map,
     `pkm map` itself)."""
-    from pkmcli.analysis import bench as b
-    from pkmcli.analysis.robot import load
+    from pkmcli.studies import bench as b
+    from pkmcli.robot import load
 
     robot = load(file, overrides)
     compile_notice(robot, point)

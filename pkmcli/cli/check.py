@@ -20,7 +20,7 @@ import click
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import set_option
 
-from pkmcli.analysis.regression import DEFAULT_RTOL
+from pkmcli.studies.regression import DEFAULT_RTOL
 from pkmcli.errors import InputError
 
 
@@ -61,7 +61,7 @@ def _plural(n: int, word: str) -> str:
 
 
 def _read_baseline(path: Path):
-    from pkmcli.analysis import regression as rg
+    from pkmcli.studies import regression as rg
 
     if path.is_dir():
         raise InputError(f"{path}: is a folder, not a baseline file")
@@ -83,8 +83,8 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
 
     Returns (text to print, exit code); raises InputError / AnalysisError.
     """
-    from pkmcli.analysis import regression as rg
-    from pkmcli.analysis.robot import load
+    from pkmcli.studies import regression as rg
+    from pkmcli.robot import load
     from pkmcli.io.atomic import write_text
 
     rtol = DEFAULT_RTOL if rtol is None else float(rtol)

@@ -1,6 +1,6 @@
 """``pkm compensate FILE (--tcp X,Y,Z,... | --poses P.csv -o OUT) --wrench ...``:
 the commanded pose whose loaded TCP lands on the target
-(:mod:`pkmcli.analysis.compensation` does the work). Exit 0 when every
+(:mod:`pkmcli.studies.compensation` does the work). Exit 0 when every
 target was compensated, 1 when any could not be (the others are written)."""
 
 from __future__ import annotations
@@ -65,8 +65,8 @@ def compensation_table(robot, c, file: str) -> str:
 def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
     """Commanded pose whose TCP, under the wrench, lands on the target
     (within 1e-9 m): corrected actuated values and task coordinates."""
-    from pkmcli.analysis.compensation import compensate as run
-    from pkmcli.analysis.robot import load
+    from pkmcli.studies.compensation import compensate as run
+    from pkmcli.robot import load
     from pkmcli.errors import InputError, Problem
 
     if (tcp is None) == (poses_file is None):
@@ -94,8 +94,8 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
 
 
 def _many(robot, poses_file, w, out, run) -> None:
-    from pkmcli.analysis.compiled import PoseKind
-    from pkmcli.analysis.maps import from_csv
+    from pkmcli.engine.batched import PoseKind
+    from pkmcli.studies.maps import from_csv
     from pkmcli.errors import AnalysisError
     from pkmcli.io.tables import TableWriter, table_format
 

@@ -1,6 +1,6 @@
 """``pkm fit FILE --measurements M.csv --params P1,P2,... [--bounds P=LO:HI]
 [-o FITTED.yaml]``: identify parameters of a robot (or structure) file from
-measured deflections (:mod:`pkmcli.analysis.fitting` does the work). Exit 0 when
+measured deflections (:mod:`pkmcli.studies.fitting` does the work). Exit 0 when
 the fit converged, 1 when it did not (the results so far are printed)."""
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def fit(file, measurements, params, bounds, wrench, out, fmt, overrides) -> None
     correlations and identifiability. A structure (no actuated joints) is
     measured at its one configuration: no pose columns, one row per load
     case."""
-    from pkmcli.analysis.fitting import identify
+    from pkmcli.studies.fitting import identify
 
     names = [p.strip() for p in params.split(",") if p.strip()]
     res = identify(file, measurements, names, overrides, bounds, wrench, out)

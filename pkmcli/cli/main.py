@@ -67,7 +67,7 @@ def cli() -> None:
 def validate(files: tuple[str, ...], overrides) -> None:
     """Check robot files: exit 0 if all are valid, else print
     FILE:LINE:COL: path: message for each problem and exit 2."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
 
     bad = False
     for f in files:
@@ -93,13 +93,13 @@ def validate(files: tuple[str, ...], overrides) -> None:
 @_guard
 def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
     """Stiffness, compliance and deflection at one point of a structure."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
     from pkmcli.cli import render
 
     robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
     tcp_si = None if tcp is None else robot.task_to_si(tcp)
-    from pkmcli.analysis.robot import singularity_warning
+    from pkmcli.robot import singularity_warning
 
     result = robot.solve(point=point, wrench=wrench, q=q_si, tcp=tcp_si)
     kc = robot.kinematic_condition(result.pose)
@@ -126,7 +126,7 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
 def info(file, overrides) -> None:
     """Bodies, joints, loops, mobility, hyper-staticity, idle motions,
     actuated joints and task coordinates of a robot file."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
     from pkmcli.cli import render
 
     robot = load(file, overrides)
@@ -144,8 +144,8 @@ def info(file, overrides) -> None:
 @_guard
 def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:
     """The same model in OpenSees, side by side (the paper's Table II)."""
-    from pkmcli.analysis.fea import compare
-    from pkmcli.analysis.robot import load
+    from pkmcli.studies.fea import compare
+    from pkmcli.robot import load
     from pkmcli.cli import render
 
     robot = load(file, overrides)
@@ -172,14 +172,14 @@ def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     """Write the robot in another format: a standalone OpenSeesPy script of
     the model at a pose, or the robot file as URDF or as YAML (the same
     model, every result preserved)."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
     from pkmcli.io.atomic import write_text
     from pkmcli.io.files import refuse_overwrite
 
     refuse_overwrite(out, file)
     robot = load(file, overrides)
     if target in ("urdf", "yaml"):
-        from pkmcli.analysis import export as ex
+        from pkmcli.model import export as ex
 
         if q is not None or tcp is not None or wrench is not None or point is not None:
             raise InputError(Problem("--to", f"--to {target} writes the robot file itself: --q, --tcp, --wrench "
@@ -187,7 +187,7 @@ def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
         write_text(out, ex.to_urdf(robot.structure) if target == "urdf" else ex.to_yaml(robot.structure))
         click.echo(f"wrote {out}")
         return
-    from pkmcli.analysis.fea import export_opensees
+    from pkmcli.studies.fea import export_opensees
 
     text = export_opensees(
         robot, point=point, wrench=wrench,
@@ -218,7 +218,7 @@ def _grid_axis(text: str):
         raise click.BadParameter(f"expected C=START:STOP:COUNT or C=VALUE, got {text!r}") from None
     import numpy as np
 
-    from pkmcli.analysis.maps import check_size
+    from pkmcli.studies.maps import check_size
 
     check_size(count, "--grid")
     return name.strip(), list(np.linspace(start, stop, count))
@@ -247,9 +247,9 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     still written; the summary says how many and why), 2 on bad input."""
     import numpy as np
 
-    from pkmcli.analysis import maps
-    from pkmcli.analysis.batch import run_map
-    from pkmcli.analysis.robot import load
+    from pkmcli.studies import maps
+    from pkmcli.studies.batch import run_map
+    from pkmcli.robot import load
     from pkmcli.io.files import refuse_overwrite
     from pkmcli.io.map_output import check_place, output_format
 

@@ -235,7 +235,7 @@ def compile_notice(robot, point: str | None = None, kind=None, csv: bool = False
     task coordinates if the robot has a TCP, else actuated values), and the
     CSV writer if ``csv``, once per installation, so that a slow first run
     is not a mystery."""
-    from pkmcli.analysis.compiled import PoseKind, kernels_cached
+    from pkmcli.engine.batched import PoseKind, kernels_cached
 
     if kind is None:
         kind = PoseKind.TASK if robot.structure.tcp is not None else PoseKind.JOINTS

@@ -29,7 +29,7 @@ def _drawing():
     """matplotlib imported, or a pkm error (missing: exit 1; a bad
     MPLBACKEND: exit 2); what it says meanwhile printed as pkm warnings
     once the picture is written, never as raw library output."""
-    from pkmcli.analysis.plots import library_messages, require_matplotlib
+    from pkmcli.plot.figures import library_messages, require_matplotlib
 
     with library_messages() as said:
         try:
@@ -42,7 +42,7 @@ def _drawing():
 
 
 def _check_output(out: str) -> None:
-    from pkmcli.analysis.plots import FORMATS
+    from pkmcli.plot.figures import FORMATS
 
     p = Path(out)
     if p.suffix.lower() not in FORMATS:
@@ -126,7 +126,7 @@ def plot(results, out, column, at, title) -> None:
     """Plot map result files (.csv, .jsonl, .parquet): the displacement
     along x, y, z against the position along a path (one line per file), or
     a heat map of one column over a grid."""
-    from pkmcli.analysis import plots
+    from pkmcli.plot import figures as plots
     from pkmcli.io.results import MapData
 
     _check_output(out)
@@ -205,7 +205,7 @@ def _not_ok_note(maps) -> str:
 
 
 def _plot_path(maps, labels, column, title, out) -> None:
-    from pkmcli.analysis import plots
+    from pkmcli.plot import figures as plots
 
     if column is not None:
         columns = [column]
@@ -238,7 +238,7 @@ def _plot_path(maps, labels, column, title, out) -> None:
 
 
 def _plot_grid(maps, labels, column, fixed, title, out) -> None:
-    from pkmcli.analysis import plots
+    from pkmcli.plot import figures as plots
 
     column = column or _default_column(maps)
     grids = [m.grid(column, fixed) for m in maps]
@@ -283,8 +283,8 @@ def draw(file, q, tcp, wrench, scale, point, out, title, overrides) -> None:
     """Draw a structure's node graph in 3D at a pose: beams (width by
     section area), joints, rigid bodies, ground nodes and the point; with a
     wrench (or the file's loads) its deformed shape, magnified."""
-    from pkmcli.analysis import plots
-    from pkmcli.analysis.robot import load
+    from pkmcli.plot import figures as plots
+    from pkmcli.robot import load
 
     _check_output(out)
     robot = load(file, overrides)

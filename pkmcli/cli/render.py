@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pkmcli.analysis.static import StaticResult
+from pkmcli.engine.exact import StaticResult
 
 
 def _list(a: np.ndarray | None) -> Any:

@@ -1,6 +1,6 @@
 """``pkm sensitivity FILE (--q ... | --tcp ...) [--wrench ...] [--params P1,P2,...]``:
 how the point's deflection and stiffness diagonal change with the numbers
-of the robot file (:func:`pkmcli.analysis.sensitivity.sensitivities` does
+of the robot file (:func:`pkmcli.studies.sensitivity.sensitivities` does
 the work; this module parses and renders)."""
 
 from __future__ import annotations
@@ -89,8 +89,8 @@ def sensitivity(file, q, tcp, wrench, point, params, fmt, overrides) -> None:
     """Derivatives of the point's deflection under the wrench and of its
     stiffness diagonal with respect to the file's numbers, absolute and
     relative, ranked."""
-    from pkmcli.analysis.robot import load
-    from pkmcli.analysis.sensitivity import sensitivities
+    from pkmcli.robot import load
+    from pkmcli.studies.sensitivity import sensitivities
 
     robot = load(file, overrides)
     names = None if params is None else [p.strip() for p in params.split(",") if p.strip()]  # [] is an error

@@ -659,12 +659,12 @@ class ReducedModel:
         return A.reshape(P, self.n, self.n), ok
 
     def kernel_tables(self):
-        """The arrays of the compiled condensation (:mod:`pkmcli.fem.kernel`),
+        """The arrays of the compiled condensation (:mod:`pkmcli.engine.kernels.condensation`),
         built on first use; None where it does not apply, or where numba is
         missing (then the NumPy code below answers)."""
         if self._kernel is None:
             try:
-                from pkmcli.fem import kernel
+                from pkmcli.engine.kernels import condensation as kernel
             except ImportError:  # numba not installed on this platform
                 self._kernel = False
             else:
@@ -679,7 +679,7 @@ class ReducedModel:
         P = geo.positions.shape[0]
         tables = self.kernel_tables() if compiled else None
         if tables is not None:
-            from pkmcli.fem import kernel
+            from pkmcli.engine.kernels import condensation as kernel
 
             return kernel.stiffness(tables, geo.positions, geo.beam_frames, geo.relation_frames, geo.spring_frames)
         if P <= DENSE_BATCH and self.n <= DENSE_SIZE and not self.ranks:

@@ -19,7 +19,7 @@ else positional with at least one digit after the point (``1000.0``,
 A map's worker formats its rows here (a Python ``repr`` per cell costs
 most of the writing). Import this module only where numba may be imported
 (never on the path of ``pkm solve``). Self-contained, as every kernel
-module (see :mod:`pkmcli.model.kernel`).
+module (see :mod:`pkmcli.engine.kernels.kinematics`).
 """
 
 from __future__ import annotations

@@ -88,7 +88,7 @@ def _read_csv(p: Path, name: str) -> list[dict]:
     """The rows of a map's CSV, read strictly (:mod:`pkmcli.io.csv_input`):
     its columns are a map's (or a compensation's), those of any name
     before ``status`` being the robot's actuated joints."""
-    from pkmcli.analysis.maps import OUTPUT_COLUMNS  # named where maps are made
+    from pkmcli.studies.maps import OUTPUT_COLUMNS  # named where maps are made
 
     columns = Columns.of(optional=set(COORDINATES) | OUTPUT_COLUMNS, others=Others.BEFORE_STATUS)
     table = read_table(p, "plot", columns)

@@ -664,10 +664,10 @@ class BatchPoseSolver:
 
     def compile(self) -> None:
         """Evaluate the inverse kinematic equations by the compiled kernel
-        (:mod:`pkmcli.model.kernel`) from now on, where it applies; it
+        (:mod:`pkmcli.engine.kernels.kinematics`) from now on, where it applies; it
         imports numba, so the compiled robot calls this, ``pkm solve`` does
         not."""
-        from pkmcli.model import kernel
+        from pkmcli.engine.kernels import kinematics as kernel
 
         if self._kernel is None and kernel.supports(self.tk) and self.mech.tcp is not None:
             self._kernel = kernel.tables(self.tk)
@@ -679,7 +679,7 @@ class BatchPoseSolver:
 
     def _ik(self, state: State, target: np.ndarray):
         if self._kernel is not None:
-            from pkmcli.model import kernel
+            from pkmcli.engine.kernels import kinematics as kernel
 
             R, t, r, J = kernel.evaluate(self._kernel, state.theta, state.balls, target)
             return r, J, self._lengths_ik, R, t
@@ -737,7 +737,7 @@ class BatchPoseSolver:
         ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
         REGULAR_GAP times ``trace(G) ≥ λ_max``."""
         if compiled:
-            from pkmcli.model import kernel
+            from pkmcli.engine.kernels import kinematics as kernel
 
             return kernel.clearly_regular(Js, REGULAR_GAP)
         G = np.swapaxes(Js, 1, 2) @ Js
@@ -769,7 +769,7 @@ class BatchPoseSolver:
         floor = self.tolerance
         scale = self._scales[system]
         if self._kernel is not None and system == self._ik:
-            from pkmcli.model import kernel
+            from pkmcli.engine.kernels import kinematics as kernel
 
             cols = np.where(self.tk.is_translation, L, 1.0)
             theta, balls, converged, R, t, Js, rs = kernel.newton(
@@ -925,7 +925,7 @@ class BatchPoseSolver:
         """(n,) for each of ``points`` (n, k) the index of the nearest of
         ``among`` (m, k) in the maximum norm, the first on ties."""
         if self._kernel is not None:
-            from pkmcli.model import kernel
+            from pkmcli.engine.kernels import kinematics as kernel
 
             return kernel.nearest(points, among, np.ones(points.shape[1]))
         return np.argmin(np.abs(points[:, None, :] - among[None, :, :]).max(axis=2), axis=1)
@@ -1029,11 +1029,11 @@ class BatchPoseSolver:
         """The solved poses, certified regular: the Jacobians of the FK and
         IK systems at the final state come from the last Newton evaluation
         (its own system) and the rows of the other system; on the compiled
-        path pose by pose in machine code (:func:`pkmcli.model.kernel.finish`)."""
+        path pose by pose in machine code (:func:`pkmcli.engine.kernels.kinematics.finish`)."""
         R, t, Js, rs = last
         e = len(self._closure_lengths)
         if ik and self._kernel is not None:
-            from pkmcli.model import kernel
+            from pkmcli.engine.kernels import kinematics as kernel
 
             cols = np.where(self.tk.is_translation, self.L, 1.0)
             q, task, regular, condition, exact = kernel.finish(
@@ -1089,7 +1089,7 @@ class BatchPoseSolver:
             # cost of an SVD); where that would lose digits (σ_min²
             # resolves to ε σ_max²), from the SVD itself
             if self._kernel is not None:
-                from pkmcli.model import kernel
+                from pkmcli.engine.kernels import kinematics as kernel
 
                 w = kernel.gram_eigenvalues(J)[:, ::-1]
             else:

@@ -26,7 +26,7 @@ another name is an error. A bad cell is reported at its line and column
 The fit is a bounded nonlinear least-squares problem
 (:func:`scipy.optimize.least_squares`, trust region reflective) on the
 residuals divided by their standard deviations, with the Jacobian of
-:func:`pkmcli.analysis.sensitivity.case_derivatives` (analytic for
+:func:`pkmcli.studies.sensitivity.case_derivatives` (analytic for
 stiffness parameters). Positive parameters are fitted in log scale, so that
 a stiffness 10× off is as near as one 10× too small. Standard errors come
 from the Jacobian at the solution, ``cov = s² (JᵀJ)⁻¹`` (``s² = 1`` when
@@ -46,8 +46,8 @@ from typing import Sequence
 
 import numpy as np
 
-from pkmcli.analysis.compiled import PoseKind
-from pkmcli.analysis.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
+from pkmcli.engine.batched import PoseKind
+from pkmcli.studies.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
 from pkmcli.errors import AnalysisError, InputError, Location, Problem
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
 from pkmcli.io.overrides import Override
@@ -119,7 +119,7 @@ def _poses(robot, table: Table, problems: list[Problem]) -> list[tuple[np.ndarra
                                               "readings are all at the file's configuration; remove the column",
                                         table.at(table.header, k)))
         return [(None, None)] * len(table.rows)
-    from pkmcli.analysis.maps import poses_from_table
+    from pkmcli.studies.maps import poses_from_table
 
     try:
         poses = poses_from_table(robot, table, complete="a reading's pose")
@@ -300,7 +300,7 @@ class Model:
         """Displacements (N, 6), m and rad, of the measured points at the
         parameters ``p`` (n,); AnalysisError where the model cannot be
         solved there."""
-        from pkmcli.analysis.robot import load
+        from pkmcli.robot import load
 
         if not np.isfinite(p).all():
             raise AnalysisError("the parameters left the finite numbers")
@@ -412,7 +412,7 @@ def fit(
     by parameter name as given, in file units."""
     from scipy.optimize import least_squares
 
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
 
     overrides = tuple(overrides)
     paths, start = resolve_parameters(file, overrides, params, "--params")
@@ -482,7 +482,7 @@ def identify(file: str | Path, measurements: str | Path, params: Sequence[str], 
     and, with ``out``, write the fitted robot there (see
     :func:`fitted_document`); InputError when ``out`` is one of the
     inputs (the robot file, a file it extends, the measurements)."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
     from pkmcli.io.atomic import write_text
     from pkmcli.io.files import refuse_overwrite
 

@@ -17,7 +17,7 @@ handles the rest.
 Import this module only where numba may be imported (never on the path of
 ``pkm solve``); the compiled functions are cached on disk by numba.
 
-Self-contained, as every kernel module: see :mod:`pkmcli.model.kernel`.
+Self-contained, as every kernel module: see :mod:`pkmcli.engine.kernels.kinematics`.
 """
 
 from __future__ import annotations

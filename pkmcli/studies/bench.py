@@ -6,10 +6,10 @@ measured in one process so that the ratios compare like with like.
   (:func:`bench_poses`), ordered like ``pkm map --grid`` (the first axis
   varies slowest) and truncated to the requested count.
 * Batch path: :meth:`CompiledRobot.evaluate
-  <pkmcli.analysis.compiled.CompiledRobot.evaluate>` over every pose at
+  <pkmcli.engine.batched.CompiledRobot.evaluate>` over every pose at
   once, after a warm-up call on a few of them.
 * Single-pose path: :meth:`CompiledRobot.solve
-  <pkmcli.analysis.compiled.CompiledRobot.solve>` pose after pose along
+  <pkmcli.engine.batched.CompiledRobot.solve>` pose after pose along
   consecutive grid poses (each continued from the previous one).
 * OpenSees (optional extra ``fea``): building the model of each node graph
   and one linear solve per pose, one load case, one penalty; the graphs are
@@ -35,9 +35,9 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from pkmcli.analysis.compiled import PoseKind
-from pkmcli.analysis.exact_timing import EXACT_POSES, time_exact
-from pkmcli.analysis.maps import Poses
+from pkmcli.engine.batched import PoseKind
+from pkmcli.studies.exact_timing import EXACT_POSES, time_exact
+from pkmcli.studies.maps import Poses
 from pkmcli.errors import AnalysisError
 
 #: Poses of the batch benchmark.
@@ -155,7 +155,7 @@ def _axis(centre: float, half: float, count: int) -> np.ndarray:
 
 def _product(axes: list[np.ndarray], n: int) -> np.ndarray:
     """The first ``n`` rows (n, k) of the product of ``axes``, the first
-    axis varying slowest (as :func:`pkmcli.analysis.maps.grid`)."""
+    axis varying slowest (as :func:`pkmcli.studies.maps.grid`)."""
     mesh = np.meshgrid(*axes, indexing="ij")
     return np.stack([m.ravel() for m in mesh], axis=1)[:n]
 
@@ -209,7 +209,7 @@ def spread(poses: Poses | None, m: int) -> Poses | None:
 
 def refined(robot, elements: int):
     """``robot`` with every beam split into ``elements`` elements."""
-    from pkmcli.analysis.robot import Robot
+    from pkmcli.robot import Robot
 
     s = robot.structure
     bodies = {
@@ -233,7 +233,7 @@ def _evaluate(compiled, poses: Poses | None, wrench: np.ndarray, rows=slice(None
 def time_batch(compiled, poses: Poses | None, wrench: np.ndarray):
     """Elapsed seconds of one batch over all ``poses`` (after a warm-up on
     the first BATCH_WARMUP of them), and its
-    :class:`~pkmcli.analysis.compiled.BatchResult`."""
+    :class:`~pkmcli.engine.batched.BatchResult`."""
     _evaluate(compiled, poses, wrench, slice(0, BATCH_WARMUP))
     with quiet_clock():
         t0 = time.perf_counter()
@@ -295,13 +295,13 @@ def time_opensees(robot, poses: Poses | None, wrench: np.ndarray, point: str | N
     result's ``difference`` is then the largest :func:`deviation` of
     OpenSees' from them (about 1/penalty, as no extrapolation is done),
     which shows that the model timed is the same one. A structure with idle motions is not timed: its
-    OpenSees stiffness is singular (see :func:`pkmcli.analysis.fea.compare`).
+    OpenSees stiffness is singular (see :func:`pkmcli.studies.fea.compare`).
     """
     try:
         import openseespy.opensees  # noqa: F401
     except Exception as exc:  # missing, or its shared libraries are
         return OpenSeesTiming(None, 0, f"OpenSeesPy cannot be imported ({exc})")
-    from pkmcli.analysis.fea import load_case
+    from pkmcli.studies.fea import load_case
     from pkmcli.fea import opensees as fo
 
     idle = robot.idle_count(robot.point(point))

@@ -7,7 +7,7 @@ vectors, hints and orthogonalisation); where the NumPy code would raise
 (a zero or parallel direction), the pose is marked and left to the exact
 path. The NumPy map is the reference, tested equal to round-off.
 
-Self-contained, as every kernel module: see :mod:`pkmcli.model.kernel`.
+Self-contained, as every kernel module: see :mod:`pkmcli.engine.kernels.kinematics`.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ inverse and the deflection.
 The batched path only answers where it is sure: a pose that did not
 converge quickly, left its assembly branch, came near a singularity, or
 whose condensation was not clearly positive definite is solved again by
-the exact per-pose path (:meth:`~pkmcli.analysis.robot.Robot.solve`),
+the exact per-pose path (:meth:`~pkmcli.robot.Robot.solve`),
 which also gives the reason when it fails. Both paths agree to 1e-10.
 """
 
@@ -91,7 +91,8 @@ def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
     once per installation)."""
     entries = list(also)
     if compiled.kinematics is not None:
-        from pkmcli.model import geometry_kernel, kernel
+        from pkmcli.engine.kernels import geometry as geometry_kernel
+        from pkmcli.engine.kernels import kinematics as kernel
 
         entries += [kernel._clearly_definite, geometry_kernel._geometry]
         if compiled.kinematics.compiled:
@@ -101,7 +102,7 @@ def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
             else:  # forward kinematics: NumPy Newton, compiled certificate and eigenvalues
                 entries += [kernel._clearly_regular, kernel._gram_eigenvalues]
     if compiled.model is not None and compiled.model.kernel_tables() is not None:
-        from pkmcli.fem import kernel as condensation
+        from pkmcli.engine.kernels import condensation
 
         entries.append(condensation._stiffness)
     try:  # numba's own index of the cached versions (empty when stale)
@@ -120,7 +121,7 @@ def unit_diagonal(K: np.ndarray) -> np.ndarray:
 
 class CompiledRobot:
     """A robot compiled for batches of poses; ``point`` as in
-    :meth:`~pkmcli.analysis.robot.Robot.point`."""
+    :meth:`~pkmcli.robot.Robot.point`."""
 
     def __init__(self, robot, point: str | None = None):
         self.robot = robot
@@ -145,7 +146,7 @@ class CompiledRobot:
         """Index of the nearest of ``among`` for each of ``points`` (scaled
         maximum norm, first on ties): compiled where the kinematics are."""
         if self.kinematics.compiled:
-            from pkmcli.model.kernel import nearest
+            from pkmcli.engine.kernels.kinematics import nearest
 
             return nearest(points, among, scale)
         return np.argmin(np.abs((points[:, None, :] - among[None, :, :]) * scale).max(axis=2), axis=1)
@@ -243,7 +244,7 @@ class CompiledRobot:
         by the compiled kernel, and which poses (P,) have it (a degenerate
         beam or joint direction goes to the exact path, which says why)."""
         from pkmcli.fem.reduced import Geometry
-        from pkmcli.model.geometry_kernel import geometry
+        from pkmcli.engine.kernels.geometry import geometry
 
         pos, beams, rel, springs, placed = geometry(self.geometry, R, t)
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed
@@ -255,7 +256,7 @@ class CompiledRobot:
         bound, the others by their eigenvalues; and the compliances
         (P, 6, 6) the bound's Cholesky factor gives (NaN where it was not
         certain)."""
-        from pkmcli.model.kernel import clearly_definite
+        from pkmcli.engine.kernels.kinematics import clearly_definite
 
         out, C = clearly_definite(K, DEFINITE)
         unsure = np.flatnonzero(~out)

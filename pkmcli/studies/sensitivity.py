@@ -174,7 +174,7 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
     parameter names; every model number by default, see
     :func:`default_parameters`) in ``file`` modified by ``overrides``;
     InputError, located, for a path that is not a non-zero number."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
 
     data, source = read_document(file)
     data = apply_overrides(data, source, tuple(overrides))
@@ -204,7 +204,7 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
 
 
 def _loads(file, overrides) -> bool:
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
 
     try:
         load(file, overrides)
@@ -223,7 +223,7 @@ def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple]
     """Derivatives of every case with respect to every parameter (see the
     module's docstring), ``values`` being the parameters' values; ``poses``:
     the cases' poses, when known to be those of these values."""
-    from pkmcli.analysis.robot import load
+    from pkmcli.robot import load
 
     def varied(j, h):
         """The robot with parameter ``j`` at ``value · (1 + h)`` (all of

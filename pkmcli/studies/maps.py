@@ -1,7 +1,7 @@
 """Workspace maps: many poses, one row each.
 
 The poses are cut into fixed chunks, the unit of work and of writing; a
-chunk is two batches of the compiled robot (:mod:`pkmcli.analysis.compiled`),
+chunk is two batches of the compiled robot (:mod:`pkmcli.engine.batched`),
 whose rows equal ``pkm solve`` at the same pose (stiffness to ~1e-12 of its
 largest entry) and depend only on the chunk, not on where it runs: a serial
 run, local worker processes and a Dask cluster write identical files. Poses
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pkmcli.analysis.compiled import BATCH, PoseKind, unit_diagonal
+from pkmcli.engine.batched import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
 
@@ -229,7 +229,7 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
 def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list | np.ndarray]:
     """Rows ``start:stop`` of a map as columns (name → a float array, NaN
     where undefined; status and message: lists of str), computed by the
-    compiled robot in its batches (:mod:`pkmcli.analysis.compiled`)."""
+    compiled robot in its batches (:mod:`pkmcli.engine.batched`)."""
     task_names = _task_names(robot)
     cols = columns(robot, wrench is not None, matrix)
     given = poses.values[start:stop]

@@ -15,7 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
-from pkmcli.analysis.static import StaticResult, analyse
+from pkmcli.engine.exact import StaticResult, analyse
 from pkmcli.errors import InputError, Problem, did_you_mean
 from pkmcli.fem.graph import NodeGraph
 from pkmcli.io.overrides import Override
@@ -158,9 +158,9 @@ class Robot:
 
     def compiled(self, point: str | None = None):
         """The robot compiled for batches of poses at ``point`` (see
-        :mod:`pkmcli.analysis.compiled`), built once."""
+        :mod:`pkmcli.engine.batched`), built once."""
         if point not in self._compiled:
-            from pkmcli.analysis.compiled import CompiledRobot
+            from pkmcli.engine.batched import CompiledRobot
 
             self._compiled[point] = CompiledRobot(self, point)
         return self._compiled[point]

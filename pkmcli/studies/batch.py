@@ -13,7 +13,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
-from pkmcli.analysis.maps import CHUNK, Poses, PoseKind, columns, evaluate_chunk
+from pkmcli.studies.maps import CHUNK, Poses, PoseKind, columns, evaluate_chunk
 from pkmcli.errors import InputError, MachineryError, Problem
 from pkmcli.io.map_output import MapOutput, output_format, write_part
 from pkmcli.io.run_record import RunRecord, digest_files, digest_poses

@@ -25,12 +25,12 @@ WARMUP = 2
 def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] | None = None,
                point: str | None = None) -> np.ndarray:
     """ms of the exact path at each pose of ``values`` (P, k) SI, of
-    ``kind`` (:class:`~pkmcli.analysis.compiled.PoseKind`: task
+    ``kind`` (:class:`~pkmcli.engine.batched.PoseKind`: task
     coordinates or actuated values); ``values`` None for a structure
     without actuated joints (its one pose, timed 5 times). The deflection
     is under ``wrench`` (6,) at ``point`` (the file's loads when None)."""
-    from pkmcli.analysis.bench import quiet_clock  # bench imports this module
-    from pkmcli.analysis.compiled import PoseKind
+    from pkmcli.studies.bench import quiet_clock  # bench imports this module
+    from pkmcli.engine.batched import PoseKind
 
     if values is None:
         calls = [{}] * 5
@@ -55,8 +55,8 @@ def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] |
 def median_exact_ms(robot, count: int = EXACT_POSES, wrench: Sequence[float] | None = None,
                     point: str | None = None) -> float:
     """Median ms per pose of the exact path over ``count`` poses spread over
-    the grid of ``pkm bench`` (:func:`~pkmcli.analysis.bench.bench_poses`)."""
-    from pkmcli.analysis.bench import DEFAULT_POSES, DEFAULT_WRENCH, bench_poses, spread
+    the grid of ``pkm bench`` (:func:`~pkmcli.studies.bench.bench_poses`)."""
+    from pkmcli.studies.bench import DEFAULT_POSES, DEFAULT_WRENCH, bench_poses, spread
 
     poses = spread(bench_poses(robot, DEFAULT_POSES), count)
     w = DEFAULT_WRENCH if wrench is None else wrench

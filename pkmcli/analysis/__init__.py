@@ -1,1 +1,0 @@
-"""Analyses on a compiled structure: static solve, condensation, reports."""

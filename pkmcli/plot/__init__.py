@@ -1,0 +1,1 @@
+"""Figures: map results and a structure's node graph (matplotlib)."""
