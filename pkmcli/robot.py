@@ -22,14 +22,13 @@ from pkmcli.io.overrides import Override
 from pkmcli.io.robot_file import read_robot_spec
 from pkmcli.model.build import build_structure, split_ref
 from pkmcli.model.compile import compile_graph, topology
-from pkmcli.model.gauge import Gauged, gauge
 from pkmcli.model.determinacy import NAMES, Determinacy, determinacy
+from pkmcli.model.gauge import Gauged, gauge
 from pkmcli.model.kinematics import BatchPoseSolver
 from pkmcli.model.mechanism import Mechanism, Mobility, describe_body_motion, mobility
 from pkmcli.model.posing import PoseSolver, SolvedPose
 from pkmcli.model.structure import JointType, PointKey, Structure, point_name
 from pkmcli.schema.robot import TaskCoordinate
-
 
 #: Kinematic condition above which a pose is reported as near a
 #: singularity (regular Delta poses: 20–80; it reaches 1e3 within about

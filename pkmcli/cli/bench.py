@@ -20,9 +20,9 @@ from pathlib import Path
 
 import click
 
-from pkmcli.cli.options import guard as _guard
-from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import compile_notice, format_option, json_text, keep_heap, set_option
+from pkmcli.cli.options import floats as _floats
+from pkmcli.cli.options import guard as _guard
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
 _DEFAULT_POSES = 20000
@@ -199,8 +199,8 @@ def bench(file, n, wrench, point, with_scaling, with_map, workers, fmt, override
     """Poses per second of the batch path, ms of a single pose, and the
     same model in OpenSees, measured in one process (and with --map,
     `pkm map` itself)."""
-    from pkmcli.studies import bench as b
     from pkmcli.robot import load
+    from pkmcli.studies import bench as b
 
     robot = load(file, overrides)
     compile_notice(robot, point)

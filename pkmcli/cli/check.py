@@ -19,9 +19,8 @@ import click
 
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import set_option
-
-from pkmcli.studies.regression import DEFAULT_RTOL
 from pkmcli.errors import InputError
+from pkmcli.studies.regression import DEFAULT_RTOL
 
 
 def _num(v: float) -> str:
@@ -83,9 +82,9 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
 
     Returns (text to print, exit code); raises InputError / AnalysisError.
     """
-    from pkmcli.studies import regression as rg
-    from pkmcli.robot import load
     from pkmcli.io.atomic import write_text
+    from pkmcli.robot import load
+    from pkmcli.studies import regression as rg
 
     rtol = DEFAULT_RTOL if rtol is None else float(rtol)
     if not (math.isfinite(rtol) and rtol >= 0):

@@ -11,8 +11,8 @@ import click
 import numpy as np
 
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import format_option, json_text, set_option
+from pkmcli.cli.options import guard as _guard
 
 
 def compensation_json(c, wrench) -> dict:
@@ -65,9 +65,9 @@ def compensation_table(robot, c, file: str) -> str:
 def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
     """Commanded pose whose TCP, under the wrench, lands on the target
     (within 1e-9 m): corrected actuated values and task coordinates."""
-    from pkmcli.studies.compensation import compensate as run
-    from pkmcli.robot import load
     from pkmcli.errors import InputError, Problem
+    from pkmcli.robot import load
+    from pkmcli.studies.compensation import compensate as run
 
     if (tcp is None) == (poses_file is None):
         raise InputError(Problem("compensate", "give exactly one of --tcp or --poses"))
@@ -95,9 +95,9 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
 
 def _many(robot, poses_file, w, out, run) -> None:
     from pkmcli.engine.batched import PoseKind
-    from pkmcli.studies.maps import from_csv
     from pkmcli.errors import AnalysisError
     from pkmcli.io.tables import TableWriter, table_format
+    from pkmcli.studies.maps import from_csv
 
     table_format(out)
     # the targets are the task columns, read as `pkm map --poses` reads them:

@@ -11,8 +11,8 @@ import sys
 import click
 
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import format_option, json_text, set_option
+from pkmcli.cli.options import guard as _guard
 
 
 def _bounds(ctx, param, values):

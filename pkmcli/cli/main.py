@@ -14,15 +14,14 @@ import sys
 
 import click
 
-from pkmcli.cli.options import compile_notice
-from pkmcli.cli.options import file_error
+from pkmcli.cli.options import compile_notice, file_error
 from pkmcli.cli.options import floats as _floats
+from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import interrupted as _interrupted
-from pkmcli.cli.options import pose_options as _pose_options
-from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import json_text as _json_text
 from pkmcli.cli.options import keep_heap as _keep_heap
+from pkmcli.cli.options import pose_options as _pose_options
 from pkmcli.cli.options import set_option as _set_option
 from pkmcli.errors import InputError, Interrupted, Problem
 
@@ -93,8 +92,8 @@ def validate(files: tuple[str, ...], overrides) -> None:
 @_guard
 def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
     """Stiffness, compliance and deflection at one point of a structure."""
-    from pkmcli.robot import load
     from pkmcli.cli import render
+    from pkmcli.robot import load
 
     robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
@@ -126,8 +125,8 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
 def info(file, overrides) -> None:
     """Bodies, joints, loops, mobility, hyper-staticity, idle motions,
     actuated joints and task coordinates of a robot file."""
-    from pkmcli.robot import load
     from pkmcli.cli import render
+    from pkmcli.robot import load
 
     robot = load(file, overrides)
     click.echo(render.info_table(robot, file))
@@ -144,9 +143,9 @@ def info(file, overrides) -> None:
 @_guard
 def fea(file, q, tcp, wrench, point, matrix, fmt, overrides) -> None:
     """The same model in OpenSees, side by side (the paper's Table II)."""
-    from pkmcli.studies.fea import compare
-    from pkmcli.robot import load
     from pkmcli.cli import render
+    from pkmcli.robot import load
+    from pkmcli.studies.fea import compare
 
     robot = load(file, overrides)
     q_si = None if q is None else robot.values_to_si(q)
@@ -172,9 +171,9 @@ def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     """Write the robot in another format: a standalone OpenSeesPy script of
     the model at a pose, or the robot file as URDF or as YAML (the same
     model, every result preserved)."""
-    from pkmcli.robot import load
     from pkmcli.io.atomic import write_text
     from pkmcli.io.files import refuse_overwrite
+    from pkmcli.robot import load
 
     refuse_overwrite(out, file)
     robot = load(file, overrides)
@@ -247,11 +246,11 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     still written; the summary says how many and why), 2 on bad input."""
     import numpy as np
 
-    from pkmcli.studies import maps
-    from pkmcli.studies.batch import run_map
-    from pkmcli.robot import load
     from pkmcli.io.files import refuse_overwrite
     from pkmcli.io.map_output import check_place, output_format
+    from pkmcli.robot import load
+    from pkmcli.studies import maps
+    from pkmcli.studies.batch import run_map
 
     given = [bool(grids), line is not None, poses_file is not None]
     if sum(given) != 1:

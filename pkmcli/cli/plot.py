@@ -18,8 +18,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import floats as _floats
+from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import pose_options, set_option
 from pkmcli.errors import AnalysisError, InputError, Problem
 
@@ -126,7 +126,6 @@ def plot(results, out, column, at, title) -> None:
     """Plot map result files (.csv, .jsonl, .parquet): the displacement
     along x, y, z against the position along a path (one line per file), or
     a heat map of one column over a grid."""
-    from pkmcli.plot import figures as plots
     from pkmcli.io.results import MapData
 
     _check_output(out)

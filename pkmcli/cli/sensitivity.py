@@ -11,8 +11,8 @@ import click
 import numpy as np
 
 from pkmcli.cli.options import floats as _floats
-from pkmcli.cli.options import guard as _guard
 from pkmcli.cli.options import format_option, json_text, pose_options, set_option
+from pkmcli.cli.options import guard as _guard
 
 _DOF = ("x", "y", "z", "θx", "θy", "θz")
 

@@ -243,8 +243,8 @@ class CompiledRobot:
         """The node graph's geometry at placements (P, nb, 3, 3), (P, nb, 3)
         by the compiled kernel, and which poses (P,) have it (a degenerate
         beam or joint direction goes to the exact path, which says why)."""
-        from pkmcli.fem.reduced import Geometry
         from pkmcli.engine.kernels.geometry import geometry
+        from pkmcli.fem.reduced import Geometry
 
         pos, beams, rel, springs, placed = geometry(self.geometry, R, t)
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed

@@ -38,8 +38,8 @@ import numpy as np
 from pkmcli.fem import blocks
 from pkmcli.fem.beam import beam_factor
 from pkmcli.fem.frames import extent, skew
-from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.fem.graph import NodeGraph, RelationKind
+from pkmcli.fem.relations import joint_rows, rigid_rows
 
 GROUND = -1
 #: Batches up to this size are condensed as dense matrices (fewer, larger

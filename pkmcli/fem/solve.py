@@ -30,7 +30,6 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
-from pkmcli.fem.assembly import LinearSystem
 from pkmcli.fem.frames import echelon_basis
 
 #: Above this condition estimate of the equilibrated system, it is singular.

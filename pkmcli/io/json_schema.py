@@ -7,7 +7,6 @@ from typing import Any
 from pkmcli.schema import RobotSpec
 
 
-
 def robot_schema() -> dict[str, Any]:
     """JSON Schema (draft 2020-12) of a robot file."""
     schema = RobotSpec.model_json_schema(mode="validation")

@@ -12,7 +12,13 @@ from pydantic import BaseModel, ValidationError
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
 from pkmcli.io.limits import (
-    MAX_BODIES, MAX_ELEMENTS, MAX_ELEMENTS_PER_BEAM, MAX_EXTENDS_DEPTH, MAX_INSTANCES, MAX_JOINTS, MAX_POINTS,
+    MAX_BODIES,
+    MAX_ELEMENTS,
+    MAX_ELEMENTS_PER_BEAM,
+    MAX_EXTENDS_DEPTH,
+    MAX_INSTANCES,
+    MAX_JOINTS,
+    MAX_POINTS,
 )
 from pkmcli.io.overrides import Override, apply_overrides, value_at
 from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml

@@ -359,8 +359,8 @@ def _load_tree(file: str, root):
     without our extension elements and without meshes."""
     import copy
 
-    from lxml import etree
     import yourdfpy
+    from lxml import etree
 
     clean = copy.deepcopy(root)
     for el in list(clean):

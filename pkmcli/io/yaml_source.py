@@ -36,15 +36,14 @@ from typing import Any
 import yaml
 from yaml.composer import Composer
 from yaml.constructor import ConstructorError, SafeConstructor
+from yaml.parser import Parser
+from yaml.reader import Reader
 from yaml.resolver import BaseResolver
+from yaml.scanner import Scanner
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
 from pkmcli.io.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_NODES, MAX_TEXT, TOO_DEEP
-
-from yaml.parser import Parser
-from yaml.reader import Reader
-from yaml.scanner import Scanner
 
 try:  # libyaml's scanner and parser: PyYAML's own wheels always have it
     from yaml.cyaml import CParser

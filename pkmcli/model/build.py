@@ -32,9 +32,9 @@ from pkmcli.model.structure import (
     Structure,
 )
 from pkmcli.schema import RobotSpec
-from pkmcli.schema.robot import TaskCoordinate
 from pkmcli.schema.bodies import FlexibleBody
 from pkmcli.schema.joints import InlinePoint, JointDirection, UniversalJoint
+from pkmcli.schema.robot import TaskCoordinate
 
 #: Joint points closer than this fraction of the structure's size coincide.
 COINCIDENCE_TOL = 1e-9

@@ -15,8 +15,8 @@ from typing import Callable
 import numpy as np
 
 from pkmcli.errors import AnalysisError, Failure
-from pkmcli.model.compile import Placement
 from pkmcli.fem.frames import exp_rotation, log_jacobian, log_rotation, wrap_angle
+from pkmcli.model.compile import Placement
 from pkmcli.model.mechanism import Mechanism, Pose, clear_gram, matrix_rank
 from pkmcli.model.structure import JointType
 

@@ -558,9 +558,7 @@ def plot_structure(out: str | Path, graph, view: StructureView, displacements: n
 
         pts = P if not deformed else np.vstack([P, Q] + [s for s in dsegs])
         normal = _equal_axes(ax, pts)
-        from matplotlib.ticker import FuncFormatter
-
-        from matplotlib.ticker import MaxNLocator
+        from matplotlib.ticker import FuncFormatter, MaxNLocator
 
         mm = FuncFormatter(lambda v, _: f"{1e3 * v + 0.0:.0f}".replace("-", "\u2212"))
         spans = np.array([np.diff(ax.get_xlim())[0], np.diff(ax.get_ylim())[0], np.diff(ax.get_zlim())[0]])

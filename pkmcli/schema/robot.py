@@ -8,7 +8,17 @@ from typing import Annotated
 from pydantic import Field
 
 from pkmcli.schema.base import (
-    Angle, Direction, Force, Length, Moment, Name, Number, PointRef, Position, Strict, vector,
+    Angle,
+    Direction,
+    Force,
+    Length,
+    Moment,
+    Name,
+    Number,
+    PointRef,
+    Position,
+    Strict,
+    vector,
 )
 from pkmcli.schema.bodies import Body
 from pkmcli.schema.joints import Joint

@@ -13,11 +13,11 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
-from pkmcli.studies.maps import CHUNK, Poses, PoseKind, columns, evaluate_chunk
 from pkmcli.errors import InputError, MachineryError, Problem
 from pkmcli.io.map_output import MapOutput, output_format, write_part
 from pkmcli.io.run_record import RunRecord, digest_files, digest_poses
 from pkmcli.io.tables import format_rows, warm_up
+from pkmcli.studies.maps import CHUNK, PoseKind, Poses, columns, evaluate_chunk
 
 
 @dataclass(frozen=True)

@@ -36,9 +36,9 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from pkmcli.engine.batched import PoseKind
+from pkmcli.errors import AnalysisError
 from pkmcli.studies.exact_timing import EXACT_POSES, time_exact
 from pkmcli.studies.maps import Poses
-from pkmcli.errors import AnalysisError
 
 #: Poses of the batch benchmark.
 DEFAULT_POSES = 20000
@@ -301,8 +301,8 @@ def time_opensees(robot, poses: Poses | None, wrench: np.ndarray, point: str | N
         import openseespy.opensees  # noqa: F401
     except Exception as exc:  # missing, or its shared libraries are
         return OpenSeesTiming(None, 0, f"OpenSeesPy cannot be imported ({exc})")
-    from pkmcli.studies.fea import load_case
     from pkmcli.fea import opensees as fo
+    from pkmcli.studies.fea import load_case
 
     idle = robot.idle_count(robot.point(point))
     if idle:

@@ -29,8 +29,8 @@ def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] |
     coordinates or actuated values); ``values`` None for a structure
     without actuated joints (its one pose, timed 5 times). The deflection
     is under ``wrench`` (6,) at ``point`` (the file's loads when None)."""
-    from pkmcli.studies.bench import quiet_clock  # bench imports this module
     from pkmcli.engine.batched import PoseKind
+    from pkmcli.studies.bench import quiet_clock  # bench imports this module
 
     if values is None:
         calls = [{}] * 5

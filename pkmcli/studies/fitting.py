@@ -47,12 +47,12 @@ from typing import Sequence
 import numpy as np
 
 from pkmcli.engine.batched import PoseKind
-from pkmcli.studies.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
 from pkmcli.errors import AnalysisError, InputError, Location, Problem
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
 from pkmcli.io.overrides import Override
 from pkmcli.io.yaml_source import dotted
 from pkmcli.schema.robot import TaskCoordinate
+from pkmcli.studies.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
 
 MEASURED = ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")
 WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
@@ -482,9 +482,9 @@ def identify(file: str | Path, measurements: str | Path, params: Sequence[str], 
     and, with ``out``, write the fitted robot there (see
     :func:`fitted_document`); InputError when ``out`` is one of the
     inputs (the robot file, a file it extends, the measurements)."""
-    from pkmcli.robot import load
     from pkmcli.io.atomic import write_text
     from pkmcli.io.files import refuse_overwrite
+    from pkmcli.robot import load
 
     if out:
         refuse_overwrite(out, file, [measurements])

@@ -32,8 +32,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pkmcli.fem.frames import extent
 from pkmcli.errors import AnalysisError, InputError, PkmError
+from pkmcli.fem.frames import extent
 from pkmcli.io.limits import check_json_nesting
 
 FORMAT = "pkm-check-baseline"
