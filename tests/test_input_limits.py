@@ -17,7 +17,7 @@ import json
 import pytest
 
 from helpers import ROBOTS, run
-from pkmcli.io.limits import MAX_NESTING
+from pkmcli.limits import MAX_NESTING
 
 TOO_DEEP = f"nesting deeper than {MAX_NESTING} levels"
 DEEP = 100_000
@@ -218,7 +218,7 @@ def test_a_unicode_line_break_in_a_value_is_a_character(tmp_path, char):
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 
-from pkmcli.io import limits  # noqa: E402
+from pkmcli import limits  # noqa: E402
 
 CAP = limits.MAX_FILE_BYTES - 4096
 _GROUND = "bodies:\n  g: {type: ground, points: {o: [0, 0, 0]}}\n"

@@ -299,7 +299,7 @@ def test_device_files_and_sidecars_of_sidecars(tmp_path):
 
 
 def test_a_long_chain_is_checked_in_linear_time(tmp_path):
-    from pkmcli.io.limits import MAX_BODIES
+    from pkmcli.limits import MAX_BODIES
 
     n = MAX_BODIES
     links = "".join(f'<link name="l{i}"/>' for i in range(n))

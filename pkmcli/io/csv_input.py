@@ -41,7 +41,7 @@ from typing import Collection, Iterator
 import numpy as np
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
-from pkmcli.io.limits import location
+from pkmcli.limits import location
 
 #: Most problems reported of one file: a file whose every row is wrong
 #: says so in a screenful, not in a million lines.
@@ -49,7 +49,7 @@ MAX_PROBLEMS = 20
 #: A plain decimal number, as Python's ``repr`` and spreadsheets write
 #: them: no ``_`` separators, no hex, no words (``float`` accepts all three).
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
-# an editor's line breaks, as in pkmcli.io.limits
+# an editor's line breaks, as in pkmcli.limits
 _LINE_BREAK = re.compile(r"\r\n?|\n")
 _SPACE = " \t"
 

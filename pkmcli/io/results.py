@@ -25,7 +25,7 @@ import numpy as np
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.csv_input import Columns, Others, parse_number, raise_problems, read_table
-from pkmcli.io.limits import check_json_nesting
+from pkmcli.limits import check_json_nesting
 
 #: Task coordinate names, positions first.
 COORDINATES = ("x", "y", "z", "rx", "ry", "rz")

@@ -11,7 +11,9 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
-from pkmcli.io.limits import (
+from pkmcli.io.overrides import Override, apply_overrides, value_at
+from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml
+from pkmcli.limits import (
     MAX_BODIES,
     MAX_ELEMENTS,
     MAX_ELEMENTS_PER_BEAM,
@@ -20,8 +22,6 @@ from pkmcli.io.limits import (
     MAX_JOINTS,
     MAX_POINTS,
 )
-from pkmcli.io.overrides import Override, apply_overrides, value_at
-from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml
 from pkmcli.schema import RobotSpec
 from pkmcli.schema.expressions import ExpressionError, evaluate
 from pkmcli.schema.units import Units
@@ -207,7 +207,7 @@ def _groups(data: dict) -> list[tuple[tuple, dict, int]]:
 
 def check_size(data: dict, source: SourceMap) -> None:
     """Refuse, located, a model larger than pkm's limits
-    (:mod:`pkmcli.io.limits`: bodies, joints, instances, points, elements
+    (:mod:`pkmcli.limits`: bodies, joints, instances, points, elements
     per beam and in all), before it is validated and built: no study needs
     one, and validating, posing and solving it would take minutes and GB."""
     problems = []

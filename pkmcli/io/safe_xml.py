@@ -4,9 +4,9 @@ A URDF is parsed with lxml and ``resolve_entities=False, no_network=True,
 load_dtd=False, huge_tree=False``; any DOCTYPE is refused outright (it is
 the carrier of entity expansion bombs, external entities reading local
 files, and external DTDs), and so is a file larger than
-:data:`pkmcli.io.limits.MAX_FILE_BYTES`, one nesting elements deeper than
-:data:`pkmcli.io.limits.MAX_NESTING` levels or holding more than
-:data:`pkmcli.io.limits.MAX_XML_ELEMENTS` elements (counted before lxml
+:data:`pkmcli.limits.MAX_FILE_BYTES`, one nesting elements deeper than
+:data:`pkmcli.limits.MAX_NESTING` levels or holding more than
+:data:`pkmcli.limits.MAX_XML_ELEMENTS` elements (counted before lxml
 builds a tree of them). What other code (yourdfpy)
 gets is the tree re-serialised from this parse, never the original bytes.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
-from pkmcli.io.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_XML_ELEMENTS, location, too_deep
+from pkmcli.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_XML_ELEMENTS, location, too_deep
 
 # the markup that opens and closes elements, and what may hide a '<' or a
 # '>' (comments, CDATA, processing instructions, quoted attribute values)

@@ -60,8 +60,8 @@ from typing import Any
 import numpy as np
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
-from pkmcli.io.limits import MAX_BODIES, MAX_DECIMAL_DIGITS, MAX_JOINTS
 from pkmcli.io.yaml_source import SourceMap, parse_yaml
+from pkmcli.limits import MAX_BODIES, MAX_DECIMAL_DIGITS, MAX_JOINTS
 
 NAMESPACE = "urn:pkmcli:structure:1"
 STRUCTURE_TAG = f"{{{NAMESPACE}}}structure"

@@ -14,9 +14,9 @@
   an error.
 * Duplicate mapping keys are errors (PyYAML silently keeps the last).
 * Size is bounded while composing, before any Python object is built: at
-  most :data:`pkmcli.io.limits.MAX_NODES` nodes (an alias counts as the
+  most :data:`pkmcli.limits.MAX_NODES` nodes (an alias counts as the
   nodes it repeats, so a "billion laughs" file is refused at once) nested
-  at most :data:`pkmcli.io.limits.MAX_NESTING` levels (aliases and merge
+  at most :data:`pkmcli.limits.MAX_NESTING` levels (aliases and merge
   keys counted as the node they name), both located where the limit is
   passed. libyaml scans and parses (PyYAML's own scanner takes seconds for
   a file of a few MB); PyYAML's composer, with these counts, builds nodes.
@@ -43,7 +43,7 @@ from yaml.scanner import Scanner
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
-from pkmcli.io.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_NODES, MAX_TEXT, TOO_DEEP
+from pkmcli.limits import MAX_FILE_BYTES, MAX_NESTING, MAX_NODES, MAX_TEXT, TOO_DEEP
 
 try:  # libyaml's scanner and parser: PyYAML's own wheels always have it
     from yaml.cyaml import CParser

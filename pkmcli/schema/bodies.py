@@ -10,7 +10,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Field
 
-from pkmcli.io.limits import MAX_ELEMENTS_PER_BEAM
+from pkmcli.limits import MAX_ELEMENTS_PER_BEAM
 from pkmcli.schema.base import Direction, Name, Position, Strict, pair
 
 

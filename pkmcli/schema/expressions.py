@@ -18,7 +18,7 @@ import tokenize
 from typing import Mapping
 
 from pkmcli.errors import did_you_mean
-from pkmcli.io.limits import MAX_EXPRESSION_LENGTH
+from pkmcli.limits import MAX_EXPRESSION_LENGTH
 
 FUNCTIONS = {
     "sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan,

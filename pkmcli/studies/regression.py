@@ -34,7 +34,7 @@ import numpy as np
 
 from pkmcli.errors import AnalysisError, InputError, PkmError
 from pkmcli.fem.frames import extent
-from pkmcli.io.limits import check_json_nesting
+from pkmcli.limits import check_json_nesting
 
 FORMAT = "pkm-check-baseline"
 FORMAT_VERSION = 1
