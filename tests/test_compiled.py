@@ -13,6 +13,7 @@ import pytest
 
 import pkmcli
 from helpers import ROBOTS
+from pkmcli.engine.condensation import condensed_stiffness, kernel_tables
 from pkmcli.studies.maps import PoseKind
 
 #: Issue 6: batched equals the plain Lagrange solve to 1e-10.
@@ -207,7 +208,7 @@ def test_compiled_condensation_equals_the_numpy_reference(name):
     robot = pkmcli.load(ROBOTS / name)
     compiled = robot.compiled()
     model = compiled.model
-    if model is None or compiled.kinematics is None or model.kernel_tables() is None:
+    if model is None or compiled.kinematics is None or kernel_tables(model) is None:
         assert name not in ("delta.yaml", "delta.urdf", "delta-joint-stiffness.yaml", "planar-3rrr.yaml")
         return
     rng = np.random.default_rng(11)
@@ -217,8 +218,8 @@ def test_compiled_condensation_equals_the_numpy_reference(name):
     idx = np.flatnonzero(poses.ok)
     assert idx.size >= 30
     geo = compiled.geometry(poses.R[idx], poses.t[idx])
-    K, good = model.stiffness(geo)
-    K_ref, good_ref = model.stiffness(geo, compiled=False)
+    K, good = condensed_stiffness(model, geo)
+    K_ref, good_ref = model.stiffness(geo)
     np.testing.assert_array_equal(good, good_ref)
     assert good.all()
     # round-off: the reference's own two eliminations (dense for a few poses,
@@ -226,7 +227,7 @@ def test_compiled_condensation_equals_the_numpy_reference(name):
     assert _relative(K, K_ref) < ROUND_OFF
     # one pose at a time (the real-time path) gives the same numbers
     one = type(geo)(geo.positions[:1], geo.beam_frames[:1], geo.relation_frames[:1], geo.spring_frames[:1])
-    assert _relative(model.stiffness(one)[0][0], K_ref[0]) < ROUND_OFF
+    assert _relative(condensed_stiffness(model, one)[0][0], K_ref[0]) < ROUND_OFF
 
 
 def test_compiled_condensation_refuses_what_the_reference_refuses():
@@ -239,7 +240,7 @@ def test_compiled_condensation_refuses_what_the_reference_refuses():
     geo = compiled.geometry(poses.R, poses.t)
     flat = type(geo)(geo.positions, np.zeros_like(geo.beam_frames), geo.relation_frames, geo.spring_frames)
     for use in (True, False):
-        _, good = compiled.model.stiffness(flat, compiled=use)
+        _, good = condensed_stiffness(compiled.model, flat, compiled=use)
         assert not good.any()
 
 
@@ -577,9 +578,9 @@ def test_kernels_read_the_reference_thresholds_when_called(monkeypatch):
     kin = compiled.kinematics
     poses = kin.forward(kin.q_ref[None])
     geo, _ = compiled._geometry(poses.R, poses.t)
-    assert compiled.model.stiffness(geo)[1].all()
+    assert condensed_stiffness(compiled.model, geo)[1].all()
     monkeypatch.setattr(blocks, "PIVOT_RATIO", 2.0)
-    assert not compiled.model.stiffness(geo)[1].any()
+    assert not condensed_stiffness(compiled.model, geo)[1].any()
 
 
 def test_newton_kernel_does_not_take_nan_for_converged():

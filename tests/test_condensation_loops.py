@@ -3,7 +3,7 @@
 A rigid loop closed by exact joints restricts its component's tree unknowns
 to the null space of the closing rows C, and the point's six DOFs are put
 first. Both are eliminations with pivots chosen once, in the graph's own
-geometry (:class:`pkmcli.fem.reduced._Pivots`): ``N = [−C_pp⁻¹ C_pf; I]``
+geometry (:class:`pkmcli.fem.pivots.Pivots`): ``N = [−C_pp⁻¹ C_pf; I]``
 and a 6×6 solve, per pose, instead of two SVDs. The condensed stiffness
 does not depend on the basis: it equals the SVD basis' (orthonormal null
 space, the point's DOFs by its pseudo-inverse), the exact Lagrange solve,
@@ -15,8 +15,10 @@ import pytest
 
 import pkmcli
 from helpers import ROBOTS
+from pkmcli.engine.condensation import condensed_stiffness, kernel_tables
 from pkmcli.fem import reduced
 from pkmcli.fem.reduced import Geometry, geometry_of
+from pkmcli.fem.trees import column_scale
 
 CASES = ROBOTS.parent / "tests" / "cases"
 #: Robots whose reduced model has closing relations, and offsets from the
@@ -45,7 +47,7 @@ def _svd_basis(self, c, geo, M):
     first by the pseudo-inverse of ``A = M_point N`` and A's null space."""
     cp = self.components[c]
     P, n = geo.positions.shape[0], cp.tree_size
-    N = np.broadcast_to(np.diag(self._column_scale(c)), (P, n, n))
+    N = np.broadcast_to(np.diag(column_scale(cp, self.length)), (P, n, n))
     if cp.closures:
         Vt = np.linalg.svd(self._closure_matrix(c, geo, M))[2]
         N = N @ np.swapaxes(Vt[:, n - len(cp.pivots.free):], 1, 2)
@@ -98,15 +100,15 @@ def test_fixed_pivots_give_the_stiffness_of_the_svd_basis(path, offsets, monkeyp
     certifies the same poses."""
     robot = pkmcli.load(path)
     model = robot.compiled().model
-    assert model.kernel_tables() is not None
+    assert kernel_tables(model) is not None
     geo = _geometries(robot, offsets, np.random.default_rng(18))
-    K, ok = model.stiffness(geo, compiled=False)
+    K, ok = model.stiffness(geo)
     assert ok.all()
-    compiled, ok_compiled = model.stiffness(geo)
+    compiled, ok_compiled = condensed_stiffness(model, geo)
     np.testing.assert_array_equal(ok_compiled, ok)
     assert _relative(compiled, K).max() < ROUND_OFF
     monkeypatch.setattr(reduced.ReducedModel, "_constraint_basis", _svd_basis)
-    K_svd, _ = model.stiffness(geo, compiled=False)
+    K_svd, _ = model.stiffness(geo)
     assert _relative(K, K_svd).max() < RTOL
 
 
@@ -122,7 +124,7 @@ def test_condensation_equals_the_exact_lagrange_solve(path, values):
     model = robot.compiled().model
     q_ref = robot.pose_solver.q_ref
     poses = [robot.pose(q=q_ref + v, exact=True) for v in values]
-    K, ok = model.stiffness(geometry_of([robot.graph(p) for p in poses]))
+    K, ok = condensed_stiffness(model, geometry_of([robot.graph(p) for p in poses]))
     assert ok.all()
     for k, pose in zip(K, poses):
         exact = robot.solve_at(pose).stiffness
@@ -141,13 +143,13 @@ def test_turned_structures_have_the_turned_stiffness(path):
     model = robot.compiled().model
     geo = geometry_of([robot.graph()])
     moved, R, _ = _moved(geo, np.random.default_rng(6), 40)
-    K0, ok0 = model.stiffness(geo)
+    K0, ok0 = condensed_stiffness(model, geo)
     assert ok0.all()
     T = np.zeros((R.shape[0], 6, 6))
     T[:, :3, :3] = T[:, 3:, 3:] = R
     turned = T @ K0[0] @ np.swapaxes(T, 1, 2)
     for use in (True, False):
-        K, ok = model.stiffness(moved, compiled=use)
+        K, ok = condensed_stiffness(model, moved, compiled=use)
         assert ok.all()
         assert _relative(K, turned).max() < RTOL
 
@@ -180,7 +182,7 @@ def test_hyperstatic_rows_that_become_independent_are_refused():
     for angle, certain in ((1e-6, False), (1e-14, True)):
         turned = _with_frame(geo, hinge, 0, 1, angle)
         for use in (True, False):
-            assert model.stiffness(turned, compiled=use)[1][0] == certain, (angle, use)
+            assert condensed_stiffness(model, turned, compiled=use)[1][0] == certain, (angle, use)
 
 
 def test_ill_conditioned_legs_are_refused():
@@ -197,8 +199,8 @@ def test_ill_conditioned_legs_are_refused():
         near = _with_frame(geo, universals[leg], 1, 0, np.pi / 2 - 1e-9)
         apart = _with_frame(geo, universals[leg], 1, 0, np.pi / 2 - 1e-2)
         for use in (True, False):
-            assert not model.stiffness(near, compiled=use)[1][0]
-        K = [model.stiffness(apart, compiled=use) for use in (True, False)]
+            assert not condensed_stiffness(model, near, compiled=use)[1][0]
+        K = [condensed_stiffness(model, apart, compiled=use) for use in (True, False)]
         assert K[0][1][0] and K[1][1][0]
         assert _relative(K[0][0], K[1][0])[0] < ROUND_OFF
 
@@ -216,4 +218,4 @@ def test_gough_stewart_pivots_on_whole_legs():
     free_links = {lk.relation for lk in cp.links if set(lk.params) & set(cp.pivots.free)}
     assert len(cp.pivots.free) == 6 and len(free_links) == 3  # universal, prismatic, spherical
     assert sum(len(leg[k].params) for k in free_links) == 6
-    np.testing.assert_array_equal(model.kernel_tables().pivot_bounds, [0, 6, 12, 18, 24, 30])
+    np.testing.assert_array_equal(kernel_tables(model).pivot_bounds, [0, 6, 12, 18, 24, 30])

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkmcli.engine.condensation import condensed_stiffness, kernel_tables
 from pkmcli.errors import AnalysisError
 from pkmcli.fem.reduced import ReducedModel, Unsupported
 from pkmcli.model.compile import GeometryMap
@@ -101,7 +102,7 @@ def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
                 entries += [kernel._newton, kernel._finish]
             else:  # forward kinematics: NumPy Newton, compiled certificate and eigenvalues
                 entries += [kernel._clearly_regular, kernel._gram_eigenvalues]
-    if compiled.model is not None and compiled.model.kernel_tables() is not None:
+    if compiled.model is not None and kernel_tables(compiled.model) is not None:
         from pkmcli.engine.kernels import condensation
 
         entries.append(condensation._stiffness)
@@ -273,7 +274,7 @@ class CompiledRobot:
         if ok.any():
             idx = np.flatnonzero(ok)
             geo, placed = self._geometry(poses.R[idx], poses.t[idx])
-            Kb, good = self.model.stiffness(geo)
+            Kb, good = condensed_stiffness(self.model, geo)
             good &= placed
             if good.any():  # only certified condensations have numbers (the kernel leaves NaN)
                 sure, Cb = self._definite(Kb[good])

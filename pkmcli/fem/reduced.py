@@ -21,7 +21,7 @@ component's unknowns to the null space of their rows; in a component with
 such loops, or in which the point is not the root, the unknowns are then
 changed so that the point's six DOFs come first. Both changes are
 eliminations with pivots chosen once, in the graph's own geometry (QR with
-column pivoting, :class:`_Pivots`): per geometry they cost an r×r and a
+column pivoting, :class:`Pivots`): per geometry they cost an r×r and a
 6×6 solve, certified by their condition numbers, instead of two SVDs. The
 condensed stiffness does not depend on the basis.
 """
@@ -30,8 +30,8 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -39,28 +39,16 @@ from pkmcli.fem import blocks
 from pkmcli.fem.beam import beam_factor
 from pkmcli.fem.frames import extent, skew
 from pkmcli.fem.graph import NodeGraph, RelationKind
+from pkmcli.fem.pivots import CLEAR_RANK, RANK_TOL, Pivots, null_basis, pivot_columns, point_first
 from pkmcli.fem.relations import joint_rows, rigid_rows
+from pkmcli.fem.trees import GROUND, Component, column_scale, relation_trees
 
-GROUND = -1
 #: Batches up to this size are condensed as dense matrices (fewer, larger
 #: operations); larger ones block by block.
 DENSE_BATCH = 8
 #: ... when the reduced system has at most this many unknowns (a dense
 #: Cholesky costs n³/3: a finely meshed structure goes block by block).
 DENSE_SIZE = 400
-#: Relative singular value below which closing relation rows are dependent
-#: (as in :mod:`pkmcli.fem.solve`).
-RANK_TOL = 1e-10
-#: QR with column pivoting may take, instead of the column of largest norm
-#: (orthogonal to those taken), any within this factor of it that has fewer
-#: nonzeros (:func:`pivot_columns`).
-PIVOT_THRESHOLD = 0.1
-#: Relative singular value above which they are clearly independent; in
-#: between, the geometry is left to the general solver. Per geometry, the
-#: pivot blocks of the eliminations must have a condition number
-#: (1-norm) below its inverse, and the closing rows left out must hold on
-#: the null basis to RANK_TOL.
-CLEAR_RANK = 1e-6
 
 
 class ElementKind(enum.Enum):
@@ -90,18 +78,15 @@ class Geometry:
     spring_frames: np.ndarray
 
 
-@dataclass(frozen=True)
-class _Link:
-    """Node ``node`` from ``parent`` by relation ``relation``; ``forward``:
-    the relation's own order (a → b, or slave → master reversed);
-    ``params``: its columns in the component's unknowns."""
+class Element(NamedTuple):
+    """A beam or a joint spring: its two graph ``nodes`` (v, w), which
+    frames it takes (``kind``), its ``index`` among the beams or springs,
+    and the factor ``B`` (rows, 12) of its 12×12 local matrix ``Bᵀ B``."""
 
-    node: int
-    parent: int
-    relation: int
-    forward: bool
-    params: tuple[int, ...]
-    free: tuple[int, ...]
+    nodes: tuple[int, int]
+    kind: ElementKind
+    index: int
+    B: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -123,50 +108,6 @@ class _Group:
     blocks_w: tuple[tuple[int, ...], ...]
 
 
-@dataclass(frozen=True)
-class _Pivots:
-    """The fixed pivots of a component's eliminations, chosen in the
-    reference geometry by QR with column pivoting (:func:`pivot_columns`).
-
-    Closing relations: ``rows`` r independent rows of their matrix C
-    (``dependent`` the others, which follow from them), solved for the tree
-    unknowns ``pivots``: the null basis is ``N = [−C_pp⁻¹ C_pf; I]`` over
-    (``pivots``, ``free``). The point's DOFs ``A = M_point N`` (6 × k) are
-    solved for the six basis columns ``point_pivots``, so that in the new
-    unknowns they come first and ``point_free`` follow (both empty when the
-    point is not in the component).
-    """
-
-    rows: tuple[int, ...]
-    dependent: tuple[int, ...]
-    pivots: tuple[int, ...]
-    free: tuple[int, ...]
-    point_pivots: tuple[int, ...]
-    point_free: tuple[int, ...]
-
-
-@dataclass(frozen=True)
-class _Component:
-    """A connected set of nodes under relations.
-
-    ``tree_size`` unknowns along the spanning tree (root DOFs, then joint
-    parameters); ``closures``: the relations that close loops, whose rows
-    restrict them to ``size`` independent ones; ``through_point``: the point
-    is in this component but is not its root, so the unknowns are changed to
-    the point's six DOFs first; ``pivots`` of both changes (None when
-    neither applies). ``blocks``: (block, first, end column).
-    """
-
-    root: int  # a node, or GROUND
-    tree_size: int
-    links: tuple[_Link, ...]
-    closures: tuple[int, ...]
-    through_point: bool
-    size: int
-    blocks: tuple[tuple[int, int, int], ...]
-    pivots: _Pivots | None = None
-
-
 def relation_rows(rel, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
     """Rows (P, r, 12) of relation ``rel`` at a batch of geometries: its
     joint ``frames`` (P, 3, 3) or its nodes' ``positions`` (P, n, 3)."""
@@ -174,89 +115,6 @@ def relation_rows(rel, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
         slave, master = rel.nodes
         return rigid_rows(positions[:, slave], positions[:, master])
     return joint_rows(frames, rel.directions)
-
-
-def _inverse(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverses (P, s, s) of a batch of matrices and which (P,) are not
-    exactly singular (their inverse is then zero)."""
-    try:
-        return np.linalg.inv(A), np.ones(A.shape[0], dtype=bool)
-    except np.linalg.LinAlgError:  # one of them: the others one by one
-        inv, regular = np.zeros_like(A), np.ones(A.shape[0], dtype=bool)
-        for p in range(A.shape[0]):
-            try:
-                inv[p] = np.linalg.inv(A[p])
-            except np.linalg.LinAlgError:
-                regular[p] = False
-        return inv, regular
-
-
-def _norm1(A: np.ndarray) -> np.ndarray:
-    """(P,) the 1-norms (largest column sum) of (P, r, s) matrices."""
-    return np.abs(A).sum(axis=1).max(axis=1, initial=0.0)
-
-
-def pivot_columns(A: np.ndarray, count: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """``count`` independent columns of A (rows × columns), sorted, and the
-    others: QR with column pivoting (Businger–Golub, by Gram–Schmidt twice)
-    with a threshold -- each step takes, among the columns whose norm
-    orthogonal to those taken is at least :data:`PIVOT_THRESHOLD` of the
-    largest, one with the fewest nonzeros, then the longest. A parallel
-    robot's closing rows C then pivot on whole legs, each leg's unknowns on
-    its own loop's rows: C_pp is block diagonal (the kernel solves leg by
-    leg), singular only where a leg is, and better conditioned than QR's
-    own choice, which mixes the legs (Gough–Stewart: 2.8 against 16)."""
-    R = np.array(A, dtype=float)
-    nonzeros = np.count_nonzero(R, axis=0)
-    taken: list[int] = []
-    for _ in range(count):
-        norm = np.linalg.norm(R, axis=0)
-        norm[taken] = -1.0
-        near = np.flatnonzero(norm >= PIVOT_THRESHOLD * norm.max())
-        j = int(near[np.lexsort((-norm[near], nonzeros[near]))[0]])
-        taken.append(j)
-        q = R[:, j] / norm[j]
-        for _ in range(2):  # once more: what rounding left along q
-            R -= np.outer(q, q @ R)
-    rest = sorted(set(range(R.shape[1])) - set(taken))
-    return tuple(sorted(taken)), tuple(rest)
-
-
-def _null_basis(C: np.ndarray, pv: _Pivots) -> tuple[np.ndarray, np.ndarray]:
-    """(P, n, k) the null basis ``[−C_pp⁻¹ C_pf; I]`` of closing rows
-    ``C`` (P, m, n) by the pivots ``pv``, and which geometries (P,) are
-    certain: ``C_pp`` clearly regular (``‖C_pp‖₁ ‖C_pp⁻¹‖₁`` below
-    1/:data:`CLEAR_RANK`) and every dependent row held by the basis to
-    :data:`RANK_TOL` of each column's length (rows are unit)."""
-    P, _, n = C.shape
-    k = len(pv.free)
-    N = np.zeros((P, n, k))
-    N[:, list(pv.free), np.arange(k)] = 1.0
-    ok = np.ones(P, dtype=bool)
-    if pv.rows:
-        R = C[:, list(pv.rows)]
-        Cpp = R[:, :, list(pv.pivots)]
-        inv, ok = _inverse(Cpp)
-        ok &= _norm1(Cpp) * _norm1(inv) < 1.0 / CLEAR_RANK
-        N[:, list(pv.pivots)] = -(inv @ R[:, :, list(pv.free)])
-    if pv.dependent:
-        residual = np.abs(C[:, list(pv.dependent)] @ N)
-        ok &= np.all(residual <= RANK_TOL * np.linalg.norm(N, axis=1)[:, None, :], axis=(1, 2))
-    return N, ok
-
-
-def _point_first(A: np.ndarray, N: np.ndarray, pv: _Pivots) -> tuple[np.ndarray, np.ndarray]:
-    """(P, n, k) the basis ``N`` (P, n, k) changed so that its first six
-    unknowns are the point's DOFs ``A = M_point N`` (P, 6, k) and the others
-    leave the point in place -- ``A N' = [I 0]``, by the 6×6 solve on the
-    pivots ``pv.point_pivots`` -- and which geometries (P,) have that solve
-    clearly regular (condition below 1/:data:`CLEAR_RANK`)."""
-    pp, pf = list(pv.point_pivots), list(pv.point_free)
-    App = A[:, :, pp]
-    inv, ok = _inverse(App)
-    ok &= _norm1(App) * _norm1(inv) < 1.0 / CLEAR_RANK
-    Np = N[:, :, pp]
-    return np.concatenate([Np @ inv, N[:, :, pf] - Np @ (inv @ A[:, :, pf])], axis=2), ok
 
 
 def geometry_of(graphs: list[NodeGraph]) -> Geometry:
@@ -271,77 +129,14 @@ def geometry_of(graphs: list[NodeGraph]) -> Geometry:
                     spring_frames=frames([g.springs for g in graphs]))
 
 
-def _trees(graph: NodeGraph, point: int) -> tuple[list[_Component], np.ndarray]:
-    """The components of the relation graph (ground nodes are one vertex,
-    GROUND), each with a spanning tree found breadth first from its root
-    (the ground, then the point, then the first node left), its tree
-    unknowns and its closing relations; and each node's component."""
-    n = graph.n_nodes
-    fixed = np.asarray(graph.fixed, dtype=bool)
-    vert = np.where(fixed, GROUND, np.arange(n))
-    adj: dict[int, list[tuple[int, int]]] = {v: [] for v in [GROUND, *range(n)]}
-    for k, rel in enumerate(graph.relations):
-        a, b = (int(vert[x]) for x in rel.nodes)
-        if a == b == GROUND:
-            continue
-        adj[a].append((b, k))
-        adj[b].append((a, k))
-
-    comp_of = np.full(n, -1)
-    comps: list[_Component] = []
-    seen: set[int] = set()
-    starts = [GROUND, point] + [v for v in range(n) if not fixed[v]]
-    for root in starts:
-        if root in seen or (root == GROUND and not adj[GROUND]):
-            continue
-        seen.add(root)
-        size = 0 if root == GROUND else 6
-        links = []
-        closures = []
-        queue = deque([root])
-        used = set()
-        while queue:
-            u = queue.popleft()
-            for w, k in adj[u]:
-                if k in used:
-                    continue
-                used.add(k)
-                if w in seen:
-                    closures.append(k)
-                    continue
-                seen.add(w)
-                rel = graph.relations[k]
-                first = int(vert[rel.nodes[0]])
-                free = () if rel.kind is RelationKind.RIGID else tuple(d for d in range(6) if d not in rel.directions)
-                links.append(_Link(w, u, k, first == u, tuple(range(size, size + len(free))), free))
-                size += len(free)
-                queue.append(w)
-        members = [root] + [lk.node for lk in links]
-        c = len(comps)
-        for v in members:
-            if v != GROUND:
-                comp_of[v] = c
-        # the point's DOFs must be the first unknowns: a change of basis
-        # when it is not the root, or when closures mix the unknowns
-        comps.append(_Component(root, size, tuple(links), tuple(closures),
-                                point in members and (root != point or bool(closures)), size, ()))
-    # ground nodes without relations belong to the ground component
-    ground = next((c for c, cp in enumerate(comps) if cp.root == GROUND), None)
-    if ground is None:
-        ground = len(comps)
-        comps.append(_Component(GROUND, 0, (), (), False, 0, ()))
-    comp_of[fixed] = ground
-    return comps, comp_of
-
-
-def _element_factors(graph: NodeGraph) -> list[tuple[tuple[int, int], ElementKind, int, np.ndarray]]:
+def _element_factors(graph: NodeGraph) -> list[Element]:
     """The elements, beams and springs, with the factor B of each one's
     ``Bᵀ B`` in its local frame, so that its reduced matrix is the Gram
     matrix of ``B P T``."""
     out = []
     for k, beam in enumerate(graph.beams):
         B = beam_factor(beam.E, beam.G, beam.A, beam.Iy, beam.Iz, beam.J, beam.length)
-        out.append((beam.nodes, ElementKind.BEAM, k, B))
+        out.append(Element(beam.nodes, ElementKind.BEAM, k, B))
     for k, spring in enumerate(graph.springs):
         # [[D, −D], [−D, D]] = Bᵀ B with B = √D [−I, I], one row per stiff direction
         stiff = np.asarray(spring.stiffness, dtype=float)
@@ -349,7 +144,7 @@ def _element_factors(graph: NodeGraph) -> list[tuple[tuple[int, int], ElementKin
         B = np.zeros((rows.size, 12))
         B[np.arange(rows.size), rows] = -np.sqrt(stiff[rows])
         B[np.arange(rows.size), 6 + rows] = np.sqrt(stiff[rows])
-        out.append((spring.nodes, ElementKind.SPRING, k, B))
+        out.append(Element(spring.nodes, ElementKind.SPRING, k, B))
     return out
 
 
@@ -360,56 +155,72 @@ class ReducedModel:
     held by relations in some direction), when closing relations are not
     clearly independent, or when the reference geometry cannot be condensed
     by the block elimination.
+
+    Public, read-only after construction (the compiled condensation builds
+    its tables from them, :mod:`pkmcli.engine.condensation`): ``graph`` and
+    ``point``; ``components`` (:class:`~pkmcli.fem.trees.Component`, their
+    tree ``links``, closing relations, ``pivots`` and ``blocks``) and
+    ``comp_of`` (each node's component; ground nodes the ground's);
+    ``length`` the structure's size (:func:`~pkmcli.fem.trees.column_scale`);
+    ``elements`` (:class:`Element`); the reduced system's blocks ``sizes``,
+    the point's block ``kept`` and the elimination ``plan``
+    (:func:`pkmcli.fem.blocks.plan`); ``ranks``: the pivots that are
+    singular in the graph's own geometry (idle motions), with their rank.
     """
 
     def __init__(self, graph: NodeGraph, point: int):
         if graph.fixed[point]:
             raise Unsupported("the point is a ground node")
-        comps, comp_of = _trees(graph, point)
-        n_blocks = 0
         self.graph = graph
         self.point = point
-        self.comp_of = comp_of
+        self.components, self.comp_of = relation_trees(graph, point)
         self.length = extent(graph.positions)
-        self.components = comps
-        # the independent unknowns of components with closing relations, and
-        # the pivots of their eliminations, in the graph's own geometry
-        ref = self._reference_geometry()
-        final = []
-        for c, cp in enumerate(comps):
-            size = cp.tree_size
-            if cp.closures or cp.through_point:
-                cp = self._choose_pivots(c, ref)
-                size = len(cp.pivots.free)
-            if c == comp_of[point]:
-                parts = [(n_blocks, 0, 6)] + ([(n_blocks + 1, 6, size)] if size > 6 else [])
-            else:
-                parts = [(n_blocks, 0, size)] if size else []
-            n_blocks += len(parts)
-            final.append(dataclasses.replace(cp, size=size, blocks=tuple(parts)))
-        self.components = final
-        sizes = [0] * n_blocks
-        for cp in final:
+        self.components = self._sized_components()
+        sizes = [0] * sum(len(cp.blocks) for cp in self.components)
+        for cp in self.components:
             for b, s, e in cp.blocks:
                 sizes[b] = e - s
         self.sizes = tuple(sizes)
-        self.kept = self.components[comp_of[point]].blocks[0][0]
-
+        self.kept = self.components[self.comp_of[point]].blocks[0][0]
         self.elements = _element_factors(graph)
-        pairs = set()
-        for (v, w), *_ in self.elements:
-            bl = [b for c in {comp_of[v], comp_of[w]} for b, _, _ in self.components[c].blocks]
-            pairs |= {(min(a, b), max(a, b)) for a in bl for b in bl}
-        self.plan = blocks.plan(self.sizes, pairs, self.kept)
+        self.plan = self._elimination_plan()
         self.groups = self._group_elements()
         self._dense_flat: np.ndarray | None = None
-        self._kernel = None  # see kernel_tables
         # the dense order for small batches: the kept block last
         order = [b for b in range(len(self.sizes)) if b != self.kept] + [self.kept]
         offs = np.cumsum([0] + [self.sizes[b] for b in order])
         self.offsets = {b: int(offs[i]) for i, b in enumerate(order)}
         self.n = int(offs[-1])
         self.ranks = self._reference_ranks()
+
+    def _sized_components(self) -> list[Component]:
+        """The components with their independent unknowns -- with closing
+        relations, or the point not the root, by the pivots of their
+        eliminations chosen in the graph's own geometry -- and their blocks:
+        the point's component its six DOFs, then the rest."""
+        ref = self._reference_geometry()
+        n_blocks = 0
+        final = []
+        for c, cp in enumerate(self.components):
+            size = cp.tree_size
+            if cp.closures or cp.through_point:
+                cp = self._choose_pivots(c, ref)
+                size = len(cp.pivots.free)
+            if c == self.comp_of[self.point]:
+                parts = [(n_blocks, 0, 6)] + ([(n_blocks + 1, 6, size)] if size > 6 else [])
+            else:
+                parts = [(n_blocks, 0, size)] if size else []
+            n_blocks += len(parts)
+            final.append(dataclasses.replace(cp, size=size, blocks=tuple(parts)))
+        return final
+
+    def _elimination_plan(self) -> blocks.Plan:
+        """The block elimination's order: the blocks the elements couple."""
+        pairs = set()
+        for (v, w), *_ in self.elements:
+            bl = [b for c in {self.comp_of[v], self.comp_of[w]} for b, _, _ in self.components[c].blocks]
+            pairs |= {(min(a, b), max(a, b)) for a in bl for b in bl}
+        return blocks.plan(self.sizes, pairs, self.kept)
 
     # -- numbers ---------------------------------------------------------------------
     def _tree_maps(self, c: int, geo: Geometry) -> dict[int, np.ndarray]:
@@ -442,21 +253,9 @@ class ReducedModel:
             M[lk.node] = Mv
         return M
 
-    def _column_scale(self, c: int) -> np.ndarray:
-        """Length scale of each tree unknown of component ``c``: rotations
-        times the structure's size, so that rows and columns compare."""
-        cp = self.components[c]
-        scale = np.ones(cp.tree_size)
-        if cp.root != GROUND:
-            scale[3:6] = self.length
-        for lk in cp.links:
-            for col, d in zip(lk.params, lk.free):
-                scale[col] = self.length if d >= 3 else 1.0
-        return scale
-
     def _closure_matrix(self, c: int, geo: Geometry, M: dict[int, np.ndarray]) -> np.ndarray:
         """(P, m, tree size) the rows of component ``c``'s closing relations
-        on its tree unknowns, columns scaled (:meth:`_column_scale`), each
+        on its tree unknowns, columns scaled (:func:`~pkmcli.fem.trees.column_scale`), each
         row of unit length -- but rows of round-off, :data:`RANK_TOL` of the
         longest or less, which are zero: a loop's rows that vanish in the
         graph's own axes (two parallel hinges hold no translation) are
@@ -470,12 +269,12 @@ class ReducedModel:
             a, b = (vert(v) for v in rel.nodes)
             R = relation_rows(rel, geo.relation_frames[:, k], geo.positions)
             rows.append(R[:, :, :6] @ M[a] + R[:, :, 6:] @ M[b])
-        C = np.concatenate(rows, axis=1) * self._column_scale(c)
+        C = np.concatenate(rows, axis=1) * column_scale(self.components[c], self.length)
         length = np.linalg.norm(C, axis=2, keepdims=True)
         tol = RANK_TOL * length.max(axis=1, keepdims=True)  # not a number: every row
         return C / np.where(length > tol, length, np.where(length <= tol, np.inf, np.nan))
 
-    def _choose_pivots(self, c: int, geo: Geometry) -> _Component:
+    def _choose_pivots(self, c: int, geo: Geometry) -> Component:
         """Component ``c`` with the pivots of its eliminations, chosen in
         the one geometry ``geo`` (the reference): the rank of the closing
         rows by their singular values (clearly r, else Unsupported), r
@@ -485,8 +284,8 @@ class ReducedModel:
         be certified in ``geo`` itself."""
         cp = self.components[c]
         M = self._tree_maps(c, geo)
-        scale = self._column_scale(c)
-        pv = _Pivots((), (), (), tuple(range(cp.tree_size)), (), ())
+        scale = column_scale(self.components[c], self.length)
+        pv = Pivots((), (), (), tuple(range(cp.tree_size)), (), ())
         N = np.diag(scale)[None]
         if cp.closures:
             C = self._closure_matrix(c, geo, M)
@@ -498,7 +297,7 @@ class ReducedModel:
             rows, dependent = pivot_columns(C[0].T, r)
             pivots, free = pivot_columns(C[0, list(rows)], r)
             pv = dataclasses.replace(pv, rows=rows, dependent=dependent, pivots=pivots, free=free)
-            N = _null_basis(C, pv)[0] * scale[:, None]
+            N = null_basis(C, pv)[0] * scale[:, None]
         if cp.through_point:
             if len(pv.free) < 6:
                 raise Unsupported("the point is held in some direction by relations")
@@ -516,15 +315,15 @@ class ReducedModel:
         eliminations certified (:data:`CLEAR_RANK`)."""
         cp, pv = self.components[c], self.components[c].pivots
         P = geo.positions.shape[0]
-        scale = self._column_scale(c)
+        scale = column_scale(self.components[c], self.length)
         ok = np.ones(P, dtype=bool)
         if cp.closures:
-            N, ok = _null_basis(self._closure_matrix(c, geo, M), pv)
+            N, ok = null_basis(self._closure_matrix(c, geo, M), pv)
             N *= scale[:, None]
         else:
             N = np.broadcast_to(np.diag(scale), (P, cp.tree_size, cp.tree_size))
         if cp.through_point:
-            N, good = _point_first(M[self.point] @ N, N, pv)
+            N, good = point_first(M[self.point] @ N, N, pv)
             ok &= good
         return N, ok
 
@@ -658,30 +457,12 @@ class ReducedModel:
         A = np.stack([np.bincount(flat, weights=values[p], minlength=n2) for p in range(P)])
         return A.reshape(P, self.n, self.n), ok
 
-    def kernel_tables(self):
-        """The arrays of the compiled condensation (:mod:`pkmcli.engine.kernels.condensation`),
-        built on first use; None where it does not apply, or where numba is
-        missing (then the NumPy code below answers)."""
-        if self._kernel is None:
-            try:
-                from pkmcli.engine.kernels import condensation as kernel
-            except ImportError:  # numba not installed on this platform
-                self._kernel = False
-            else:
-                self._kernel = kernel.tables(self) if kernel.supports(self) else False
-        return self._kernel or None
-
-    def stiffness(self, geo: Geometry, compiled: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def stiffness(self, geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
         """The point's 6×6 stiffness (P, 6, 6) [N/m, N, N·m/rad], world
-        axes, and which geometries (P,) were condensed with certainty.
-        ``compiled``: by the compiled kernel where it applies (the NumPy
-        block elimination is the reference; both agree to round-off)."""
+        axes, and which geometries (P,) were condensed with certainty: the
+        NumPy block elimination, the reference of the compiled kernel
+        (:func:`pkmcli.engine.condensation.condensed_stiffness`)."""
         P = geo.positions.shape[0]
-        tables = self.kernel_tables() if compiled else None
-        if tables is not None:
-            from pkmcli.engine.kernels import condensation as kernel
-
-            return kernel.stiffness(tables, geo.positions, geo.beam_frames, geo.relation_frames, geo.spring_frames)
         if P <= DENSE_BATCH and self.n <= DENSE_SIZE and not self.ranks:
             # a few matrices: one dense Cholesky each, the kept block last, so
             # that its trailing factor L_kk gives the Schur complement L_kk L_kkᵀ
