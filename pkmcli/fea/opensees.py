@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
@@ -35,6 +36,8 @@ PENALTY_FACTORS = (1e3, 1e4)
 
 class Symbol(float):
     """A number that a script writes by name (``kt``, ``kr``)."""
+
+    name: str
 
     def __new__(cls, name: str, value: float):
         obj = super().__new__(cls, value)
@@ -77,8 +80,8 @@ def commands(graph: NodeGraph, penalty: Penalty, loads: np.ndarray | None = None
     out: list[Command] = [("wipe", ()), ("model", ("basic", "-ndm", 3, "-ndf", 6))]
     for i, x in enumerate(graph.positions):
         out.append(("node", (i + 1, *map(float, x))))
-    for i in np.flatnonzero(graph.fixed):
-        out.append(("fix", (int(i) + 1, 1, 1, 1, 1, 1, 1)))
+    for node in np.flatnonzero(graph.fixed):
+        out.append(("fix", (int(node) + 1, 1, 1, 1, 1, 1, 1)))
     ele = 0
     mat = 0
 
@@ -117,8 +120,8 @@ def commands(graph: NodeGraph, penalty: Penalty, loads: np.ndarray | None = None
 
     loads = graph.loads if loads is None else loads
     out += [("timeSeries", ("Linear", 1)), ("pattern", ("Plain", 1, 1))]
-    for i in np.flatnonzero(np.any(loads != 0.0, axis=1)):
-        out.append(("load", (int(i) + 1, *map(float, loads[i]))))
+    for node in np.flatnonzero(np.any(loads != 0.0, axis=1)):
+        out.append(("load", (int(node) + 1, *map(float, loads[node]))))
     out += [
         ("constraints", ("Transformation",)),
         ("numberer", ("RCM",)),
@@ -135,10 +138,20 @@ class OpenSeesError(RuntimeError):
     """OpenSees could not build or solve the model."""
 
 
+def opensees() -> ModuleType:
+    """OpenSeesPy's ``openseespy.opensees``: the gateway to the optional
+    dependency (extra ``[fea]``), imported on first use. Raises what its
+    import raises (ImportError, or OSError where a system library such as
+    libblas3 is missing)."""
+    import openseespy.opensees as ops  # noqa: PLC0415  (optional and heavy: only pkm fea and bench load it)
+
+    return ops
+
+
 def run(cmds: list[Command], nodes: list[int]) -> np.ndarray:
     """Execute ``cmds`` in OpenSeesPy, analyse, and return the displacements
     (len(nodes), 6) of the given node indices (0-based)."""
-    import openseespy.opensees as ops  # optional dependency, imported here only
+    ops = opensees()
 
     try:
         ops.logFile(os.devnull, "-noEcho")  # keep OpenSees' chatter off the terminal

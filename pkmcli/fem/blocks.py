@@ -49,7 +49,7 @@ class Plan:
 
 def plan(sizes: tuple[int, ...], pairs: set[tuple[int, int]], kept: int) -> Plan:
     """Greedy minimum-degree elimination of every block but ``kept``."""
-    adj = {i: set() for i in range(len(sizes))}
+    adj: dict[int, set[int]] = {i: set() for i in range(len(sizes))}
     for i, j in pairs:
         if i != j:
             adj[i].add(j)
@@ -169,9 +169,9 @@ def eliminate(pl: Plan, step: int, blocks: dict[tuple[int, int], np.ndarray], or
     S = np.swapaxes(W, 1, 2) @ W
     offs = np.cumsum([0] + [pl.sizes[n] for n in nbrs])
     for a, na in enumerate(nbrs):
-        for b in range(a, len(nbrs)):
-            nb = nbrs[b]
-            upd = S[:, offs[a] : offs[a + 1], offs[b] : offs[b + 1]]
+        for c in range(a, len(nbrs)):
+            nb = nbrs[c]
+            upd = S[:, offs[a] : offs[a + 1], offs[c] : offs[c + 1]]
             cur = blocks.get((na, nb))
             blocks[(na, nb)] = -upd if cur is None else cur - upd
     return good

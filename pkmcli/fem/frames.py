@@ -7,6 +7,8 @@ of ``v_world`` in the frame.
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
 PARALLEL_TOL = 1e-9
@@ -182,16 +184,23 @@ def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * kx + (1.0 - np.cos(angle)) * (kx @ kx)
 
 
+def scipy_linalg() -> ModuleType:
+    """``scipy.linalg``, imported on first use: the gateway to SciPy's
+    dense linear algebra from the paths that start without SciPy (maps,
+    the compiled robot), where only an uncommon case needs it."""
+    import scipy.linalg  # noqa: PLC0415  (SciPy's import costs light commands their start-up)
+
+    return scipy.linalg
+
+
 def echelon_basis(N: np.ndarray) -> np.ndarray:
     """The same column space as ``N`` (n, k), in reduced echelon form on k
     pivot rows chosen by a pivoted QR: each basis vector is 1 on its own
     pivot and 0 on the others', so that each involves as few unknowns as
     the space allows (one body's spin rather than a mix of all of them)."""
-    import scipy.linalg as la
-
     if N.shape[1] == 0:
         return N
-    _, _, piv = la.qr(N.T, pivoting=True)
+    _, _, piv = scipy_linalg().qr(N.T, pivoting=True)
     B = N @ np.linalg.inv(N[piv[: N.shape[1]]])
     B[np.abs(B) < 1e-12 * np.abs(B).max()] = 0.0
     return B

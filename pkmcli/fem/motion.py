@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkmcli.fem.frames import echelon_basis
+
 
 def amplitude(t: np.ndarray, w: np.ndarray, length: float) -> float:
     """Size of a small motion: the larger of its translation (m) and its
@@ -146,8 +148,6 @@ def simple_basis(modes: np.ndarray, ignore: np.ndarray, positions: np.ndarray, l
             rigid.append(RigidMotion(np.zeros(3), axes[j], positions[order[p]]))
     rest = space.rest()
     if rest.shape[1]:
-        from pkmcli.fem.frames import echelon_basis
-
         rest = echelon_basis(rest)
         rest = rest / np.abs(rest).max(axis=0)
     rest = rest.reshape(N, 6, -1) / scale[None, :, None]

@@ -80,12 +80,12 @@ class Geometry:
 
 class Element(NamedTuple):
     """A beam or a joint spring: its two graph ``nodes`` (v, w), which
-    frames it takes (``kind``), its ``index`` among the beams or springs,
+    frames it takes (``kind``), its ``number`` among the beams or springs,
     and the factor ``B`` (rows, 12) of its 12×12 local matrix ``Bᵀ B``."""
 
     nodes: tuple[int, int]
     kind: ElementKind
-    index: int
+    number: int
     B: np.ndarray
 
 
@@ -205,6 +205,7 @@ class ReducedModel:
             size = cp.tree_size
             if cp.closures or cp.through_point:
                 cp = self._choose_pivots(c, ref)
+                assert cp.pivots is not None  # chosen just now
                 size = len(cp.pivots.free)
             if c == self.comp_of[self.point]:
                 parts = [(n_blocks, 0, 6)] + ([(n_blocks + 1, 6, size)] if size > 6 else [])
@@ -314,6 +315,7 @@ class ReducedModel:
         the point is in it -- and which geometries (P,) have its
         eliminations certified (:data:`CLEAR_RANK`)."""
         cp, pv = self.components[c], self.components[c].pivots
+        assert pv is not None  # chosen by _choose_pivots for every component with closures or through the point
         P = geo.positions.shape[0]
         scale = column_scale(self.components[c], self.length)
         ok = np.ones(P, dtype=bool)

@@ -122,15 +122,15 @@ def _components(row_nodes: bytes, row_relation: bytes, m: int) -> tuple[np.ndarr
     ``row_nodes`` (m, 2) int64 join nodes, relation ``row_relation`` (m,))
     and which components contain a cycle: the same at every pose of a
     structure, so cached by the arrays' bytes (read-only results)."""
-    row_nodes = np.frombuffer(row_nodes, dtype=np.int64).reshape(m, 2)
-    row_relation = np.frombuffer(row_relation, dtype=np.int64)
-    verts, inv = np.unique(row_nodes.ravel(), return_inverse=True)
+    nodes = np.frombuffer(row_nodes, dtype=np.int64).reshape(m, 2)
+    relation = np.frombuffer(row_relation, dtype=np.int64)
+    verts, inv = np.unique(nodes.ravel(), return_inverse=True)
     inv = inv.reshape(-1, 2)
     graph = sp.coo_matrix((np.ones(m), (inv[:, 0], inv[:, 1])), shape=(verts.size,) * 2)
     n_comp, label = connected_components(graph, directed=False)
     comp_of_row = label[inv[:, 0]]
     n_vert = np.bincount(label, minlength=n_comp)
-    rel_ids = np.unique(np.stack([comp_of_row, row_relation], axis=1), axis=0)
+    rel_ids = np.unique(np.stack([comp_of_row, relation], axis=1), axis=0)
     n_edge = np.bincount(rel_ids[:, 0], minlength=n_comp)
     cyclic = n_edge >= n_vert  # a connected graph with as many edges as vertices has a cycle
     comp_of_row.flags.writeable = cyclic.flags.writeable = False

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, TypeVar
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, StringConstraints
 from pydantic import Strict as StrictFlag
 
-from pkmcli.schema.units import Dim, expression, number_schema, quantity
+from pkmcli.schema.units import Dim, Quantity, expression, number_schema
 
 
 class Strict(BaseModel):
@@ -50,23 +50,21 @@ def _nonzero(v: tuple[float, float, float]) -> tuple[float, float, float]:
 Number = Annotated[float, StrictFlag(), BeforeValidator(expression), number_schema(None)]
 
 
-def vector(item: object, description: str) -> object:
-    """A 3-vector written as a YAML list (lists are accepted for tuples)."""
-    return Annotated[tuple[item, item, item], Field(strict=False, description=description)]
-
-
-def pair(item: object, description: str) -> object:
-    """Two items written as a YAML list."""
-    return Annotated[tuple[item, item], Field(strict=False, description=description)]
-
+_T = TypeVar("_T")
+#: A 3-vector, and two items, written as YAML lists: as a field's type,
+#: annotated with ``Field(strict=False, description=...)`` (lists are
+#: accepted for tuples).
+Vector = tuple[_T, _T, _T]
+Pair = tuple[_T, _T]
 
 Direction = Annotated[
-    vector(Number, "A direction (any non-zero length)"),
+    Vector[Number],
+    Field(strict=False, description="A direction (any non-zero length)"),
     AfterValidator(_nonzero),
 ]
 
-Length = quantity(Dim.LENGTH)
-Position = vector(Length, "Coordinates (file length unit)")
-Force = quantity(Dim.FORCE)
-Moment = quantity(Dim.MOMENT)
-Angle = quantity(Dim.ANGLE)
+Length = Annotated[float, Quantity(Dim.LENGTH)]
+Position = Annotated[Vector[Length], Field(strict=False, description="Coordinates (file length unit)")]
+Force = Annotated[float, Quantity(Dim.FORCE)]
+Moment = Annotated[float, Quantity(Dim.MOMENT)]
+Angle = Annotated[float, Quantity(Dim.ANGLE)]

@@ -11,13 +11,13 @@ from typing import Annotated, Literal, Union
 from pydantic import Field
 
 from pkmcli.limits import MAX_ELEMENTS_PER_BEAM
-from pkmcli.schema.base import Direction, Name, Position, Strict, pair
+from pkmcli.schema.base import Direction, Name, Pair, Position, Strict
 
 
 class BeamSpec(Strict):
     """A straight beam between two points of a flexible body."""
 
-    between: pair(Name, "The two end points")
+    between: Annotated[Pair[Name], Field(strict=False, description="The two end points")]
     section: Name
     material: Name
     z_axis: Direction | None = Field(

@@ -15,22 +15,22 @@ import math
 import operator
 import re
 import tokenize
-from typing import Mapping
+from typing import Callable, Mapping
 
 from pkmcli.errors import did_you_mean
 from pkmcli.limits import MAX_EXPRESSION_LENGTH
 
-FUNCTIONS = {
+FUNCTIONS: dict[str, Callable[..., float]] = {
     "sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "tan": math.tan,
     "asin": math.asin, "acos": math.acos, "atan": math.atan, "atan2": math.atan2,
     "hypot": math.hypot, "abs": abs, "min": min, "max": max, "exp": math.exp, "log": math.log,
 }
 CONSTANTS = {"pi": math.pi, "deg": math.pi / 180.0}
-_BINARY = {
+_BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
     ast.Div: operator.truediv, ast.Pow: operator.pow,
 }
-_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+_UNARY: dict[type[ast.unaryop], Callable[[float], float]] = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 # numbers are spelled as YAML 1.2's core schema spells them (YAML 1.2.2
 # §10.3.2), as in the file around them: Python's own literals also take
 # 1_000, 0b11, 0X1F, which the file refuses as numbers
@@ -74,7 +74,7 @@ def evaluate(text: str, names: Mapping[str, float]) -> float:
     def _ev(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
             return ev(node.body)
-        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
             return float(node.value)
         if isinstance(node, ast.Name):
             if node.id in names:

@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator
 
-from pkmcli.schema.base import Angle, Direction, Length, Name, Number, PointRef, Position, Strict, pair
+from pkmcli.schema.base import Angle, Direction, Length, Name, Number, Pair, PointRef, Position, Strict
 from pkmcli.schema.units import Dim, number_schema, to_si
 
 
@@ -29,7 +29,7 @@ class JointDirection(str, enum.Enum):
     rz = "rz"
 
     @property
-    def index(self) -> int:
+    def index(self) -> int:  # type: ignore[override]  # the direction's DOF number, not str.index
         return list(JointDirection).index(self)
 
 
@@ -79,7 +79,7 @@ class _JointBase(Strict):
             return f"a universal joint's y axis is its axis2; {remove}"
         return None
 
-    between: pair(Endpoint, "The two coincident points joined (body 1, body 2)")
+    between: Annotated[Pair[Endpoint], Field(strict=False, description="The two coincident points joined (body 1, body 2)")]
     stiffness: dict[Annotated[JointDirection, Field(strict=False)], StiffnessValue] = Field(
         default_factory=dict,
         description="Per direction: a stiffness (N/m for t*, N·m/rad for r*, in "
@@ -89,7 +89,7 @@ class _JointBase(Strict):
     @field_validator("stiffness", mode="after")
     @classmethod
     def _to_si(cls, v, info: ValidationInfo):
-        out = {}
+        out: dict[JointDirection, str | float] = {}
         for d, k in v.items():
             if isinstance(k, str):
                 out[d] = k

@@ -7,9 +7,9 @@ from typing import Annotated
 from pydantic import Field, model_validator
 
 from pkmcli.schema.base import Number, Strict
-from pkmcli.schema.units import Dim, number_schema, quantity
+from pkmcli.schema.units import Dim, Quantity, number_schema
 
-Modulus = quantity(Dim.MODULUS, gt=0)
+Modulus = Annotated[float, Quantity(Dim.MODULUS, gt=0)]
 
 
 class Material(Strict):
@@ -29,4 +29,7 @@ class Material(Strict):
     @property
     def shear_modulus(self) -> float:
         """G in Pa."""
-        return self.G if self.G is not None else self.E / (2.0 * (1.0 + self.nu))
+        if self.G is not None:
+            return self.G
+        assert self.nu is not None  # exactly one of G and nu (validated)
+        return self.E / (2.0 * (1.0 + self.nu))

@@ -18,7 +18,7 @@ from pkmcli.schema.base import (
     PointRef,
     Position,
     Strict,
-    vector,
+    Vector,
 )
 from pkmcli.schema.bodies import Body
 from pkmcli.schema.joints import Joint
@@ -31,8 +31,9 @@ class LoadSpec(Strict):
     """A wrench at a body point, world axes."""
 
     at: PointRef
-    force: vector(Force, "Force (file force unit)") = (0.0, 0.0, 0.0)
-    moment: vector(Moment, "Moment (force unit times length unit)") = (0.0, 0.0, 0.0)
+    force: Annotated[Vector[Force], Field(strict=False, description="Force (file force unit)")] = (0.0, 0.0, 0.0)
+    moment: Annotated[Vector[Moment], Field(strict=False, description="Moment (force unit times length unit)")] = (
+        0.0, 0.0, 0.0)
 
 
 class Hold(Strict):
@@ -90,7 +91,7 @@ class TaskCoordinate(str, enum.Enum):
     rz = "rz"
 
     @property
-    def index(self) -> int:
+    def index(self) -> int:  # type: ignore[override]  # the coordinate's number, not str.index
         return list(TaskCoordinate).index(self)
 
 

@@ -12,11 +12,11 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import Discriminator, Field, Tag, model_validator
 
 from pkmcli.schema.base import Strict
-from pkmcli.schema.units import Dim, quantity
+from pkmcli.schema.units import Dim, Quantity
 
-PositiveLength = quantity(Dim.LENGTH, gt=0)
-Area = quantity(Dim.AREA, gt=0)
-Inertia = quantity(Dim.INERTIA, gt=0)
+PositiveLength = Annotated[float, Quantity(Dim.LENGTH, gt=0)]
+Area = Annotated[float, Quantity(Dim.AREA, gt=0)]
+Inertia = Annotated[float, Quantity(Dim.INERTIA, gt=0)]
 
 
 class ExplicitSection(Strict):

@@ -11,8 +11,10 @@ from __future__ import annotations
 import enum
 import math
 import sys
-from typing import Annotated, Any
+from collections.abc import Iterator
+from typing import Any
 
+from annotated_types import Ge, GroupedMetadata, Gt, Le, Lt
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -124,19 +126,32 @@ def to_si(value: float, dim: Dim, info: ValidationInfo) -> float:
     return si
 
 
-def quantity(dim: Dim, **constraints: Any) -> Any:
-    """A float field of dimension ``dim``, converted to SI when validated.
+class Quantity(GroupedMetadata):
+    """The metadata of a float field of dimension ``dim``, converted to SI
+    when validated: ``Annotated[float, Quantity(Dim.LENGTH, gt=0)]``.
 
-    ``constraints`` (``gt``, ``ge``, ...) apply to the value as written.
+    ``constraints`` (``gt``, ``ge``, ``lt``, ``le``) apply to the value as
+    written. Pydantic expands the group into its items, in this order:
+    strict, the expression, the bounds, the conversion, the JSON Schema.
     """
-    return Annotated[
-        float,
-        Strict(),
-        BeforeValidator(expression),
-        Field(**constraints),
-        AfterValidator(lambda v, info: to_si(v, dim, info)),
-        number_schema(_DESCRIPTION.get(dim), constraints),
-    ]
+
+    def __init__(self, dim: Dim, **constraints: Any):
+        if not set(constraints) <= set(_BOUNDS):
+            raise TypeError(f"unknown bounds {sorted(set(constraints) - set(_BOUNDS))}")
+        self.dim = dim
+        self.constraints = constraints
+
+    def __iter__(self) -> Iterator[object]:
+        dim = self.dim
+        yield Strict()
+        yield BeforeValidator(expression)
+        yield Field(**self.constraints)
+        yield AfterValidator(lambda v, info: to_si(v, dim, info))
+        yield number_schema(_DESCRIPTION.get(dim), self.constraints)
+
+
+#: The bounds a quantity may have, as annotated-types metadata.
+_BOUNDS: dict[str, Any] = {"gt": Gt, "ge": Ge, "lt": Lt, "le": Le}
 
 
 _JSON_BOUNDS = {"gt": "exclusiveMinimum", "ge": "minimum", "lt": "exclusiveMaximum", "le": "maximum"}

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pkmcli.errors import AnalysisError, InputError
+from pkmcli.fea import opensees as fo
 from pkmcli.fem.graph import NodeGraph
 
 
@@ -45,8 +46,6 @@ def relative_difference(other: np.ndarray, ours: np.ndarray) -> np.ndarray:
 
 
 def _opensees(graph: NodeGraph, node: int, loads: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, list]:
-    from pkmcli.fea import opensees as fo
-
     pens = fo.penalties(graph)
     raw = np.zeros((len(loads), 2, 6))
     for c, load in enumerate(loads):
@@ -74,8 +73,6 @@ def load_case(robot, pose, key, wrench) -> tuple[NodeGraph, int, np.ndarray]:
 def export_opensees(robot, point=None, wrench=None, q=None, tcp=None) -> str:
     """A standalone OpenSeesPy script of the robot at a pose (see
     :func:`pkmcli.fea.opensees.script`)."""
-    from pkmcli.fea import opensees as fo
-
     pose = robot.pose(q=q, tcp=tcp)
     graph, node, loads = load_case(robot, pose, robot.point(point), wrench)
     title = f"{robot.name or 'robot'} in OpenSees" + (
@@ -87,7 +84,7 @@ def export_opensees(robot, point=None, wrench=None, q=None, tcp=None) -> str:
 def compare(robot, point=None, wrench=None, q=None, tcp=None, matrix: bool = False) -> Comparison:
     """Solve the robot here and in OpenSees at the same pose."""
     try:
-        import openseespy.opensees  # noqa: F401
+        fo.opensees()
     except Exception as exc:
         raise AnalysisError(
             f"OpenSeesPy cannot be imported ({exc}); install it with pip install '.[fea]' "

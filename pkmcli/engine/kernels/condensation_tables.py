@@ -23,7 +23,7 @@ from pkmcli.fem.trees import GROUND, column_scale
 def _link_arrays(model: ReducedModel, slot) -> dict[str, list]:
     """The roots and the links of every component's relation tree, in the
     order of :func:`_node_maps` (parents first)."""
-    out = {key: [] for key in ("roots", "child", "parent", "kind", "sign", "rel", "slave", "master", "free", "column")}
+    out: dict[str, list] = {key: [] for key in ("roots", "child", "parent", "kind", "sign", "rel", "slave", "master", "free", "column")}
     for cp in model.components:
         if cp.root != GROUND:
             out["roots"].append(slot(cp.root))
@@ -168,8 +168,8 @@ def _block_arrays(model: ReducedModel, ecols: list[list[tuple[int, int]]]) -> di
         coupled |= {(min(a, b), max(a, b)) for a in bl for b in bl}
     sblock, slocal, sstart = [], [], [0]
     for p, nbrs in model.plan.steps:  # fill-in, and the neighbours' columns
-        bl = (p,) + nbrs
-        coupled |= {(min(a, b), max(a, b)) for a in bl for b in bl}
+        step_blocks = (p,) + nbrs
+        coupled |= {(min(a, b), max(a, b)) for a in step_blocks for b in step_blocks}
         for b in nbrs:
             sblock += [b] * sizes[b]
             slocal += list(range(sizes[b]))
