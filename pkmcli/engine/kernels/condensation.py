@@ -157,14 +157,6 @@ def _fill(a, value):
 
 
 @njit(cache=True)
-def _copy(dst, src):
-    """``dst[...] = src`` for contiguous arrays of one shape."""
-    d, s = dst.reshape(dst.size), src.reshape(src.size)
-    for i in range(d.size):
-        d[i] = s[i]
-
-
-@njit(cache=True)
 def _node_maps(M, pos, rel_frames, slot_tree, roots, link_child, link_parent, link_kind, link_sign,
                link_relation, link_slave, link_master, link_free, link_column):
     """M (slots, 6, tree_max): every node's DOFs from its component's tree
@@ -488,9 +480,10 @@ def _gram_add(buf, Zt, width, depth, sign, k, pair_start, pair_dst):
     of the Gram matrix of ``Zt`` (columns of Z as its rows, ``depth``
     entries each), by the precomputed positions of Gram matrix ``k`` (an
     element, or a step after the elements). Depths 6 (FACTOR_ROWS) and 8
-    (UNROLLED) have each entry as one unrolled sum, twice as fast as loops
-    at these sizes. No fast-math anywhere in the kernels: the same bits
-    whether the code was just compiled or loaded from numba's cache."""
+    (UNROLLED) have each entry as one unrolled sum, which the compiler keeps
+    in registers (docs/condensation.md). No fast-math anywhere in the
+    kernels: the same bits whether the code was just compiled or loaded from
+    numba's cache."""
     q = pair_start[k]
     if depth == FACTOR_ROWS:
         for i in range(width):
