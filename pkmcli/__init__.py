@@ -12,6 +12,8 @@ The API is imported on first use, so that ``import pkmcli`` (and every
 ``pkm`` command) loads scipy and the schema only when it needs them.
 """
 
+import importlib
+
 from pkmcli.errors import AnalysisError, InputError, MechanismError, PkmError
 
 __all__ = [
@@ -30,7 +32,5 @@ _LAZY = {
 
 def __getattr__(name: str):
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'pkmcli' has no attribute {name!r}")
