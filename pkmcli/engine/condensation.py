@@ -13,6 +13,7 @@ asked for (never on the path of ``pkm solve``).
 
 from __future__ import annotations
 
+import functools
 import weakref
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -29,9 +30,11 @@ if TYPE_CHECKING:
 _TABLES: weakref.WeakKeyDictionary[ReducedModel, Tables | None] = weakref.WeakKeyDictionary()
 
 
+@functools.cache
 def _condensation_kernel() -> tuple[ModuleType, ModuleType] | None:
     """The compiled condensation and its table builder, or None where numba
-    is not installed: the gateway to numba of the condensation."""
+    is not installed: the gateway to numba of the condensation, imported
+    once."""
     try:  # numba is a heavy edge: only where a kernel is asked for
         from pkmcli.engine.kernels import condensation, condensation_tables  # noqa: PLC0415
     except ImportError:  # numba not installed on this platform
