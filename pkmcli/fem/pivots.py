@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Relative singular value below which closing relation rows are dependent
+#: (as in :mod:`pkmcli.fem.solve`).
 RANK_TOL = 1e-10
 #: QR with column pivoting may take, instead of the column of largest norm
 #: (orthogonal to those taken), any within this factor of it that has fewer
