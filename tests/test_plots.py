@@ -374,7 +374,7 @@ def test_deformed_beam_shape_follows_the_end_rotations():
     """A cantilever's tip load: the Hermite shape is the exact cubic."""
     from types import SimpleNamespace
 
-    from pkmcli.plot.figures import beam_shape, default_scale
+    from pkmcli.plot.deformation import beam_shape, default_scale
 
     L, v, th = 2.0, 0.01, 0.0075  # tip deflection PL³/3EI and slope PL²/2EI: θ = 3v/2L
     beam = SimpleNamespace(frame=np.eye(3), length=L)
@@ -390,7 +390,7 @@ def test_deformed_beam_shape_matches_a_finer_mesh():
     same beam meshed in 8 elements (end loads only), in any orientation."""
     from helpers import cantilever_doc, robot_from_dict
 
-    from pkmcli.plot.figures import beam_shape
+    from pkmcli.plot.deformation import beam_shape
 
     w = [30.0, -50.0, 70.0, 5.0, -8.0, 3.0]
     for direction, z_axis in [([1, 0, 0], [0, 0, 1]), ([0.3, -0.5, 0.8], [1, 0, 0])]:

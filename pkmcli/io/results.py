@@ -25,11 +25,11 @@ import numpy as np
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.csv_input import Columns, Others, parse_number, raise_problems, read_table
+from pkmcli.io.display import POSITIONS
 from pkmcli.limits import check_json_nesting
 
 #: Task coordinate names, positions first.
 COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
-POSITIONS = ("x", "y", "z")
 SUFFIXES = (".csv", ".jsonl", ".ndjson", ".parquet")
 #: Columns of a map (or a compensation) that hold text, not numbers.
 TEXT_COLUMNS = ("status", "message")
@@ -376,9 +376,3 @@ def _nearest(grid: np.ndarray, v: np.ndarray) -> np.ndarray:
     right = grid[i]
     return np.where(np.abs(v - left) <= np.abs(v - right), i - 1, i)
 
-
-def _fmt_coord(c: str, v: float) -> str:
-    """A coordinate for people: mm for positions, deg for rotations."""
-    if c in POSITIONS:
-        return f"{round(1e3 * v, 6) + 0.0:.4g} mm"
-    return f"{round(math.degrees(v), 6) + 0.0:.4g}°"
