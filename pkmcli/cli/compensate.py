@@ -13,6 +13,7 @@ import numpy as np
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import format_option, json_text, set_option
 from pkmcli.cli.options import guard as _guard
+from pkmcli.io.display import NM, joint_value, task_value
 
 
 def compensation_json(c, wrench) -> dict:
@@ -29,23 +30,19 @@ def compensation_json(c, wrench) -> dict:
 
 
 def _people(robot, names, values) -> str:
-    out = []
-    for n, v in zip(names, values):
-        out.append(f"{n} = {np.degrees(v):.9g}°" if n in ("rx", "ry", "rz") else f"{n} = {v * 1e3:.9g} mm")
-    return ", ".join(out)
+    return ", ".join(f"{n} = {task_value(n, v, '.9g')}" for n, v in zip(names, values))
 
 
 def compensation_table(robot, c, file: str) -> str:
     names = robot.task_names
-    q = ", ".join(f"{n} = {np.degrees(v) if robot.is_revolute(n) else v * 1e3:.9g}{'°' if robot.is_revolute(n) else ' mm'}"
-                  for n, v in zip(robot.actuated, c.command_q))
+    q = ", ".join(f"{n} = {joint_value(v, robot.is_revolute(n), '.9g')}" for n, v in zip(robot.actuated, c.command_q))
     return "\n".join([
         f"{file}: compensated in {c.iterations} iterations",
         f"target:   {_people(robot, names, c.target)}",
         f"command:  {_people(robot, names, c.command_task)}",
         f"actuated: {q}",
         f"loaded:   {_people(robot, names, c.loaded)}",
-        f"remaining error: {c.error * 1e9:.3g} nm",
+        f"remaining error: {NM.text(c.error, '.3g')}",
     ])
 
 

@@ -13,6 +13,7 @@ import click
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import format_option, json_text, set_option
 from pkmcli.cli.options import guard as _guard
+from pkmcli.io.display import MICRON, MICRORAD
 
 
 def _bounds(ctx, param, values):
@@ -61,9 +62,9 @@ def fit_table(res, file: str, out: str | None) -> str:
     def rms(d):
         parts = []
         if "translation" in d:
-            parts.append(f"{d['translation'] * 1e6:.4g} µm")
+            parts.append(MICRON.text(d["translation"], ".4g"))
         if "rotation" in d:
-            parts.append(f"{d['rotation'] * 1e6:.4g} µrad")
+            parts.append(MICRORAD.text(d["rotation"], ".4g"))
         return ", ".join(parts)
 
     width = max([len("parameter")] + [len(p.path) for p in res.parameters])

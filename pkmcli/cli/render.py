@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from pkmcli.engine.exact import StaticResult
+from pkmcli.io.display import MICRON, MICRORAD, MM, N_PER_MICRON, NM_PER_MICRORAD, joint_value, task_value
 
 
 def _list(a: np.ndarray | None) -> Any:
@@ -57,7 +58,7 @@ def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
     title = f"{file}: point {r.point}" if file else f"point {r.point}"
     lines.append(title)
     lines += pose_lines(pose, robot)
-    lines.append("position (mm): " + "  ".join(f"{1e3 * c:.3f}" for c in r.position))
+    lines.append(f"position ({MM.symbol}): " + "  ".join(f"{MM.of(c):.3f}" for c in r.position))
     if r.displacement is not None:
         d = r.displacement
         if r.wrench is not None:
@@ -67,7 +68,8 @@ def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
         lines.append("")
         lines.append(f"{'':13}{'u':>11}{'v':>11}{'w':>11}   {'':7}{'θx':>11}{'θy':>11}{'θz':>11}")
         # in µm and µrad, unless that would overflow (a load of 1e308 N): then SI
-        scale, units = (1e6, ("µm", "µrad")) if all(abs(c) <= 1e300 for c in d) else (1.0, ("m", "rad"))
+        scale, units = ((MICRON.factor, (MICRON.symbol, MICRORAD.symbol)) if all(abs(c) <= 1e300 for c in d)
+                        else (1.0, ("m", "rad")))
         lines.append(
             f"{'displacement':13}" + "".join(_fmt(scale * c, 11, 6) for c in d[:3]) + f"   {units[0]:7}"
             + "".join(_fmt(scale * c, 11, 6) for c in d[3:]) + f"   {units[1]}"
@@ -76,8 +78,8 @@ def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
     lines.append("stiffness diagonal:" + ("  (held: infinite, exact relations hold the point)"
                                           if len(r.held_directions) else ""))
     k = np.diag(r.stiffness)
-    lines.append("  kx, ky, kz (N/µm):        " + "".join(_entry(1e-6 * c) for c in k[:3]))
-    lines.append("  kθx, kθy, kθz (N·m/µrad): " + "".join(_entry(1e-6 * c) for c in k[3:]))
+    lines.append(f"  kx, ky, kz ({N_PER_MICRON.symbol}):        " + "".join(_entry(N_PER_MICRON.of(c)) for c in k[:3]))
+    lines.append(f"  kθx, kθy, kθz ({NM_PER_MICRORAD.symbol}): " + "".join(_entry(NM_PER_MICRORAD.of(c)) for c in k[3:]))
     lines.append("")
     lines.append("stiffness 6×6 (SI: N/m, N/rad, N·m/rad):")
     for row in r.stiffness:
@@ -122,14 +124,11 @@ def pose_json(pose) -> dict[str, Any] | None:
 def pose_lines(pose, robot) -> list[str]:
     if pose is None:
         return []
-    q = []
-    for name, v in zip(robot.actuated, pose.q):
-        q.append(f"{name} = {np.degrees(v):.6f}°" if robot.is_revolute(name) else f"{name} = {1e3 * v:.6f} mm")
+    q = [f"{name} = {joint_value(v, robot.is_revolute(name), '.6f')}" for name, v in zip(robot.actuated, pose.q)]
     if pose.task_values is None:
         return ["pose: " + ", ".join(q)]
     names = robot.task_names
-    tcp = [f"{n} = {1e3 * v:.6f} mm" if n in "xyz" else f"{n} = {np.degrees(v):.6f}°"
-           for n, v in zip(names, pose.task_values)]
+    tcp = [f"{n} = {task_value(n, v, '.6f')}" for n, v in zip(names, pose.task_values)]
     return ["pose: " + ", ".join(q), "task: " + ", ".join(tcp)]
 
 
@@ -195,8 +194,8 @@ def fea_table(c, file: str) -> str:
     """The layout of the paper's Table II: u, v, w (µm), θx, θy, θz (µrad)."""
     head = f"{'':16}" + "".join(f"{h:>13}" for h in ("u (µm)", "v (µm)", "w (µm)", "θx (µrad)", "θy (µrad)", "θz (µrad)"))
     lines = [f"{file}: displacement of {c.point}", "", head]
-    lines.append(f"{'pkmcli':16}" + "".join(f" {1e6 * v + 0.0:12.8g}" for v in c.ours))
-    lines.append(f"{'OpenSees':16}" + "".join(f" {1e6 * v + 0.0:12.8g}" for v in c.opensees))
+    lines.append(f"{'pkmcli':16}" + "".join(f" {MICRON.of(v) + 0.0:12.8g}" for v in c.ours))
+    lines.append(f"{'OpenSees':16}" + "".join(f" {MICRON.of(v) + 0.0:12.8g}" for v in c.opensees))
     lines.append(f"{'difference':16}" + "".join(f" {v + 0.0:12.2e}" for v in c.relative) + "   (relative)")
     p1, p2 = c.penalties
     lines += [

@@ -13,6 +13,7 @@ import numpy as np
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import format_option, json_text, pose_options, set_option
 from pkmcli.cli.options import guard as _guard
+from pkmcli.io.display import MICRON, MICRORAD
 
 _DOF = ("x", "y", "z", "θx", "θy", "θz")
 
@@ -59,7 +60,8 @@ def sensitivity_table(res, file: str) -> str:
     lines = [f"{file}: point {base.static.point}"]
     if base.static.displacement is not None:
         d = base.static.displacement
-        lines.append("displacement (µm, µrad): " + "  ".join(f"{v * 1e6:.6g}" for v in d))
+        shown = [*MICRON.of(d[:3]), *MICRORAD.of(d[3:])]
+        lines.append(f"displacement ({MICRON.symbol}, {MICRORAD.symbol}): " + "  ".join(f"{v:.6g}" for v in shown))
     lines.append("relative sensitivities p/d·∂d/∂p, largest effect on |u| first "
                  "(analytic: adjoint condensation; central_difference: geometry)")
     width = max([len("parameter")] + [len(p.path) for p in res.parameters])
