@@ -90,186 +90,261 @@ def split_ref(ref: str) -> tuple[str, str]:
 
 def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structure:
     """Resolve ``spec``; raise :class:`InputError` listing every problem."""
-    probs = _Problems(source)
+    return _Build(spec, _Problems(source)).structure(source)
 
-    # -- scopes: the top level and one per instance ---------------------------
-    entries_b: list[tuple[str, Any, _Scope, tuple]] = []
-    entries_j: list[tuple[str, Any, _Scope, tuple]] = []
-    for name, body in spec.bodies.items():
-        entries_b.append((name, body, _TOP, ("bodies", name)))
-    for name, joint in spec.joints.items():
-        entries_j.append((name, joint, _TOP, ("joints", name)))
-    for iname, inst in spec.instances.items():
-        tpl = spec.templates.get(inst.template)
-        if tpl is None:
-            probs.add(("instances", iname, "template"),
-                      f"unknown template {inst.template!r}" + did_you_mean(inst.template, spec.templates))
-            continue
-        try:
-            R = np.eye(3) if inst.rotate is None else rotation_about(inst.rotate.axis, inst.rotate.angle)
-        except ValueError as exc:
-            probs.add(("instances", iname, "rotate", "axis"), str(exc))
-            continue
-        base = ("templates", inst.template)
-        scope = _Scope(iname + ".", R, np.asarray(inst.translate, float), frozenset(tpl.bodies), base, iname)
-        for name, body in tpl.bodies.items():
-            entries_b.append((scope.prefix + name, body, scope, base + ("bodies", name)))
-        for name, joint in tpl.joints.items():
-            entries_j.append((scope.prefix + name, joint, scope, base + ("joints", name)))
 
-    points: dict[str, dict[str, np.ndarray]] = {}
-    kinds: dict[str, BodyKind] = {}
-    for name, body, scope, path in entries_b:
-        kinds[name] = BodyKind(body.type)
-        points[name] = {p: scope.point(x) for p, x in body.points.items()}
+_Entry = tuple[str, Any, _Scope, tuple]  # (name, spec, scope, source path) of a body or joint
 
-    all_points = [x for pts in points.values() for x in pts.values()]
-    size = extent(all_points)
 
-    def ref(r: str, path: tuple, scope: _Scope = _TOP) -> PointKey | None:
+class _Build:
+    """One resolution of a spec: the bodies' and joints' entries of every
+    scope, the points as placed, and the problems found; each method builds
+    one kind of thing, in the order their problems are reported."""
+
+    def __init__(self, spec: RobotSpec, probs: _Problems):
+        self.spec = spec
+        self.probs = probs
+        self.bodies, self.joints = self._entries()
+        self.points: dict[str, dict[str, np.ndarray]] = {}
+        self.kinds: dict[str, BodyKind] = {}
+        for name, body, scope, _ in self.bodies:
+            self.kinds[name] = BodyKind(body.type)
+            self.points[name] = {p: scope.point(x) for p, x in body.points.items()}
+        self.size = extent([x for pts in self.points.values() for x in pts.values()])
+
+    def structure(self, source: SourceMap | None) -> Structure:
+        beams = self._beams()
+        actuated = self._actuated()
+        joints = self._joints(actuated)
+        loads, tcp, outputs = self._loads_and_outputs()
+        self._check_flexible_points()
+        task, hold = self._task_and_hold(tcp)
+        if self.probs.items:
+            raise InputError(self.probs.items)
+        bodies = {
+            name: BodyDef(name, self.kinds[name], dict(self.points[name]), tuple(beams[name]), path)
+            for name, _, _, path in self.bodies
+        }
+        return Structure(
+            name=self.spec.name or "",
+            bodies=bodies,
+            joints=joints,
+            loads=tuple(loads),
+            tcp=tcp,
+            outputs=outputs,
+            actuated=tuple(actuated),
+            task=tuple(task),
+            hold=tuple(hold),
+            source=source,
+        )
+
+    def _entries(self) -> tuple[list[_Entry], list[_Entry]]:
+        """Bodies and joints of the top level, then of each instance (its
+        template's, under its rigid motion)."""
+        spec, probs = self.spec, self.probs
+        entries_b: list[_Entry] = [(name, body, _TOP, ("bodies", name)) for name, body in spec.bodies.items()]
+        entries_j: list[_Entry] = [(name, joint, _TOP, ("joints", name)) for name, joint in spec.joints.items()]
+        for iname, inst in spec.instances.items():
+            tpl = spec.templates.get(inst.template)
+            if tpl is None:
+                probs.add(("instances", iname, "template"),
+                          f"unknown template {inst.template!r}" + did_you_mean(inst.template, spec.templates))
+                continue
+            try:
+                R = np.eye(3) if inst.rotate is None else rotation_about(inst.rotate.axis, inst.rotate.angle)
+            except ValueError as exc:
+                probs.add(("instances", iname, "rotate", "axis"), str(exc))
+                continue
+            base = ("templates", inst.template)
+            scope = _Scope(iname + ".", R, np.asarray(inst.translate, float), frozenset(tpl.bodies), base, iname)
+            for name, body in tpl.bodies.items():
+                entries_b.append((scope.prefix + name, body, scope, base + ("bodies", name)))
+            for name, joint in tpl.joints.items():
+                entries_j.append((scope.prefix + name, joint, scope, base + ("joints", name)))
+        return entries_b, entries_j
+
+    def ref(self, r: str, path: tuple, scope: _Scope = _TOP) -> PointKey | None:
+        """The point ``BODY.POINT`` named by ``r``, or None (a problem added)."""
         b, p = split_ref(r)
         b = scope.body(b)
-        if b not in points:
-            probs.add(path, f"unknown body {b!r}" + did_you_mean(b, points), scope)
+        if b not in self.points:
+            self.probs.add(path, f"unknown body {b!r}" + did_you_mean(b, self.points), scope)
             return None
-        if p not in points[b]:
-            probs.add(path, f"body {b!r} has no point {p!r}" + did_you_mean(p, points[b]), scope)
+        if p not in self.points[b]:
+            self.probs.add(path, f"body {b!r} has no point {p!r}" + did_you_mean(p, self.points[b]), scope)
             return None
         return (b, p)
 
-    # -- beams ----------------------------------------------------------------
-    beams: dict[str, list[BeamDef]] = {name: [] for name in points}
-    for name, body, scope, path in entries_b:
-        if not isinstance(body, FlexibleBody):
-            continue
-        for k, beam in enumerate(body.beams):
-            bpath = path + ("beams", k)
-            ok = True
-            for e, end in enumerate(beam.between):
-                if end not in body.points:
-                    probs.add(bpath + ("between", e), f"body {name!r} has no point {end!r}" + did_you_mean(end, body.points), scope)
-                    ok = False
-            sec = spec.sections.get(beam.section)
-            if sec is None:
-                probs.add(bpath + ("section",), f"unknown section {beam.section!r}" + did_you_mean(beam.section, spec.sections), scope)
-                ok = False
-            mat = spec.materials.get(beam.material)
-            if mat is None:
-                probs.add(bpath + ("material",), f"unknown material {beam.material!r}" + did_you_mean(beam.material, spec.materials), scope)
-                ok = False
-            if not ok:
+    # -- beams ------------------------------------------------------------------
+
+    def _beams(self) -> dict[str, list[BeamDef]]:
+        beams: dict[str, list[BeamDef]] = {name: [] for name in self.points}
+        for name, body, scope, path in self.bodies:
+            if not isinstance(body, FlexibleBody):
                 continue
-            a, b = (points[name][e] for e in beam.between)
-            axis = b - a
-            if np.linalg.norm(axis) <= COINCIDENCE_TOL * size:
-                probs.add(bpath + ("between",), "zero-length beam: its end points coincide", scope)
-                continue
+            for k, beam in enumerate(body.beams):
+                made = self._beam(name, body, beam, scope, path + ("beams", k))
+                if made is not None:
+                    beams[name].append(made)
+        return beams
+
+    def _beam(self, name: str, body, beam, scope: _Scope, bpath: tuple) -> BeamDef | None:
+        spec, probs = self.spec, self.probs
+        ok = True
+        for e, end in enumerate(beam.between):
+            if end not in body.points:
+                probs.add(bpath + ("between", e), f"body {name!r} has no point {end!r}" + did_you_mean(end, body.points), scope)
+                ok = False
+        sec = spec.sections.get(beam.section)
+        if sec is None:
+            probs.add(bpath + ("section",), f"unknown section {beam.section!r}" + did_you_mean(beam.section, spec.sections), scope)
+            ok = False
+        mat = spec.materials.get(beam.material)
+        if mat is None:
+            probs.add(bpath + ("material",), f"unknown material {beam.material!r}" + did_you_mean(beam.material, spec.materials), scope)
+            ok = False
+        if not ok:
+            return None
+        a, b = (self.points[name][e] for e in beam.between)
+        axis = b - a
+        if np.linalg.norm(axis) <= COINCIDENCE_TOL * self.size:
+            probs.add(bpath + ("between",), "zero-length beam: its end points coincide", scope)
+            return None
+        try:
+            props = properties(sec)
+            # the element's matrix must be numbers (EA/L … 12EI/L³ of each element)
+            with np.errstate(all="ignore"):
+                L = float(np.linalg.norm(axis / np.abs(axis).max())) * float(np.abs(axis).max())
+                B = beam_factor(mat.E, mat.shear_modulus, props.A, props.Iy, props.Iz, props.J, L / beam.elements)
+            if not (np.isfinite(L) and np.all(np.isfinite(B)) and np.all(np.isfinite(B.T @ B))):
+                raise OverflowError
+        except (OverflowError, ZeroDivisionError, ValueError):
+            probs.add(bpath, f"the beam's stiffness overflows: its length, section {beam.section!r} and material "
+                             f"{beam.material!r} give numbers beyond floating point", scope)
+            return None
+        z = scope.direction(beam.z_axis)
+        if z is None and not props.symmetric:
+            probs.add(bpath, "z_axis is required for a section with Iy different from Iz", scope)
+            return None
+        if z is not None:
             try:
-                props = properties(sec)
-                # the element's matrix must be numbers (EA/L … 12EI/L³ of each element)
-                with np.errstate(all="ignore"):
-                    L = float(np.linalg.norm(axis / np.abs(axis).max())) * float(np.abs(axis).max())
-                    B = beam_factor(mat.E, mat.shear_modulus, props.A, props.Iy, props.Iz, props.J, L / beam.elements)
-                if not (np.isfinite(L) and np.all(np.isfinite(B)) and np.all(np.isfinite(B.T @ B))):
-                    raise OverflowError
-            except (OverflowError, ZeroDivisionError, ValueError):
-                probs.add(bpath, f"the beam's stiffness overflows: its length, section {beam.section!r} and material "
-                                 f"{beam.material!r} give numbers beyond floating point", scope)
-                continue
-            z = scope.direction(beam.z_axis)
-            if z is None and not props.symmetric:
-                probs.add(bpath, "z_axis is required for a section with Iy different from Iz", scope)
-                continue
-            if z is not None:
-                try:
-                    frame_from_x(axis, z)
-                except ValueError:
-                    probs.add(bpath + ("z_axis",), "z_axis is parallel to the beam", scope)
-                    continue
-            beams[name].append(BeamDef(
-                ends=tuple(beam.between), section=props, E=mat.E, G=mat.shear_modulus,
-                z_axis=z, elements=beam.elements, path=bpath,
-            ))
+                frame_from_x(axis, z)
+            except ValueError:
+                probs.add(bpath + ("z_axis",), "z_axis is parallel to the beam", scope)
+                return None
+        return BeamDef(ends=tuple(beam.between), section=props, E=mat.E, G=mat.shear_modulus,
+                       z_axis=z, elements=beam.elements, path=bpath)
 
     # -- joints -----------------------------------------------------------------
-    joint_types = {name: j.type for name, j, _, _ in entries_j}
-    joint_ends = {name: j.between for name, j, _, _ in entries_j}
-    scope_of = {name: scope for name, _, scope, _ in entries_j}
 
-    def body_of(end, scope: _Scope) -> str:
-        return scope.body(end.body if isinstance(end, InlinePoint) else split_ref(end)[0])
+    def _actuated(self) -> list[str]:
+        """The actuated joints, checked: revolute or prismatic, listed once,
+        able to move."""
+        joint_types = {name: j.type for name, j, _, _ in self.joints}
+        joint_ends = {name: j.between for name, j, _, _ in self.joints}
+        scope_of = {name: scope for name, _, scope, _ in self.joints}
 
-    actuated: list[str] = []
-    for k, name in enumerate(spec.actuated):
-        if name not in joint_types:
-            probs.add(("actuated", k), f"unknown joint {name!r}" + did_you_mean(name, joint_types))
-        elif joint_types[name] not in ("revolute", "prismatic"):
-            probs.add(("actuated", k), f"an actuated joint must be revolute or prismatic; {name!r} is {joint_types[name]}")
-        elif name in actuated:
-            probs.add(("actuated", k), f"joint {name!r} is listed twice")
-        elif all(kinds.get(body_of(ep, scope_of[name])) is BodyKind.GROUND for ep in joint_ends[name]):
-            probs.add(("actuated", k), f"joint {name!r} joins two ground bodies: it cannot move")
-        else:
-            actuated.append(name)
-    joints: dict[str, JointDef] = {}
-    for name, joint, scope, path in entries_j:
+        def body_of(end, scope: _Scope) -> str:
+            return scope.body(end.body if isinstance(end, InlinePoint) else split_ref(end)[0])
+
+        actuated: list[str] = []
+        for k, name in enumerate(self.spec.actuated):
+            if name not in joint_types:
+                self.probs.add(("actuated", k), f"unknown joint {name!r}" + did_you_mean(name, joint_types))
+            elif joint_types[name] not in ("revolute", "prismatic"):
+                self.probs.add(("actuated", k), f"an actuated joint must be revolute or prismatic; {name!r} is "
+                                                f"{joint_types[name]}")
+            elif name in actuated:
+                self.probs.add(("actuated", k), f"joint {name!r} is listed twice")
+            elif all(self.kinds.get(body_of(ep, scope_of[name])) is BodyKind.GROUND for ep in joint_ends[name]):
+                self.probs.add(("actuated", k), f"joint {name!r} joins two ground bodies: it cannot move")
+            else:
+                actuated.append(name)
+        return actuated
+
+    def _joints(self, actuated: list[str]) -> dict[str, JointDef]:
+        joints: dict[str, JointDef] = {}
+        for name, joint, scope, path in self.joints:
+            ends = self._joint_ends(name, joint, scope, path)
+            if ends is None:
+                continue
+            frame = self._joint_frame(joint, scope, path)
+            if frame is None:
+                continue
+            made = self._joint(name, joint, scope, path, actuated, ends, frame)
+            if made is not None:
+                joints[name] = made
+        return joints
+
+    def _joint_ends(self, name: str, joint, scope: _Scope, path: tuple) -> tuple[PointKey, PointKey] | None:
+        """The two joined points (a new point placed on a rigid or ground
+        body for an inline end), on two bodies, coinciding."""
         ends: list[PointKey | None] = []
         for e, end in enumerate(joint.between):
             epath = path + ("between", e)
             if isinstance(end, InlinePoint):
                 b = scope.body(end.body)
-                if b not in points:
-                    probs.add(epath + ("body",), f"unknown body {b!r}" + did_you_mean(b, points), scope)
+                if b not in self.points:
+                    self.probs.add(epath + ("body",), f"unknown body {b!r}" + did_you_mean(b, self.points), scope)
                     ends.append(None)
                     continue
-                if kinds[b] is BodyKind.FLEXIBLE:
-                    probs.add(epath, f"a new point needs a rigid or ground body; {b!r} is flexible (name one of its beam ends)", scope)
+                if self.kinds[b] is BodyKind.FLEXIBLE:
+                    self.probs.add(epath, f"a new point needs a rigid or ground body; {b!r} is flexible (name one "
+                                          "of its beam ends)", scope)
                     ends.append(None)
                     continue
                 pname = f"[{name}:{e + 1}]"
-                points[b][pname] = scope.point(end.at)
+                self.points[b][pname] = scope.point(end.at)
                 ends.append((b, pname))
             else:
-                ends.append(ref(end, epath, scope))
-        if None in ends:
-            continue
+                ends.append(self.ref(end, epath, scope))
         k1, k2 = ends
+        if k1 is None or k2 is None:
+            return None
         if k1[0] == k2[0]:
-            probs.add(path + ("between",), f"a joint needs two different bodies, both ends are on {k1[0]!r}", scope)
-            continue
-        gap = float(np.linalg.norm(points[k1[0]][k1[1]] - points[k2[0]][k2[1]]))
-        if gap > COINCIDENCE_TOL * size:
-            probs.add(path + ("between",), f"the joined points do not coincide (distance {gap:.6g} m)", scope)
-            continue
+            self.probs.add(path + ("between",), f"a joint needs two different bodies, both ends are on {k1[0]!r}", scope)
+            return None
+        gap = float(np.linalg.norm(self.points[k1[0]][k1[1]] - self.points[k2[0]][k2[1]]))
+        if gap > COINCIDENCE_TOL * self.size:
+            self.probs.add(path + ("between",), f"the joined points do not coincide (distance {gap:.6g} m)", scope)
+            return None
+        return k1, k2
+
+    def _joint_frame(self, joint, scope: _Scope, path: tuple) -> np.ndarray | None:
+        """The joint's frame from its axis (and y_axis, or a universal
+        joint's axis2), or None (a problem added)."""
         try:
             if isinstance(joint, UniversalJoint):
                 a1, a2 = scope.direction(joint.axis), scope.direction(joint.axis2)
                 cos = abs(float(a1 @ a2)) / (np.linalg.norm(a1) * np.linalg.norm(a2))
                 if cos > ORTHOGONALITY_TOL:
-                    probs.add(path + ("axis2",), f"axis2 must be orthogonal to axis (cos = {cos:.3g})", scope)
-                    continue
-                frame = frame_from_xy(a1, a2)
-            else:
-                axis = scope.direction(joint.axis)
-                y = scope.direction(joint.y_axis)
-                if axis is None:
-                    frame = np.eye(3) if y is None else frame_from_xy([1.0, 0, 0], y)
-                elif y is None:
-                    frame = frame_from_x(axis)
-                else:
-                    frame = frame_from_xy(axis, y)
+                    self.probs.add(path + ("axis2",), f"axis2 must be orthogonal to axis (cos = {cos:.3g})", scope)
+                    return None
+                return frame_from_xy(a1, a2)
+            axis = scope.direction(joint.axis)
+            y = scope.direction(joint.y_axis)
+            if axis is None:
+                return np.eye(3) if y is None else frame_from_xy([1.0, 0, 0], y)
+            if y is None:
+                return frame_from_x(axis)
+            return frame_from_xy(axis, y)
         except ValueError as exc:
-            probs.add(path + ("y_axis",), str(exc), scope)
-            continue
+            self.probs.add(path + ("y_axis",), str(exc), scope)
+            return None
+
+    def _joint(self, name: str, joint, scope: _Scope, path: tuple, actuated: list[str],
+               ends: tuple[PointKey, PointKey], frame: np.ndarray) -> JointDef | None:
+        """The joint's state and stiffness per direction: free along its
+        mobility, held elsewhere, as its ``stiffness`` says otherwise."""
         jt = JointType(joint.type)
         # an actuated joint is locked (held) along its own mobility unless a
         # stiffness is given there (an actuator stiffness)
         mimic = getattr(joint, "mimic", None)
         driven = None
         if mimic is not None:
-            driven = _mimic(probs, name, joint, mimic, scope, path, actuated, entries_j)
+            driven = _mimic(self.probs, name, joint, mimic, scope, path, actuated, self.joints)
             if driven is None:
-                continue
+                return None
         # a mimic joint is driven by its actuated joint: locked like it
         free_state = DirectionState.HELD if name in actuated or driven else DirectionState.FREE
         states = [free_state if d in FREE_DIRECTIONS[jt] else DirectionState.HELD for d in range(6)]
@@ -291,71 +366,59 @@ def build_structure(spec: RobotSpec, source: SourceMap | None = None) -> Structu
         # is the world's (or x with y_axis), a universal joint's y is axis2
         if radial_differs and joint.axis is not None and not isinstance(joint, UniversalJoint) \
                 and joint.y_axis is None:
-            probs.add(path, "y_axis is required: the joint treats its two radial directions "
-                      "(ty/tz or ry/rz) differently", scope)
-            continue
-        joints[name] = JointDef(
-            name, jt, (k1, k2), frame, tuple(states), stiff, path,
+            self.probs.add(path, "y_axis is required: the joint treats its two radial directions "
+                           "(ty/tz or ry/rz) differently", scope)
+            return None
+        return JointDef(
+            name, jt, ends, frame, tuple(states), stiff, path,
             reference=float(getattr(joint, "reference", 0.0)), mimic=driven,
         )
 
-    # -- loads and output points ----------------------------------------------
-    loads = []
-    for k, load in enumerate(spec.loads):
-        key = ref(load.at, ("loads", k, "at"))
-        if key is not None:
-            loads.append(LoadDef(key, np.array([*load.force, *load.moment], float), ("loads", k)))
-    tcp = ref(spec.tcp, ("tcp",)) if spec.tcp is not None else None
-    outputs = {}
-    for name, r in spec.outputs.items():
-        key = ref(r, ("outputs", name))
-        if key is not None:
-            outputs[name] = key
+    # -- loads, output points, task -------------------------------------------------
 
-    # -- every point of a flexible body must be a beam end ----------------------
-    for name, body, scope, path in entries_b:
-        if isinstance(body, FlexibleBody):
-            ends = {e for beam in body.beams for e in beam.between}
-            for p in body.points:
-                if p not in ends:
-                    probs.add(path + ("points", p), f"point {p!r} of flexible body {name!r} is "
-                              "not the end of any of its beams", scope, key=True)
+    def _loads_and_outputs(self) -> tuple[list[LoadDef], PointKey | None, dict[str, PointKey]]:
+        spec = self.spec
+        loads = []
+        for k, load in enumerate(spec.loads):
+            key = self.ref(load.at, ("loads", k, "at"))
+            if key is not None:
+                loads.append(LoadDef(key, np.array([*load.force, *load.moment], float), ("loads", k)))
+        tcp = self.ref(spec.tcp, ("tcp",)) if spec.tcp is not None else None
+        outputs = {}
+        for name, r in spec.outputs.items():
+            key = self.ref(r, ("outputs", name))
+            if key is not None:
+                outputs[name] = key
+        return loads, tcp, outputs
 
-    task = [c.index for c in spec.task]
-    if len(set(task)) != len(task):
-        probs.add(("task",), "a task coordinate is listed twice")
-    if task and tcp is None:
-        probs.add(("task",), "task coordinates need a tcp")
-    hold = []
-    for c in TaskCoordinate:
-        value = getattr(spec.hold, c.value) if spec.hold is not None else None
-        if value is None:
-            continue
-        if c.index in (task or [0, 1, 2]):
-            probs.add(("hold", c.value), f"{c.value} is a task coordinate: it cannot also be held")
-        hold.append((c.index, float(value)))
-    if hold and tcp is None:
-        probs.add(("hold",), "held coordinates need a tcp")
+    def _check_flexible_points(self) -> None:
+        """Every point of a flexible body must be a beam end."""
+        for name, body, scope, path in self.bodies:
+            if isinstance(body, FlexibleBody):
+                ends = {e for beam in body.beams for e in beam.between}
+                for p in body.points:
+                    if p not in ends:
+                        self.probs.add(path + ("points", p), f"point {p!r} of flexible body {name!r} is "
+                                       "not the end of any of its beams", scope, key=True)
 
-    if probs.items:
-        raise InputError(probs.items)
-
-    bodies = {
-        name: BodyDef(name, kinds[name], dict(points[name]), tuple(beams[name]), path)
-        for name, _, _, path in entries_b
-    }
-    return Structure(
-        name=spec.name or "",
-        bodies=bodies,
-        joints=joints,
-        loads=tuple(loads),
-        tcp=tcp,
-        outputs=outputs,
-        actuated=tuple(actuated),
-        task=tuple(task),
-        hold=tuple(hold),
-        source=source,
-    )
+    def _task_and_hold(self, tcp: PointKey | None) -> tuple[list[int], list[tuple[int, float]]]:
+        spec, probs = self.spec, self.probs
+        task = [c.index for c in spec.task]
+        if len(set(task)) != len(task):
+            probs.add(("task",), "a task coordinate is listed twice")
+        if task and tcp is None:
+            probs.add(("task",), "task coordinates need a tcp")
+        hold = []
+        for c in TaskCoordinate:
+            value = getattr(spec.hold, c.value) if spec.hold is not None else None
+            if value is None:
+                continue
+            if c.index in (task or [0, 1, 2]):
+                probs.add(("hold", c.value), f"{c.value} is a task coordinate: it cannot also be held")
+            hold.append((c.index, float(value)))
+        if hold and tcp is None:
+            probs.add(("hold",), "held coordinates need a tcp")
+        return task, hold
 
 
 def _mimic(probs, name, joint, mimic, scope, path, actuated, entries_j) -> tuple[str, float, float] | None:
