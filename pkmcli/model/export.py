@@ -24,8 +24,11 @@ from collections import deque
 from fractions import Fraction
 
 import numpy as np
+import yaml
 
 from pkmcli.errors import AnalysisError
+from pkmcli.fem.frames import frame_from_x
+from pkmcli.io.urdf_source import NAMESPACE
 from pkmcli.model.structure import FREE_DIRECTIONS, BodyKind, DirectionState, JointType, Structure
 
 _DIRECTIONS = ("tx", "ty", "tz", "rx", "ry", "rz")
@@ -161,8 +164,6 @@ def _beam(beam, points, materials, sections) -> dict:
 def _frame_fields(j) -> dict:
     """The joint's frame as a reader rebuilds it: ``axis`` and ``y_axis``
     (``axis2``), leaving out what the defaults give exactly."""
-    from pkmcli.fem.frames import frame_from_x
-
     if j.type is JointType.UNIVERSAL:
         return {"axis": _vec(j.frame[0]), "axis2": _vec(j.frame[1])}
     if j.type in (JointType.FIXED, JointType.SPHERICAL) and np.array_equal(j.frame, np.eye(3)):
@@ -232,8 +233,7 @@ def to_document(s: Structure) -> dict:
 
 
 def to_yaml(s: Structure) -> str:
-    import yaml
-
+    """The YAML text of ``s``: :func:`to_document`, with a comment saying what it is."""
     return ("# written by pkm export --to yaml: flat and SI (m, N, rad)\n"
             + yaml.safe_dump(to_document(s), sort_keys=False, allow_unicode=True, width=120))
 
@@ -266,8 +266,7 @@ def _tree(s: Structure):
 def _loop_joint(parent, s: Structure, j, names, origin, fmt) -> None:
     if j.mimic is not None:
         raise AnalysisError(f"joint {j.name!r}: a mimic joint that closes a loop has no URDF form")
-    from lxml import etree
-
+    etree = _etree()
     (b1, p1), (b2, p2) = j.ends
     el = etree.SubElement(parent, "loop_joint", name=names(j.name), type=j.type.value)
     etree.SubElement(el, "link1", link=names(b1), xyz=_exact_offset(s.point((b1, p1)), origin[b1]), rpy="0 0 0")
@@ -278,13 +277,19 @@ def _loop_joint(parent, s: Structure, j, names, origin, fmt) -> None:
             etree.SubElement(el, key, xyz=fmt(fields[key]))
 
 
+def _etree():
+    """lxml's etree: imported when a URDF is written, not when pkm starts."""
+    from lxml import etree  # noqa: PLC0415  (a heavy edge: only URDF needs lxml)
+
+    return etree
+
+
 _URDF_KINDS = {JointType.REVOLUTE: "continuous", JointType.PRISMATIC: "prismatic", JointType.FIXED: "fixed"}
 
 
 def _tree_joint(parent, j, child: str, names, origin, fmt) -> None:
     """A joint of the spanning tree as a URDF ``<joint>``."""
-    from lxml import etree
-
+    etree = _etree()
     parent_body = j.ends[0][0]
     el = etree.SubElement(parent, "joint", name=names(j.name), type=_URDF_KINDS[j.type])
     etree.SubElement(el, "parent", link=names(parent_body))
@@ -343,11 +348,7 @@ def to_urdf(s: Structure) -> str:
     """The URDF text of ``s`` (see the module's docstring). Every name and
     text goes through lxml (XML) or the YAML emitter (the structural
     data), never into markup by string formatting."""
-    import yaml
-    from lxml import etree
-
-    from pkmcli.io.urdf_source import NAMESPACE
-
+    etree = _etree()
     for j in s.joints.values():
         if j.type is JointType.CYLINDRICAL:
             raise AnalysisError(f"joint {j.name!r}: a cylindrical joint has no URDF form")
