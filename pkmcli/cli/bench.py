@@ -3,26 +3,23 @@ how fast the compiled robot evaluates poses, in batches and one by one,
 against the same model in OpenSees, measured in one process
 (:func:`pkmcli.studies.bench.run` does the work; this module parses and
 renders); with ``--map``, also ``pkm map`` itself, end to end, in a fresh
-process over the same poses (:func:`time_map`). Exit 0; invalid input
-raises :class:`~pkmcli.errors.InputError` (exit 2) for the caller's guard
-to map.
+process over the same poses (:func:`pkmcli.studies.map_timing.time_map`).
+Exit 0; invalid input raises :class:`~pkmcli.errors.InputError` (exit 2)
+for the caller's guard to map.
 """
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-import tempfile
-import time
-from dataclasses import dataclass
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from pkmcli.cli.options import compile_notice, format_option, json_text, keep_heap, set_option
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import guard as _guard
+
+if TYPE_CHECKING:
+    from pkmcli.studies.map_timing import MapTiming
 
 #: Defaults, repeated here so that ``pkm --help`` does not import numpy.
 _DEFAULT_POSES = 20000
@@ -31,61 +28,6 @@ _DEFAULT_WRENCH = "0,0,-200,0,0,0"
 
 def _num(v: float | None, fmt: str) -> str:
     return "n/a" if v is None else format(v, fmt)
-
-
-def _cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
-@dataclass(frozen=True)
-class MapTiming:
-    """``pkm map`` over ``poses`` poses with ``workers`` workers: ``seconds``
-    of wall time, start-up, forking and CSV writing included; None with the
-    ``reason`` when the map could not run."""
-
-    seconds: float | None
-    poses: int
-    workers: int
-    reason: str = ""
-
-    @property
-    def poses_per_second(self) -> float | None:
-        return None if self.seconds is None else self.poses / self.seconds
-
-    def ratio(self, opensees_ms: float | None) -> float | None:
-        """OpenSees' ms per pose over the map's."""
-        if self.seconds is None or opensees_ms is None:
-            return None
-        return opensees_ms * self.poses_per_second / 1e3
-
-
-def time_map(file: str, poses, wrench, point: str | None, overrides, workers: int) -> MapTiming:
-    """Wall time of ``pkm map FILE --poses P.csv --wrench ... --workers N -o
-    OUT.csv`` in a fresh Python process, as a user runs it: ``poses`` (a
-    :class:`~pkmcli.studies.maps.Poses`, written exactly) in a temporary
-    directory, the same ``point`` and ``--set`` overrides."""
-    if poses is None:
-        return MapTiming(None, 0, workers, "a structure without actuated joints has no poses to map")
-    with tempfile.TemporaryDirectory(prefix="pkm-bench-") as tmp:
-        given = Path(tmp) / "poses.csv"
-        given.write_text(",".join(poses.names) + "\n"
-                         + "".join(",".join(map(repr, row)) + "\n" for row in poses.values.tolist()))
-        args = [sys.executable, "-m", "pkmcli", "map", str(file), "--poses", str(given),
-                "--wrench", ",".join(map(repr, wrench)), "--workers", str(workers), "-o", str(Path(tmp) / "map.csv")]
-        if point is not None:
-            args += ["--point", point]
-        for o in overrides:
-            args += ["--set", o.text]
-        t0 = time.perf_counter()
-        r = subprocess.run(args, capture_output=True, text=True)
-        seconds = time.perf_counter() - t0
-    if r.returncode not in (0, 1):  # 1: some poses failed, their rows are written too
-        last = (r.stderr.strip().splitlines() or [f"exit {r.returncode}"])[-1]
-        return MapTiming(None, len(poses), workers, f"pkm map failed: {last}")
-    return MapTiming(seconds, len(poses), workers)
 
 
 def bench_json(result, file: str, map_timing: MapTiming | None = None) -> dict:
@@ -201,6 +143,7 @@ def bench(file, n, wrench, point, with_scaling, with_map, workers, fmt, override
     `pkm map` itself)."""
     from pkmcli.robot import load
     from pkmcli.studies import bench as b
+    from pkmcli.studies.map_timing import cpus, time_map
 
     robot = load(file, overrides)
     compile_notice(robot, point)
@@ -208,7 +151,7 @@ def bench(file, n, wrench, point, with_scaling, with_map, workers, fmt, override
     result = b.run(robot, n=n, wrench=wrench, point=point, with_scaling=with_scaling)
     map_timing = None
     if with_map:
-        map_timing = time_map(file, b.bench_poses(robot, n), wrench, point, overrides, workers or _cpus())
+        map_timing = time_map(file, b.bench_poses(robot, n), wrench, point, overrides, workers or cpus())
     if fmt == "json":
         click.echo(json_text(bench_json(result, file, map_timing)))
     else:

@@ -94,28 +94,17 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
     """Stiffness, compliance and deflection at one point of a structure."""
     from pkmcli.cli import render
     from pkmcli.robot import load
+    from pkmcli.studies.solve import solve as run
 
     robot = load(file, overrides)
-    q_si = None if q is None else robot.values_to_si(q)
-    tcp_si = None if tcp is None else robot.task_to_si(tcp)
-    from pkmcli.robot import singularity_warning
-
-    result = robot.solve(point=point, wrench=wrench, q=q_si, tcp=tcp_si)
-    kc = robot.kinematic_condition(result.pose)
-    warning = singularity_warning(kc)
+    report = run(robot, point=point, wrench=wrench, q=None if q is None else robot.values_to_si(q),
+                 tcp=None if tcp is None else robot.task_to_si(tcp))
     if fmt == "json":
-        out = render.result_json(result.static, render.pose_json(result.pose))
-        out["kinematic_condition"] = kc if kc == kc else None
-        out["warnings"] = [warning] if warning else []
-        click.echo(_json_text(out))
+        click.echo(_json_text(render.solve_json(report)))
     else:
-        table = render.result_table(result.static, file, result.pose, robot)
-        if result.pose is not None:
-            table += f"\nkinematic condition: {kc:.3g}" if kc == kc else "\nkinematic condition: n/a"
-            table += f"\nwarning: {warning}" if warning else ""
-        click.echo(table)
-    if warning:
-        click.echo(f"warning: {warning}", err=True)
+        click.echo(render.solve_table(report, file, robot))
+    if report.warning:
+        click.echo(f"warning: {report.warning}", err=True)
 
 
 @cli.command()
@@ -315,10 +304,10 @@ def schema() -> None:
     click.echo(json.dumps(robot_schema(), indent=2))
 
 
-
 def single_threaded_blas() -> None:
-    """pkm's dense matrices are small: one BLAS thread is several times
-    faster than a pool of them fighting over two cores."""
+    """One BLAS thread for the libraries loaded already, as
+    :mod:`pkmcli.cli` sets it in the environment for those loaded later
+    (pkm's dense matrices are small)."""
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1, user_api="blas")
@@ -327,8 +316,8 @@ def single_threaded_blas() -> None:
 def main() -> None:
     """The ``pkm`` command. Once a command has finished (its files written
     and closed, its output flushed), the process ends at once: tearing down
-    the interpreter (NumPy, SciPy, numba's compiled code) would add a tenth
-    of a second to every run."""
+    the interpreter (NumPy, SciPy, numba's compiled code) would only delay
+    the shell's prompt."""
     from pkmcli.cli.options import GuardedStdout, report
     from pkmcli.errors import PkmError
 

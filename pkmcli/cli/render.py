@@ -38,6 +38,28 @@ def result_json(r: StaticResult, pose: dict | None = None) -> dict[str, Any]:
     }
 
 
+def solve_json(report) -> dict[str, Any]:
+    """``pkm solve --format json``: :func:`result_json` with the pose's
+    kinematic condition (null where it could not be evaluated) and the
+    warnings."""
+    r, kc = report.result, report.kinematic_condition
+    out = result_json(r.static, pose_json(r.pose))
+    out["kinematic_condition"] = kc if kc == kc else None
+    out["warnings"] = [report.warning] if report.warning else []
+    return out
+
+
+def solve_table(report, file: str, robot) -> str:
+    """``pkm solve``'s table: :func:`result_table`, and at a pose its
+    kinematic condition and warning."""
+    r, kc = report.result, report.kinematic_condition
+    table = result_table(r.static, file, r.pose, robot)
+    if r.pose is not None:
+        table += f"\nkinematic condition: {kc:.3g}" if kc == kc else "\nkinematic condition: n/a"
+        table += f"\nwarning: {report.warning}" if report.warning else ""
+    return table
+
+
 def _fmt(v: float, width: int = 11, digits: int = 4) -> str:
     return f"{v + 0.0:{width}.{digits}g}"  # + 0.0 turns -0 into 0
 
