@@ -323,6 +323,7 @@ def main() -> None:
 
     single_threaded_blas()
     GuardedStdout.install()
+    code: int | str | None
     try:
         cli(prog_name="pkm")
         code = 0

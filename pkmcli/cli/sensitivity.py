@@ -98,8 +98,8 @@ def sensitivity(file, q, tcp, wrench, point, params, fmt, overrides) -> None:
     names = None if params is None else [p.strip() for p in params.split(",") if p.strip()]  # [] is an error
     res = sensitivities(
         file, overrides, names, point=point, wrench=wrench,
-        q=None if q is None else robot.values_to_si(q),
-        tcp=None if tcp is None else robot.task_to_si(tcp),
+        q=None if q is None else robot.values_to_si(q).tolist(),
+        tcp=None if tcp is None else robot.task_to_si(tcp).tolist(),
     )
     if fmt == "json":
         click.echo(json_text(sensitivity_json(res)))

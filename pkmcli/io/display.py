@@ -76,7 +76,7 @@ def column_unit(name: str) -> tuple[str, float]:
     m = re.fullmatch(r"K_(r?)[xyz]_(r?)[xyz]", name)  # an entry of the 6×6 stiffness (--matrix)
     if m:
         return {("", ""): "N/µm", ("", "r"): "N/µrad", ("r", ""): "N/µrad",
-                ("r", "r"): "N·m/µrad"}[m.groups()], 1e-6
+                ("r", "r"): "N·m/µrad"}[(m.group(1), m.group(2))], 1e-6
     n = name.lower()
     if n in POSITIONS:
         return "mm", MM.factor

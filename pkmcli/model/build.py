@@ -60,7 +60,11 @@ class _Scope:
         return self.R @ np.asarray(x, dtype=float) + self.t
 
     def direction(self, v: Any) -> np.ndarray | None:
-        return None if v is None else self.R @ np.asarray(v, dtype=float)
+        return None if v is None else self.axis(v)
+
+    def axis(self, v: Any) -> np.ndarray:
+        """A direction the file must give, in world axes."""
+        return self.R @ np.asarray(v, dtype=float)
 
 
 _TOP = _Scope("", np.eye(3), np.zeros(3), frozenset(), (), None)
@@ -110,7 +114,7 @@ class _Build:
         for name, body, scope, _ in self.bodies:
             self.kinds[name] = BodyKind(body.type)
             self.points[name] = {p: scope.point(x) for p, x in body.points.items()}
-        self.size = extent([x for pts in self.points.values() for x in pts.values()])
+        self.size = extent(np.asarray([x for pts in self.points.values() for x in pts.values()], dtype=float))
 
     def structure(self, source: SourceMap | None) -> Structure:
         beams = self._beams()
@@ -203,7 +207,7 @@ class _Build:
         if mat is None:
             probs.add(bpath + ("material",), f"unknown material {beam.material!r}" + did_you_mean(beam.material, spec.materials), scope)
             ok = False
-        if not ok:
+        if not ok or sec is None or mat is None:
             return None
         a, b = (self.points[name][e] for e in beam.between)
         axis = b - a
@@ -315,7 +319,7 @@ class _Build:
         joint's axis2), or None (a problem added)."""
         try:
             if isinstance(joint, UniversalJoint):
-                a1, a2 = scope.direction(joint.axis), scope.direction(joint.axis2)
+                a1, a2 = scope.axis(joint.axis), scope.axis(joint.axis2)
                 cos = abs(float(a1 @ a2)) / (np.linalg.norm(a1) * np.linalg.norm(a2))
                 if cos > ORTHOGONALITY_TOL:
                     self.probs.add(path + ("axis2",), f"axis2 must be orthogonal to axis (cos = {cos:.3g})", scope)
@@ -324,7 +328,7 @@ class _Build:
             axis = scope.direction(joint.axis)
             y = scope.direction(joint.y_axis)
             if axis is None:
-                return np.eye(3) if y is None else frame_from_xy([1.0, 0, 0], y)
+                return np.eye(3) if y is None else frame_from_xy(np.array([1.0, 0, 0]), y)
             if y is None:
                 return frame_from_x(axis)
             return frame_from_xy(axis, y)

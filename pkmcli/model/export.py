@@ -39,7 +39,7 @@ class _Names:
     """Plain names (letters, digits, _ and -, not starting with a digit)
     for the structure's names, unique."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.map: dict[str, str] = {}
         self.used: set[str] = set()
 
@@ -127,7 +127,7 @@ def _vec(v) -> list[float]:
 def _joint_stiffness(j) -> dict:
     """The stiffness entries that differ from the joint type's defaults."""
     free = FREE_DIRECTIONS[j.type]
-    out = {}
+    out: dict[str, float | str] = {}
     for d, state in enumerate(j.states):
         if state is DirectionState.ELASTIC:
             out[_DIRECTIONS[d]] = float(j.stiffness[d])

@@ -38,9 +38,9 @@ _STYLE = {
 }
 
 
-def new_figure(layout: str | None = None) -> Figure:
+def new_figure() -> Figure:
     """An empty figure of :data:`SIZE_PX` pixels on the Agg canvas."""
-    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout=layout)
+    fig = Figure(figsize=FIGSIZE, dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
 

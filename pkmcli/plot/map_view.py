@@ -157,6 +157,7 @@ def _path_figure(maps, labels, column, title) -> PathFigure:
         for c in columns:
             _require_values(m, c, values[c])
         curves.append(Curve(label, s, values))
+    assert axis is not None  # there is a file: click requires one
     if title is None:
         title = _path_title(maps, columns)
     return PathFigure(curves, columns, axis.label, column_unit(axis.unit_of), title)

@@ -119,6 +119,7 @@ def plot_map(out: str | Path, panels: Sequence[MapPanel], column: str, xname: st
             if len(panels) > 1 or p.label:
                 ax.set_title(p.label, fontsize=13)
             missing = missing or not okm.all()
+        assert mesh is not None  # there is a panel: one per file
         cb = fig.colorbar(mesh, cax=fig.add_axes(cbox))
         if missing:
             fig.legend(handles=[Patch(facecolor="0.88", edgecolor="0.6", label="no ok pose")],

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.lines import Line2D
@@ -26,33 +27,36 @@ from pkmcli.plot.structure_view import StructureFigure, StructureView
 
 _DEFORMED = "#d62728"
 #: Markers of the joints, by kind.
-_JOINT_STYLES = {
+_JOINT_STYLES: dict[str, dict[str, Any]] = {
     "actuated": dict(marker="s", s=70, facecolor="#ff9f1c", edgecolor="k", label="actuated joint"),
     "elastic": dict(marker="o", s=55, facecolor="#8fd18f", edgecolor="k", label="elastic joint"),
     "exact": dict(marker="o", s=45, facecolor="white", edgecolor="k", label="joint"),
 }
 
 
+@dataclass(frozen=True)
+class _Deformed:
+    """The nodes' displacements ``D`` (n, 6), drawn ``scale`` times: the
+    displaced positions ``Q`` (n, 3)."""
+
+    D: np.ndarray
+    scale: float
+    Q: np.ndarray
+
+
 @dataclass
 class _Scene:
-    """The node positions ``P`` and, when the deformed shape is drawn, the
-    displacements ``D``, the ``scale`` and the displaced positions ``Q``;
+    """The node positions ``P``, the deformed shape when it is drawn, and
     what was drawn, for the legend."""
 
     P: np.ndarray
-    D: np.ndarray | None
-    scale: float | None
-    Q: np.ndarray | None
+    deformed: _Deformed | None
     base_color: str
     segs: list = field(default_factory=list)
     dsegs: list = field(default_factory=list)
     rigid: list = field(default_factory=list)
     kinds: dict = field(default_factory=dict)
     ground: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-
-    @property
-    def deformed(self) -> bool:
-        return self.Q is not None
 
 
 def draw(out: str | Path, figure: StructureFigure) -> None:
@@ -71,20 +75,21 @@ def plot_structure(out: str | Path, graph, view: StructureView, displacements: n
     P = np.asarray(graph.positions, dtype=float)
     n = len(P)
     D = None if displacements is None else np.asarray(displacements, dtype=float).reshape(n, 6)
-    deformed = D is not None and scale is not None and scale > 0
-    Q = P + scale * D[:, :3] if deformed else None  # type: ignore[index, operator]
-    scene = _Scene(P, D, scale, Q, "#b4b4b4" if deformed else "#1f5f9f")
+    shape = None
+    if D is not None and scale is not None and scale > 0:
+        shape = _Deformed(D, scale, P + scale * D[:, :3])
+    scene = _Scene(P, shape, "#1f5f9f" if shape is None else "#b4b4b4")
 
     with style():
         fig = new_figure()
-        ax = fig.add_axes((0.0, 0.0, 0.72, 0.89), projection="3d")
+        ax: Any = fig.add_axes((0.0, 0.0, 0.72, 0.89), projection="3d")
         ax.set_proj_type("ortho")
         ax.computed_zorder = False  # markers over lines, in the order drawn
         _draw_beams(ax, graph, scene)
         _draw_rigid_bodies(ax, graph, scene)
         _draw_joints(ax, graph, view, scene)
         _draw_ground_and_point(ax, graph, view, scene)
-        pts = P if not deformed else np.vstack([P, Q] + [s for s in scene.dsegs])
+        pts = P if shape is None else np.vstack([P, shape.Q] + [s for s in scene.dsegs])
         _mm_axes(ax, _equal_axes(ax, pts))
         _label_point(ax, P[view.point_node], view.point_label)
         _legend_and_notes(fig, view, scene)
@@ -96,7 +101,7 @@ def plot_structure(out: str | Path, graph, view: StructureView, displacements: n
 def _draw_beams(ax, graph, scene: _Scene) -> None:
     """Beams, width ∝ √A (∝ the section's size), 1–7 pt; deformed, bent
     by their nodes' displacements."""
-    P, D = scene.P, scene.D
+    P, shape = scene.P, scene.deformed
     areas = np.array([b.A for b in graph.beams]) if graph.beams else np.array([1.0])
     amax = float(areas.max()) or 1.0
     widths = 1.0 + 6.0 * np.sqrt(areas / amax)
@@ -105,8 +110,8 @@ def _draw_beams(ax, graph, scene: _Scene) -> None:
         i, j = b.nodes
         scene.segs.append(beam_shape(b, P[i], P[j], None, None, samples=2))
         lws.append(w)
-        if scene.deformed:
-            scene.dsegs.append(beam_shape(b, P[i], P[j], D[i], D[j], scene.scale))  # type: ignore[index, arg-type]
+        if shape is not None:
+            scene.dsegs.append(beam_shape(b, P[i], P[j], shape.D[i], shape.D[j], shape.scale))
     if scene.segs:
         ax.add_collection3d(Line3DCollection(scene.segs, linewidths=lws, colors=scene.base_color,
                                              capstyle="round", zorder=1))
@@ -117,7 +122,7 @@ def _draw_beams(ax, graph, scene: _Scene) -> None:
 
 def _draw_rigid_bodies(ax, graph, scene: _Scene) -> None:
     """From each rigid body's first node to its other nodes."""
-    P, Q = scene.P, scene.Q
+    P, Q = scene.P, None if scene.deformed is None else scene.deformed.Q
     pairs = _rigid_bodies(graph)
     scene.rigid = [[P[a], P[b]] for a, b in pairs]
     if scene.rigid:
@@ -138,8 +143,8 @@ def _draw_joints(ax, graph, view: StructureView, scene: _Scene) -> None:
         ax.scatter(X[:, 0], X[:, 1], X[:, 2], marker=st["marker"], s=st["s"], c=st["facecolor"],
                    edgecolors=st["edgecolor"], linewidths=1.0, depthshade=False,
                    zorder=7 if kind == "actuated" else 5)
-        if scene.Q is not None:
-            Y = scene.Q[nodes]
+        if scene.deformed is not None:
+            Y = scene.deformed.Q[nodes]
             ax.scatter(Y[:, 0], Y[:, 1], Y[:, 2], marker=st["marker"], s=st["s"] * 0.6, c="white",
                        edgecolors=_DEFORMED, linewidths=1.2, depthshade=False, zorder=4)
 
@@ -147,7 +152,7 @@ def _draw_joints(ax, graph, view: StructureView, scene: _Scene) -> None:
 def _draw_ground_and_point(ax, graph, view: StructureView, scene: _Scene) -> None:
     """Ground nodes, under the actuated joints that often sit on them; the
     point as a star (and where it moved)."""
-    P, Q = scene.P, scene.Q
+    P, Q = scene.P, None if scene.deformed is None else scene.deformed.Q
     scene.ground = g = np.flatnonzero(np.asarray(graph.fixed, dtype=bool))
     if len(g):
         ax.scatter(P[g, 0], P[g, 1], P[g, 2], marker="^", s=300, c="#555555", edgecolors="k",
@@ -201,9 +206,9 @@ def _legend_and_notes(fig, view: StructureView, scene: _Scene) -> None:
                              markerfacecolor="#444444", markeredgecolor="k", label="ground node"))
     legend.append(Line2D([], [], linestyle="none", marker="*", markersize=17, markerfacecolor="#ffd23f",
                          markeredgecolor="k", label=f"point: {view.point_label}"))
-    if scene.deformed:
+    if scene.deformed is not None:
         legend.insert(1 if scene.segs else 0, Line2D([], [], color=_DEFORMED, linewidth=3,
-                                                      label=f"deformed, ×{fmt_scale(scene.scale)}"))  # type: ignore[arg-type]
+                                                      label=f"deformed, ×{fmt_scale(scene.deformed.scale)}"))
     leg = fig.legend(handles=legend, loc="upper left", bbox_to_anchor=(0.72, 0.86), frameon=False,
                      fontsize=13, handlelength=2.6, borderaxespad=0.0)
     if view.notes:

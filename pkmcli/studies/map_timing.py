@@ -40,7 +40,7 @@ class MapTiming:
         """OpenSees' ms per pose over the map's."""
         if self.seconds is None or opensees_ms is None:
             return None
-        return opensees_ms * self.poses_per_second / 1e3
+        return opensees_ms * (self.poses / self.seconds) / 1e3
 
 
 def time_map(file: str, poses, wrench, point: str | None, overrides, workers: int) -> MapTiming:
