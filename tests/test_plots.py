@@ -328,6 +328,17 @@ def test_user_text_is_drawn_as_typed_and_missing_glyphs_are_a_pkm_warning(tmp_pa
         out.unlink()
 
 
+def test_what_to_draw_is_made_without_matplotlib():
+    """The CLI's picture commands, what they draw and its words import no
+    matplotlib: only the drawing modules do, once a picture is drawn."""
+    code = ("import sys; import pkmcli.cli.plot, pkmcli.plot.map_view, pkmcli.plot.structure_view, "
+            "pkmcli.plot.captions, pkmcli.plot.deformation, pkmcli.plot.backend; "
+            "print(sorted(m for m in ('matplotlib', 'mpl_toolkits') if m in sys.modules))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"
+
+
 def test_jsonl_errors_name_the_line(tmp_path):
     p = tmp_path / "m.jsonl"
     p.write_text('{"x": 0, "y": 0, "z": 0, "status": "ok"}\n[1, 2]\n')

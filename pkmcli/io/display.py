@@ -65,9 +65,13 @@ def coord(c: str, v: float) -> str:
     """A map coordinate for people, to 4 digits: mm for positions, degrees
     for rotations (rounded to 6 decimals first, so that a grid value off by
     round-off shows as typed)."""
-    if c in POSITIONS:
-        return f"{round(MM.of(v), 6) + 0.0:.4g} mm"
-    return f"{round(math.degrees(v), 6) + 0.0:.4g}°"
+    return coord_number(c, v) + (" mm" if c in POSITIONS else "°")
+
+
+def coord_number(c: str, v: float) -> str:
+    """:func:`coord` without its unit."""
+    shown = MM.of(v) if c in POSITIONS else math.degrees(v)
+    return f"{round(shown, 6) + 0.0:.4g}"
 
 
 def column_unit(name: str) -> tuple[str, float]:

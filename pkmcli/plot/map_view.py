@@ -17,7 +17,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from pkmcli.errors import InputError, Problem
-from pkmcli.io.display import MM, column_unit, coord
+from pkmcli.io.display import column_unit, coord, coord_number
 from pkmcli.io.results import MapData
 from pkmcli.plot.captions import coord_text, file_labels, minus
 
@@ -169,7 +169,7 @@ def _path_title(maps, columns) -> str:
     P = m.points(coords)
     what = "displacement" if columns == _DISPLACEMENT else columns[0]
     if all(c in ("x", "y", "z") for c in coords):
-        ends = [", ".join(minus(f"{round(MM.of(v), 6) + 0.0:.4g}") for v in P[i]) for i in (0, -1)]
+        ends = [", ".join(minus(coord_number(c, v)) for c, v in zip(coords, P[i])) for i in (0, -1)]
         where = f"from ({', '.join(coords)}) = ({ends[0]}) mm to ({ends[1]}) mm"
     else:
         where = f"from {coord_text(coords, P[0])} to {coord_text(coords, P[-1])}"
