@@ -328,6 +328,17 @@ def test_user_text_is_drawn_as_typed_and_missing_glyphs_are_a_pkm_warning(tmp_pa
         out.unlink()
 
 
+def test_what_to_draw_is_made_without_matplotlib():
+    """The CLI's picture commands, what they draw and its words import no
+    matplotlib: only the drawing modules do, once a picture is drawn."""
+    code = ("import sys; import pkmcli.cli.plot, pkmcli.plot.map_view, pkmcli.plot.structure_view, "
+            "pkmcli.plot.captions, pkmcli.plot.deformation, pkmcli.plot.backend; "
+            "print(sorted(m for m in ('matplotlib', 'mpl_toolkits') if m in sys.modules))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"
+
+
 def test_jsonl_errors_name_the_line(tmp_path):
     p = tmp_path / "m.jsonl"
     p.write_text('{"x": 0, "y": 0, "z": 0, "status": "ok"}\n[1, 2]\n')
@@ -374,7 +385,7 @@ def test_deformed_beam_shape_follows_the_end_rotations():
     """A cantilever's tip load: the Hermite shape is the exact cubic."""
     from types import SimpleNamespace
 
-    from pkmcli.plot.figures import beam_shape, default_scale
+    from pkmcli.plot.deformation import beam_shape, default_scale
 
     L, v, th = 2.0, 0.01, 0.0075  # tip deflection PL³/3EI and slope PL²/2EI: θ = 3v/2L
     beam = SimpleNamespace(frame=np.eye(3), length=L)
@@ -390,7 +401,7 @@ def test_deformed_beam_shape_matches_a_finer_mesh():
     same beam meshed in 8 elements (end loads only), in any orientation."""
     from helpers import cantilever_doc, robot_from_dict
 
-    from pkmcli.plot.figures import beam_shape
+    from pkmcli.plot.deformation import beam_shape
 
     w = [30.0, -50.0, 70.0, 5.0, -8.0, 3.0]
     for direction, z_axis in [([1, 0, 0], [0, 0, 1]), ([0.3, -0.5, 0.8], [1, 0, 0])]:
