@@ -15,7 +15,9 @@ from typing import Sequence
 
 import numpy as np
 
+from pkmcli.engine.batched import CompiledRobot
 from pkmcli.engine.exact import StaticResult, analyse
+from pkmcli.engine.poses import BatchPoseSolver
 from pkmcli.errors import InputError, Problem, did_you_mean
 from pkmcli.fem.graph import NodeGraph
 from pkmcli.io.overrides import Override
@@ -24,7 +26,6 @@ from pkmcli.model.build import build_structure, split_ref
 from pkmcli.model.compile import compile_graph, topology
 from pkmcli.model.determinacy import NAMES, Determinacy, determinacy
 from pkmcli.model.gauge import Gauged, gauge
-from pkmcli.model.kinematics import BatchPoseSolver
 from pkmcli.model.mechanism import Mechanism, Mobility, describe_body_motion, mobility
 from pkmcli.model.posing import PoseSolver, SolvedPose
 from pkmcli.model.structure import JointType, PointKey, Structure, point_name
@@ -159,8 +160,6 @@ class Robot:
         """The robot compiled for batches of poses at ``point`` (see
         :mod:`pkmcli.engine.batched`), built once."""
         if point not in self._compiled:
-            from pkmcli.engine.batched import CompiledRobot
-
             self._compiled[point] = CompiledRobot(self, point)
         return self._compiled[point]
 

@@ -264,7 +264,7 @@ def test_compiled_kinematic_equations_equal_the_numpy_reference(path):
     state = tk.update(tk.reference(16), rng.normal(0.0, 0.1, (16, tk.n)))
     target = kin.task_ref + rng.normal(0.0, 0.02, (16, 6))
     reference = kin._ik(state, target)
-    kin._kernel = kernel.tables(tk)
+    kin._kernel = tk.table
     try:
         compiled = kin._ik(state, target)
     finally:
@@ -281,13 +281,13 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     kinematic condition) equals the NumPy reference on the same Newton
     result; with the Gram limit lowered to 10, every condition comes from
     the reference's SVD instead (the path of near-singular poses)."""
-    from pkmcli.model import kinematics
+    from pkmcli.engine import poses
 
     robot = pkmcli.load(path)
     if not robot.actuated or robot.structure.tcp is None:
         return
     if limit is not None:
-        monkeypatch.setattr(kinematics, "GRAM_CONDITION", limit)
+        monkeypatch.setattr(poses, "GRAM_CONDITION", limit)
     kin = robot.batch_pose_solver
     kin.compile()
     assert kin.compiled
@@ -300,7 +300,7 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     np.testing.assert_allclose(compiled.task, reference.task, rtol=0, atol=1e-14 * max(1.0, kin.L))
     # NaN where Newton did not converge, in both. Both take the condition κ
     # from Gram eigenvalues, whose smallest carries an error of about ε·λ_max
-    # (kinematics.GRAM_CONDITION): κ agrees to about ε·κ², 1e-12 for the κ
+    # (poses.GRAM_CONDITION): κ agrees to about ε·κ², 1e-12 for the κ
     # of tens and 6e-12 for Clavel's Delta's 170
     bound = np.maximum(1e-12, 2 * np.finfo(float).eps * np.nan_to_num(reference.condition) ** 2)
     finite = np.isfinite(reference.condition)
@@ -434,7 +434,7 @@ def test_compiled_regularity_certificate_equals_the_numpy_one():
     Gram matrix) accepts and refuses the same Jacobians as the NumPy one:
     random ones, nearly dependent columns and zero columns among them."""
     from pkmcli.engine.kernels import kinematics as kernel
-    from pkmcli.model.kinematics import REGULAR_GAP, BatchPoseSolver
+    from pkmcli.engine.poses import REGULAR_GAP, BatchPoseSolver
 
     rng = np.random.default_rng(0)
     for shape in ((300, 31, 16), (300, 6, 3)):

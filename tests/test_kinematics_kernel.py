@@ -8,7 +8,8 @@ import pytest
 import pkmcli
 from helpers import ROBOTS
 from pkmcli.engine.kernels import kinematics as kernel
-from pkmcli.model.kinematics import REGULAR_GAP, State
+from pkmcli.engine.poses import REGULAR_GAP
+from pkmcli.model.kinematics import State
 
 
 def _grams(rng, count=200, rows=24, n=16):

@@ -23,10 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkmcli.engine import kernels
+from pkmcli.engine.poses import BatchPose
 from pkmcli.errors import AnalysisError
-from pkmcli.fem.reduced import ReducedModel, Unsupported
+from pkmcli.fem.reduced import Geometry, ReducedModel, Unsupported
 from pkmcli.model.compile import GeometryMap
-from pkmcli.model.kinematics import BatchPose
 
 #: Smallest eigenvalue of the unit-diagonal stiffness at the point for the
 #: batched answer; below it the exact path decides (free directions).
@@ -90,25 +91,13 @@ def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
     ``also`` (else their first use compiles them: about 20 s on two cores,
     once per installation)."""
     entries = list(also)
+    ks = kernels.load()
     if compiled.kinematics is not None:
-        from pkmcli.engine.kernels import geometry as geometry_kernel
-        from pkmcli.engine.kernels import kinematics as kernel
-
-        entries += [kernel._clearly_definite, geometry_kernel._geometry]
-        if compiled.kinematics.compiled:
-            entries.append(kernel._nearest)
-            if kind is PoseKind.TASK:
-                entries += [kernel._newton, kernel._finish]
-            else:  # forward kinematics: NumPy Newton, compiled certificate and eigenvalues
-                entries += [kernel._clearly_regular, kernel._gram_eigenvalues]
+        entries += ks.kinematics.compiled_functions(compiled.kinematics.compiled, kind is PoseKind.TASK)
+        entries += ks.geometry.KERNELS
     if compiled.model is not None and compiled.model.kernel_tables() is not None:
-        from pkmcli.engine.kernels import condensation
-
-        entries.append(condensation._stiffness)
-    try:  # numba's own index of the cached versions (empty when stale)
-        return all(bool(d._cache._cache_file._load_index()) for d in entries)
-    except Exception:  # another numba's internals: say nothing rather than guess
-        return True
+        entries += ks.condensation.KERNELS
+    return ks.cache.on_disk(entries)
 
 
 def unit_diagonal(K: np.ndarray) -> np.ndarray:
@@ -146,9 +135,7 @@ class CompiledRobot:
         """Index of the nearest of ``among`` for each of ``points`` (scaled
         maximum norm, first on ties): compiled where the kinematics are."""
         if self.kinematics.compiled:
-            from pkmcli.engine.kernels.kinematics import nearest
-
-            return nearest(points, among, scale)
+            return kernels.load().kinematics.nearest(points, among, scale)
         return np.argmin(np.abs((points[:, None, :] - among[None, :, :]) * scale).max(axis=2), axis=1)
 
     def _poses(self, kind, values: np.ndarray) -> BatchPose:
@@ -243,10 +230,7 @@ class CompiledRobot:
         """The node graph's geometry at placements (P, nb, 3, 3), (P, nb, 3)
         by the compiled kernel, and which poses (P,) have it (a degenerate
         beam or joint direction goes to the exact path, which says why)."""
-        from pkmcli.engine.kernels.geometry import geometry
-        from pkmcli.fem.reduced import Geometry
-
-        pos, beams, rel, springs, placed = geometry(self.geometry, R, t)
+        pos, beams, rel, springs, placed = kernels.load().geometry.geometry(self.geometry, R, t)
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed
 
     @staticmethod
@@ -256,9 +240,7 @@ class CompiledRobot:
         bound, the others by their eigenvalues; and the compliances
         (P, 6, 6) the bound's Cholesky factor gives (NaN where it was not
         certain)."""
-        from pkmcli.engine.kernels.kinematics import clearly_definite
-
-        out, C = clearly_definite(K, DEFINITE)
+        out, C = kernels.load().kinematics.clearly_definite(K, DEFINITE)
         unsure = np.flatnonzero(~out)
         if unsure.size:
             out[unsure] = np.linalg.eigvalsh(unit_diagonal(K[unsure]))[:, 0] > DEFINITE

@@ -193,6 +193,18 @@ def _reactions(graph: NodeGraph, system: LinearSystem, x_full: np.ndarray, lam: 
     return tuple(JointReaction(name, w[:3].copy(), w[3:].copy()) for name, w in out.items())
 
 
+def sparse_solver() -> tuple:
+    """The sparse Lagrange solver (SciPy), imported when a pose is first
+    solved exactly: maps of the compiled robot start without it. Its
+    ``assemble``, ``Condensation``, ``HeldPoint``, ``IllConditioned`` and
+    ``SingularSystem``."""
+    from pkmcli.fem.assembly import assemble  # noqa: PLC0415 -- SciPy: the exact solve only
+    from pkmcli.fem.condense import Condensation, HeldPoint  # noqa: PLC0415 -- as above
+    from pkmcli.fem.solve import IllConditioned, SingularSystem  # noqa: PLC0415 -- as above
+
+    return assemble, Condensation, HeldPoint, IllConditioned, SingularSystem
+
+
 def analyse(
     structure: Structure,
     graph: NodeGraph,
@@ -208,12 +220,7 @@ def analyse(
     point's DOFs that must have stiffness (default all): a free direction
     with a component there is a mechanism; one outside it is reported.
     """
-    # the sparse Lagrange solver (SciPy), imported only when a pose is
-    # solved exactly: maps of the compiled robot start without it
-    from pkmcli.fem.assembly import assemble
-    from pkmcli.fem.condense import Condensation, HeldPoint
-    from pkmcli.fem.solve import IllConditioned, SingularSystem
-
+    assemble, Condensation, HeldPoint, IllConditioned, SingularSystem = sparse_solver()
     system = assemble(graph)
     L = extent(graph.positions)
     try:

@@ -21,6 +21,7 @@ import numpy as np
 
 from pkmcli.fem.frames import frame_from_x, frame_from_xy
 from pkmcli.fem.graph import Beam, NodeGraph, Relation, RelationKind, Spring
+from pkmcli.fem.reduced import Geometry
 from pkmcli.fem.relations import joint_rows, rigid_rows
 from pkmcli.model.structure import BodyKind, JointType, PointKey, Structure, point_name
 
@@ -328,8 +329,6 @@ class GeometryMap:
     def __call__(self, R: np.ndarray, t: np.ndarray):
         """:class:`~pkmcli.fem.reduced.Geometry` of placements ``R``
         (P, nb, 3, 3), ``t`` (P, nb, 3)."""
-        from pkmcli.fem.reduced import Geometry
-
         P = R.shape[0]
         Rg = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)  # index −1: ground
         tg = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)

@@ -124,7 +124,7 @@ class _TransRows:
         """From (row, joint index, axis (3,), carried) entries."""
         joint = _rows_of(entries, 1, dtype=int)
         carried = _rows_of(entries, 3, dtype=bool)
-        ja, jb = mech._ja[joint], mech._jb[joint]
+        ja, jb = mech.joint_a[joint], mech.joint_b[joint]
         row = _rows_of(entries, 0, dtype=int)
         return _TransRows(row, joint, np.where(carried, ja, mech.nb), _rows_of(entries, 2, 3), carried,
                           _flat(row, _columns(ja), mech.nb), _flat(row, _columns(jb), mech.nb))
@@ -159,7 +159,7 @@ class _RotRows:
     def of(mech: "Mechanism", entries) -> "_RotRows":
         """From (row, joint index, u (3,), w (3,)) entries."""
         joint = _rows_of(entries, 1, dtype=int)
-        ja, jb = mech._ja[joint], mech._jb[joint]
+        ja, jb = mech.joint_a[joint], mech.joint_b[joint]
         row = _rows_of(entries, 0, dtype=int)
         return _RotRows(row, ja, jb, _rows_of(entries, 2, 3), _rows_of(entries, 3, 3),
                         _flat(row, _columns(ja)[:, 3:], mech.nb), _flat(row, _columns(jb)[:, 3:], mech.nb))
@@ -195,10 +195,10 @@ class _ValueRows:
     @staticmethod
     def of(mech: "Mechanism", joints: list[JointEq]) -> "_ValueRows":
         revolute = np.array([je.type is JointType.REVOLUTE for je in joints], dtype=bool)
-        index = np.array([mech._jindex[je.name] for je in joints], dtype=int)
-        prismatic = [(i, mech._jindex[je.name], je.frame[0], True) for i, je in enumerate(joints) if not revolute[i]]
+        index = np.array([mech.joint_index[je.name] for je in joints], dtype=int)
+        prismatic = [(i, mech.joint_index[je.name], je.frame[0], True) for i, je in enumerate(joints) if not revolute[i]]
         rev = np.flatnonzero(revolute)
-        ja, jb = mech._ja[index[rev]], mech._jb[index[rev]]
+        ja, jb = mech.joint_a[index[rev]], mech.joint_b[index[rev]]
         frames = np.array([joints[i].frame for i in rev], dtype=float).reshape(-1, 3, 3)
         return _ValueRows(len(joints), _TransRows.of(mech, prismatic), rev, ja, jb, frames,
                           _flat(rev, _columns(ja)[:, 3:], mech.nb), _flat(rev, _columns(jb)[:, 3:], mech.nb),
@@ -299,9 +299,11 @@ class Mechanism:
         ``nb``, an identity placement about the origin), and the table of
         their closure equations in the order of the joints."""
         nb = self.nb
-        self._jindex = {je.name: k for k, je in enumerate(self.joints)}
-        self._ja = np.array([nb if je.a == GROUND else je.a for je in self.joints], dtype=int)
-        self._jb = np.array([nb if je.b == GROUND else je.b for je in self.joints], dtype=int)
+        #: each joint's index in ``joints``, by name
+        self.joint_index = {je.name: k for k, je in enumerate(self.joints)}
+        #: (joints,) each joint's bodies a and b (the ground as ``nb``)
+        self.joint_a = np.array([nb if je.a == GROUND else je.a for je in self.joints], dtype=int)
+        self.joint_b = np.array([nb if je.b == GROUND else je.b for je in self.joints], dtype=int)
         self._pa = np.array([je.pa for je in self.joints], dtype=float).reshape(-1, 3)
         self._pb = np.array([je.pb for je in self.joints], dtype=float).reshape(-1, 3)
         self._cg = np.vstack([self.centres, np.zeros((1, 3))])
@@ -329,9 +331,9 @@ class Mechanism:
         Rg = np.concatenate([pose.R, np.eye(3)[None]], axis=0)
         tg = np.concatenate([pose.t, np.zeros((1, 3))], axis=0)
         o = np.einsum("bij,bj->bi", Rg, self._cg) + tg
-        xa = np.einsum("kij,kj->ki", Rg[self._ja], self._pa) + tg[self._ja]
-        xb = np.einsum("kij,kj->ki", Rg[self._jb], self._pb) + tg[self._jb]
-        return _Placed(Rg, xb - xa, xa - o[self._ja], xb - o[self._jb])
+        xa = np.einsum("kij,kj->ki", Rg[self.joint_a], self._pa) + tg[self.joint_a]
+        xb = np.einsum("kij,kj->ki", Rg[self.joint_b], self._pb) + tg[self.joint_b]
+        return _Placed(Rg, xb - xa, xa - o[self.joint_a], xb - o[self.joint_b])
 
     # -- placements --------------------------------------------------------------
     def reference(self) -> Pose:
@@ -450,6 +452,14 @@ def matrix_rank(J: np.ndarray, tol: float = 1e-9) -> int:
     return _rank_of(np.linalg.svd(J, compute_uv=False), tol)
 
 
+def lapack():
+    """SciPy's LAPACK wrappers, imported on the first exact solve: maps of
+    the compiled robot start without SciPy."""
+    from scipy.linalg import lapack as module  # noqa: PLC0415 -- SciPy: the exact solver only
+
+    return module
+
+
 def clear_gram(J: np.ndarray, tol: float) -> np.ndarray | None:
     """The smaller Gram matrix of ``J`` (``JᵀJ``, or ``JJᵀ`` with fewer rows
     than columns) if ``J`` has full rank by a margin that no rounding can
@@ -460,12 +470,10 @@ def clear_gram(J: np.ndarray, tol: float) -> np.ndarray | None:
     far below), so every singular value counts in :func:`rank`. Ten times
     cheaper than an SVD for the Jacobians of the pose solver (their
     condition is 10²–10³)."""
-    from scipy.linalg import lapack  # the exact solver only: maps start without SciPy
-
     G = J @ J.T if J.shape[0] < J.shape[1] else J.T @ J
     shifted = G.copy()
     shifted[np.diag_indices_from(G)] -= max((100.0 * tol) ** 2, 1e-10) * np.trace(G)
-    return G if lapack.dpotrf(shifted, lower=True, clean=False, overwrite_a=True)[1] == 0 else None
+    return G if lapack().dpotrf(shifted, lower=True, clean=False, overwrite_a=True)[1] == 0 else None
 
 
 @dataclass(frozen=True)
@@ -501,7 +509,7 @@ def mobility(mech: Mechanism, pose: Pose | None = None) -> Mobility:
     lengths = np.array([k for _, k in what], dtype=bool)
     Js = mech.scale(J, lengths)
     r, _ = rank(Js)
-    rows, ln = [Js], []
+    rows = [Js]
     extra = [mech.joint_value(pose, je)[1] for je in mech.actuated]
     kinds = [je.type is JointType.PRISMATIC for je in mech.actuated]
     if mech.tcp is not None:

@@ -18,6 +18,7 @@ from pkmcli.errors import AnalysisError, Failure
 from pkmcli.fem.frames import exp_rotation, log_jacobian, log_rotation, wrap_angle
 from pkmcli.model.compile import Placement
 from pkmcli.model.mechanism import Mechanism, Pose, clear_gram, matrix_rank
+from pkmcli.model.mechanism import lapack as scipy_lapack
 from pkmcli.model.structure import JointType
 
 #: Converged when every scaled residual is below this (≈ 1e-13 m per metre).
@@ -48,8 +49,7 @@ def least_squares(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     Cholesky factor of the smaller Gram matrix with one correction step (the
     corrected semi-normal equations, as accurate at these conditions, in
     two thirds of the time)."""
-    from scipy.linalg import lapack  # the exact solver only: maps start without SciPy
-
+    lapack = scipy_lapack()
     m, n = J.shape
     if m == 0 or n == 0:
         return np.zeros(n)

@@ -1,6 +1,32 @@
 """Compiled (numba) kernels of the batched engine: the pose solver's
-Newton rounds (:mod:`.kinematics`), the node geometry of a pose
-(:mod:`.geometry`) and the condensation (:mod:`.condensation`).
+equations and Newton rounds (:mod:`.kinematics`), the node geometry of a
+pose (:mod:`.geometry`), the condensation (:mod:`.condensation`) and the
+check of numba's cache (:mod:`.cache`).
 
-Import these modules only where numba may be imported (never on the path
-of ``pkm solve``)."""
+Those modules import numba: the engine reaches them only through
+:func:`load`, never on the path of ``pkm solve``.
+"""
+
+from __future__ import annotations
+
+import functools
+from types import ModuleType
+from typing import NamedTuple
+
+
+class Kernels(NamedTuple):
+    """The kernel modules (see the package's docstring)."""
+
+    kinematics: ModuleType
+    geometry: ModuleType
+    condensation: ModuleType
+    cache: ModuleType
+
+
+@functools.cache
+def load() -> Kernels:
+    """The kernel modules, imported (with numba) on the first call."""
+    # numba takes a second to import: only the compiled robot pays it
+    from pkmcli.engine.kernels import cache, condensation, geometry, kinematics  # noqa: PLC0415
+
+    return Kernels(kinematics, geometry, condensation, cache)

@@ -897,3 +897,7 @@ def _stiffness(pos, beam_frames, rel_frames, spring_frames, node_slot, slot_size
                 K[p, i, j] = buf[ko + max(i, j) * 6 + min(i, j)]
         ok[p] = True
     return K, ok
+
+
+#: The compiled functions a caller runs (for checks of numba's cache).
+KERNELS = (_stiffness,)

@@ -199,3 +199,7 @@ def _geometry(R, t, node_body, p0, beam_body, beam_d0, beam_z0, n_rigid, jf, j1,
         if not _joint_frames(springs[p], sf, s1, s2, su, Rp, nb, a, b, y, unit_tol, parallel_tol):
             ok[p] = False
     return pos, beams, rel, springs, ok
+
+
+#: The compiled functions a caller runs (for checks of numba's cache).
+KERNELS = (_geometry,)

@@ -3,7 +3,7 @@ compiled to machine code (numba), one pose after the other: the body
 placements along the spanning tree, the coordinates' twists, the residuals
 and Jacobian of the loop-closing joints, and the TCP with its Jacobian.
 
-These are the numbers of ``TreeKinematics._placements``, ``twists``,
+These are the numbers of ``TreeKinematics.grounded_placements``, ``twists``,
 ``closure`` and ``tcp`` (the NumPy reference, tested equal to round-off),
 for the evaluations that Newton's method repeats many times per pose, and
 that method itself, its regularity certificate and the kinematic
@@ -22,140 +22,20 @@ file does, nor a constant it imports (those are passed as arguments).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from pkmcli.fem import frames
-from pkmcli.model.mechanism import GROUND
-from pkmcli.model.structure import JointType
+from pkmcli.model.kinematics import KinematicsTable, TreeKinematics
 
 
-@dataclass(frozen=True)
-class Tables:
-    """Per tree joint, per coordinate and per closing joint, the constants
-    of the equations (built by :func:`tables`); bodies are indices with the
-    ground as ``nb``."""
-
-    nb: int
-    j_parent: np.ndarray  # (J,) in an order that places parents first
-    j_child: np.ndarray
-    j_forward: np.ndarray  # the parent is the joint's body 1
-    j_o: np.ndarray  # (J, 3) joint point
-    j_first: np.ndarray  # first column in theta
-    j_ntrans: np.ndarray
-    j_trans: np.ndarray  # (J, 3, 3) translation axes (rows)
-    j_nrot: np.ndarray  # 0, 1 or 2 scalar rotations
-    j_rot: np.ndarray  # (J, 2, 3) their axes
-    j_ball: np.ndarray  # index of its ball rotation, or −1
-    c_carrier: np.ndarray  # (n,) per coordinate: body carrying its axis
-    c_axis: np.ndarray  # (n, 3)
-    c_sign: np.ndarray
-    c_body2: np.ndarray  # body of its pivot
-    c_pivot: np.ndarray  # (n, 3)
-    c_rot: np.ndarray  # a rotation (else a translation)
-    moves: np.ndarray  # (n, nb + 1) coordinate c moves body b
-    k_a: np.ndarray  # (C,) per closing joint: its bodies, points, frame
-    k_b: np.ndarray
-    k_pa: np.ndarray
-    k_pb: np.ndarray
-    k_frame: np.ndarray  # (C, 3, 3)
-    k_full: np.ndarray  # first of its 3 point rows, or −1
-    k_trans: np.ndarray  # (C, 3, 2) (row, axis m) of held translations, row −1 padding
-    k_rots: np.ndarray  # (C, 3, 3) (row, axis i of a, axis j of b) of held rotations
-    rows: int
-    tcp_body: int
-    tcp_point: np.ndarray
-    u_theta: np.ndarray  # state update: theta[u_theta] += delta[u_coords]
-    u_coords: np.ndarray
-    b_index: np.ndarray  # per ball joint: its rotation, first coordinate, frame
-    b_col: np.ndarray
-    b_frame: np.ndarray
-    q_revolute: np.ndarray  # (na,) per actuated joint: revolute (else prismatic),
-    q_a: np.ndarray  # its bodies, points, frame and reference value
-    q_b: np.ndarray
-    q_pa: np.ndarray
-    q_pb: np.ndarray
-    q_frame: np.ndarray  # (na, 3, 3)
-    q_ref: np.ndarray
-
-
-def supports(tk) -> bool:
+def supports(tk: TreeKinematics) -> bool:
     """Whether the kernel evaluates these kinematics (no mimic couplings)."""
-    return not tk._mimics
+    return not tk.mimics
 
 
-def tables(tk) -> Tables:
-    """The kernel's arrays of a :class:`TreeKinematics` it :func:`supports`."""
-    nb = tk.mech.nb
-    body = lambda b: nb if b == GROUND else b  # noqa: E731
-    J = len(tk.joints)
-    trans = np.zeros((J, 3, 3))
-    rot = np.zeros((J, 2, 3))
-    for k, tj in enumerate(tk.joints):
-        for i, d in enumerate(tj.trans):
-            trans[k, i] = tj.frame[d]
-        if tj.ball < 0:
-            for i, d in enumerate(tj.rot_axes):
-                rot[k, i] = tj.frame[d]
-    # closing joints, in closure()'s row order: by group, then its rows
-    rows = 0
-    a, b, pa, pb, frame, full, ktrans, krots = ([] for _ in range(8))
-    for g in tk._closure_groups:
-        k = g.a.size
-        first_full = rows if g.full else -1
-        rows += 3 * k if g.full else 0
-        trans_rows = [rows + m_i * k for m_i in range(len(g.trans))]
-        rows += k * len(g.trans)
-        rot_rows = [rows + r_i * k for r_i in range(len(g.rots))]
-        rows += k * len(g.rots)
-        for jj in range(k):
-            a.append(body(g.a[jj]))
-            b.append(body(g.b[jj]))
-            pa.append(g.pa[jj])
-            pb.append(g.pb[jj])
-            frame.append(g.frame[jj])
-            full.append(-1 if first_full < 0 else first_full + 3 * jj)
-            t = np.full((3, 2), -1, dtype=np.int64)
-            for m_i, m in enumerate(g.trans):
-                t[m_i] = (trans_rows[m_i] + jj, m)
-            ktrans.append(t)
-            r = np.full((3, 3), -1, dtype=np.int64)
-            for r_i, (i, j) in enumerate(g.rots):
-                r[r_i] = (rot_rows[r_i] + jj, i, j)
-            krots.append(r)
-    act = tk.mech.actuated
-    tcp_body, tcp_point = (nb, np.zeros(3)) if tk.mech.tcp is None else (body(tk.mech.tcp[0]), np.asarray(tk.mech.tcp[1], float))
-    i64 = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
-    v3 = lambda x: np.array(x, dtype=float).reshape(-1, 3)  # noqa: E731
-    return Tables(
-        nb=nb,
-        j_parent=i64([body(tj.parent) for tj in tk.joints]), j_child=i64([body(tj.child) for tj in tk.joints]),
-        j_forward=np.array([tj.parent == tj.body1 for tj in tk.joints], dtype=np.bool_),
-        j_o=v3([tj.o for tj in tk.joints]), j_first=i64([tj.first for tj in tk.joints]),
-        j_ntrans=i64([len(tj.trans) for tj in tk.joints]), j_trans=trans,
-        j_nrot=i64([0 if tj.ball >= 0 else len(tj.rot_axes) for tj in tk.joints]), j_rot=rot,
-        j_ball=i64([tj.ball for tj in tk.joints]),
-        c_carrier=i64([body(c) for c in tk._carrier]), c_axis=v3(tk._axis), c_sign=np.asarray(tk._sign, float),
-        c_body2=i64([body(c) for c in tk._body2]), c_pivot=v3(tk._pivot),
-        c_rot=np.asarray(~tk.is_translation, dtype=np.bool_), moves=np.ascontiguousarray(tk.moves, dtype=np.bool_),
-        k_a=i64(a), k_b=i64(b), k_pa=v3(pa), k_pb=v3(pb), k_frame=np.array(frame, dtype=float).reshape(-1, 3, 3),
-        k_full=i64(full), k_trans=np.array(ktrans, dtype=np.int64).reshape(-1, 3, 2),
-        k_rots=np.array(krots, dtype=np.int64).reshape(-1, 3, 3), rows=rows,
-        tcp_body=int(tcp_body), tcp_point=tcp_point,
-        u_theta=i64(tk._scalar_theta), u_coords=i64(tk._scalar_coords),
-        b_index=i64([tj.ball for tj, _ in tk._ball_joints]), b_col=i64([col for _, col in tk._ball_joints]),
-        b_frame=np.array([tj.frame for tj, _ in tk._ball_joints], dtype=float).reshape(-1, 3, 3),
-        q_revolute=np.array([je.type is JointType.REVOLUTE for je in act], dtype=np.bool_),
-        q_a=i64([body(je.a) for je in act]), q_b=i64([body(je.b) for je in act]),
-        q_pa=v3([je.pa for je in act]), q_pb=v3([je.pb for je in act]),
-        q_frame=np.array([je.frame for je in act], dtype=float).reshape(-1, 3, 3),
-        q_ref=np.array([je.reference for je in act], dtype=float),
-    )
-
-
-def _arrays(t: Tables) -> tuple:
+def _arrays(t: KinematicsTable) -> tuple:
     """The tables as the kernel's argument tuple (numba unpacks it)."""
     return (t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot,
             t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
@@ -163,7 +43,7 @@ def _arrays(t: Tables) -> tuple:
             frames.NEAR_HALF_TURN)  # read here: numba would freeze another module's constant in its cache
 
 
-def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
+def evaluate(t: KinematicsTable, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
     """For a batch of states (``theta`` (P, m), ``balls`` (P, k, 3, 3)):
     placements ``R`` (P, nb + 1, 3, 3), ``t`` (P, nb + 1, 3) with the ground
     last; the closure residuals (P, e) and Jacobian (P, e, n), followed,
@@ -177,7 +57,7 @@ def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray
                      _arrays(t))
 
 
-def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: float, length: float,
+def newton(t: KinematicsTable, theta, balls, target, start, iterations: int, tolerance: float, length: float,
            row_scale, col_scale, damping: float):
     """Newton's method on the inverse kinematic equations of each pose,
     the steps of ``BatchPoseSolver._newton`` (damped normal equations, up
@@ -415,7 +295,7 @@ def _condition_of(d, null, limit):
     return c if c < limit else np.nan  # (not c < limit: NaN too)
 
 
-def finish(t: Tables, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nulls: tuple[int, int], gap: float,
+def finish(t: KinematicsTable, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nulls: tuple[int, int], gap: float,
            limit: float):
     """``BatchPoseSolver._finish`` of inverse kinematic poses, pose by pose:
     from the last Newton evaluation (placements ``R``, ``t_`` with the
@@ -1387,3 +1267,17 @@ def _tcp_error(Rp_, tp_, target, res, rows, tcp_body, tcp_point, near_half_turn,
     _log_rotation(R_err, rv, near_half_turn)
     for i in range(3):
         res[rows + 3 + i] = rv[i]
+
+
+def compiled_functions(newton: bool, task: bool) -> list:
+    """The compiled functions the batched engine runs (for checks of
+    numba's cache): the stiffness's certificate always; with the compiled
+    inverse kinematics (``newton``) the nearest-start search, and for task
+    coordinates (``task``) Newton's rounds and their end, else (forward
+    kinematics: NumPy Newton) the regularity certificate and the
+    condition's eigenvalues."""
+    out = [_clearly_definite]
+    if newton:
+        out.append(_nearest)
+        out += [_newton, _finish] if task else [_clearly_regular, _gram_eigenvalues]
+    return out
