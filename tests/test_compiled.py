@@ -10,9 +10,9 @@ rank-revealing QR for redundant rows, SuperLU.
 
 import numpy as np
 import pytest
+from helpers import ROBOTS
 
 import pkmcli
-from helpers import ROBOTS
 from pkmcli.studies.maps import PoseKind
 
 #: Issue 6: batched equals the plain Lagrange solve to 1e-10.
@@ -281,13 +281,13 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     kinematic condition) equals the NumPy reference on the same Newton
     result; with the Gram limit lowered to 10, every condition comes from
     the reference's SVD instead (the path of near-singular poses)."""
-    from pkmcli.engine import poses
+    from pkmcli.engine import certificates
 
     robot = pkmcli.load(path)
     if not robot.actuated or robot.structure.tcp is None:
         return
     if limit is not None:
-        monkeypatch.setattr(poses, "GRAM_CONDITION", limit)
+        monkeypatch.setattr(certificates, "GRAM_CONDITION", limit)
     kin = robot.batch_pose_solver
     kin.compile()
     assert kin.compiled
@@ -300,7 +300,7 @@ def test_compiled_finish_equals_the_numpy_reference(path, limit, monkeypatch):
     np.testing.assert_allclose(compiled.task, reference.task, rtol=0, atol=1e-14 * max(1.0, kin.L))
     # NaN where Newton did not converge, in both. Both take the condition κ
     # from Gram eigenvalues, whose smallest carries an error of about ε·λ_max
-    # (poses.GRAM_CONDITION): κ agrees to about ε·κ², 1e-12 for the κ
+    # (certificates.GRAM_CONDITION): κ agrees to about ε·κ², 1e-12 for the κ
     # of tens and 6e-12 for Clavel's Delta's 170
     bound = np.maximum(1e-12, 2 * np.finfo(float).eps * np.nan_to_num(reference.condition) ** 2)
     finite = np.isfinite(reference.condition)
@@ -358,8 +358,8 @@ def test_compiled_rotation_maps_equal_the_numpy_ones():
     """The kernel's exp and log of rotations equal :mod:`pkmcli.fem.frames`
     at every angle, half turns (where the axis comes from the symmetric
     part) and tiny angles included."""
-    from pkmcli.fem.frames import NEAR_HALF_TURN, exp_rotation, log_rotation
     from pkmcli.engine.kernels import kinematics as kernel
+    from pkmcli.fem.frames import NEAR_HALF_TURN, exp_rotation, log_rotation
 
     rng = np.random.default_rng(3)
     axes = rng.normal(size=(300, 3))
@@ -433,8 +433,8 @@ def test_compiled_regularity_certificate_equals_the_numpy_one():
     """The kernel's regularity certificate (Cholesky bound on the scaled
     Gram matrix) accepts and refuses the same Jacobians as the NumPy one:
     random ones, nearly dependent columns and zero columns among them."""
+    from pkmcli.engine.certificates import REGULAR_GAP, clearly_regular
     from pkmcli.engine.kernels import kinematics as kernel
-    from pkmcli.engine.poses import REGULAR_GAP, BatchPoseSolver
 
     rng = np.random.default_rng(0)
     for shape in ((300, 31, 16), (300, 6, 3)):
@@ -442,7 +442,7 @@ def test_compiled_regularity_certificate_equals_the_numpy_one():
         J[::7, :, 0] = J[::7, :, 1] * (1 + 1e-9)
         J[::11, :, 2] = 0.0
         J[::13, :, 1] = J[::13, :, 0] * (1 + 1e-3)  # dependent, but clearly not singular
-        expected = BatchPoseSolver._clearly_regular(J)
+        expected = clearly_regular(J)
         assert 0 < expected.sum() < len(J)
         np.testing.assert_array_equal(kernel.clearly_regular(J, REGULAR_GAP), expected)
 

@@ -4,11 +4,11 @@ round-off or bit for bit, and certifies exactly what the long way did."""
 
 import numpy as np
 import pytest
+from helpers import ROBOTS
 
 import pkmcli
-from helpers import ROBOTS
+from pkmcli.engine.certificates import REGULAR_GAP
 from pkmcli.engine.kernels import kinematics as kernel
-from pkmcli.engine.poses import REGULAR_GAP
 from pkmcli.model.kinematics import State
 
 
@@ -147,7 +147,6 @@ def test_far_starts_give_way_to_solved_neighbours(gough):
     nearer pose of the batch solved first: the same poses (to the
     convergence floor) in fewer Newton solves."""
     robot, kin = gough
-    rng = np.random.default_rng(8)
     coords = robot.structure.task_coordinates
     seed = kin.inverse(robot.task_values(kin.task_ref)[None], coords)
     ref = robot.task_values(kin.task_ref)

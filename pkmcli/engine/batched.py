@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pkmcli.engine import kernels
-from pkmcli.engine.poses import BatchPose
+from pkmcli.engine.pose_batch import BatchPose
 from pkmcli.errors import AnalysisError
 from pkmcli.fem.reduced import Geometry, ReducedModel, Unsupported
 from pkmcli.model.compile import GeometryMap

@@ -13,13 +13,10 @@ kernels' one gateway (:func:`pkmcli.engine.kernels.load`).
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass
-
 import numpy as np
 
-from pkmcli.engine import kernels
-from pkmcli.fem.blocks import cholesky, forward_solve
+from pkmcli.engine import certificates, kernels
+from pkmcli.engine.pose_batch import BatchPose, Evaluation
 from pkmcli.fem.frames import log_rotation, wrap_angle
 from pkmcli.model import posing
 from pkmcli.model.kinematics import State, TreeKinematics, rotation_error
@@ -27,17 +24,7 @@ from pkmcli.model.mechanism import Mechanism, Pose
 from pkmcli.model.posing import SolvedPose
 from pkmcli.model.structure import JointType
 
-#: Gram-matrix eigenvalue ratio (σ² of the scaled Jacobian) above which a
-#: batched pose is certainly regular; poses below it go to the exact
-#: per-pose solver, which decides.
-REGULAR_GAP = 1e-8
-#: Below this ratio a Gram eigenvalue is null: an idle motion (the Gram
-#: matrix resolves no better than round-off of its largest eigenvalue).
-NULL_GAP = 1e-13
 _DAMPING = 1e-14
-#: Condition numbers below this come from the Gram matrix's eigenvalues
-#: (relative error about ε·κ², 1e-8 here), larger ones from an SVD.
-GRAM_CONDITION = 1e4
 #: A posed rotation component (rad) the batched equations must meet this
 #: closely when only part of the orientation is posed (see ``inverse``).
 ROTATION_CHECK = 1e-10
@@ -45,94 +32,6 @@ ROTATION_CHECK = 1e-10
 #: the others: a round costs about what 16 poses' second continuation step
 #: does (a call of the kernel and the batch's bookkeeping).
 ROUND = 16
-
-
-@dataclass(frozen=True)
-class _Evaluation:
-    """Newton evaluations as warm starts (what :meth:`BatchPoseSolver._warm`
-    and the kernel read): rows of placements ``R``, ``t`` (the ground
-    appended or not), scaled Jacobians and residuals (the closures first),
-    actuated values ``q`` (forward kinematics only, else None); pose i
-    starts from row ``index[i]`` (row i if None), so that a start is
-    picked without copying it."""
-
-    R: np.ndarray
-    t: np.ndarray
-    jacobian: np.ndarray
-    closure: np.ndarray
-    q: np.ndarray | None = None
-    index: np.ndarray | None = None
-
-    def rows(self) -> np.ndarray:
-        return np.arange(len(self.jacobian)) if self.index is None else self.index
-
-    def take(self, idx) -> "_Evaluation":
-        return dataclasses.replace(self, index=self.rows()[idx])
-
-    def gathered(self, nb: int, e: int) -> tuple:
-        """R, t without the ground, the Jacobians, the e closure residuals
-        and q (or None) of each pose."""
-        i = self.rows()
-        return self.R[i, :nb], self.t[i, :nb], self.jacobian[i], self.closure[i, :e], \
-            None if self.q is None else self.q[i]
-
-
-@dataclass
-class BatchPose:
-    """Solved poses of a batch.
-
-    state : joint coordinates. R (P, nb, 3, 3), t (P, nb, 3) : placements.
-    q : (P, na) actuated values (rad, m). task : (P, 6) TCP position and
-    rotation vector of its body, or None without a TCP. ok : (P,) the pose
-    converged, kept its branch and is certainly regular; the other rows
-    are to be solved one by one.
-    """
-
-    state: State
-    R: np.ndarray
-    t: np.ndarray
-    q: np.ndarray
-    task: np.ndarray | None
-    ok: np.ndarray
-    #: the scaled Jacobian (P, e, n) and closure residuals (P, e_closure) of
-    #: the system the poses were solved with (``ik``), for a warm start
-    jacobian: np.ndarray | None = None
-    closure: np.ndarray | None = None
-    ik: bool = True
-    #: (P,) kinematic condition (see BatchPoseSolver._condition), NaN where
-    #: Newton did not converge
-    condition: np.ndarray | None = None
-    #: (P,) for a pose the continuation stopped short of (unreachable), the
-    #: fraction of the way it reached, else NaN; (P, m) the scaled
-    #: residuals of its last try (see BatchPoseSolver.unreachable)
-    reached: np.ndarray | None = None
-    stop_residual: np.ndarray | None = None
-
-    def evaluation(self) -> _Evaluation:
-        """Its poses as warm starts (see :meth:`BatchPoseSolver._warm`)."""
-        return _Evaluation(self.R, self.t, self.jacobian, self.closure, None if self.ik else self.q)
-
-    def take(self, index) -> "BatchPose":
-        pick = lambda a: None if a is None else a[index]  # noqa: E731
-        return BatchPose(self.state.take(index), self.R[index], self.t[index], self.q[index],
-                         pick(self.task), self.ok[index], pick(self.jacobian), pick(self.closure), self.ik,
-                         pick(self.condition), pick(self.reached), pick(self.stop_residual))
-
-    def empty(self, count: int) -> "BatchPose":
-        """A batch of ``count`` unsolved poses shaped like this one."""
-        z = lambda a: None if a is None else np.zeros((count,) + a.shape[1:])  # noqa: E731
-        nan = lambda a: None if a is None else np.full((count,) + a.shape[1:], np.nan)  # noqa: E731
-        return BatchPose(State(z(self.state.theta), z(self.state.balls)), z(self.R), z(self.t), z(self.q),
-                         z(self.task), np.zeros(count, dtype=bool), z(self.jacobian), z(self.closure), self.ik,
-                         nan(self.condition), nan(self.reached), nan(self.stop_residual))
-
-    def put(self, index, other: "BatchPose") -> None:
-        self.state.put(index, other.state)
-        self.R[index], self.t[index], self.q[index], self.ok[index] = other.R, other.t, other.q, other.ok
-        for name in ("task", "jacobian", "closure", "condition", "reached", "stop_residual"):
-            mine = getattr(self, name)
-            if mine is not None:
-                mine[index] = getattr(other, name)
 
 
 class BatchPoseSolver:
@@ -176,8 +75,7 @@ class BatchPoseSolver:
         if mech.tcp is not None:
             _, J, _, _, _ = self._ik(self.tk.reference(1), self.task_ref[None])
             Js = self._scaled(None, J, self._scales[self._ik])[1][0][self._task_rows]
-            w = np.linalg.eigvalsh(Js.T @ Js)
-            self._null_task = int(np.sum(w < NULL_GAP * max(w[-1], 1e-300)))
+            self._null_task = certificates.null_directions(Js)
         # idle motions (a rod spinning between ball joints) leave the pose
         # undetermined along them, and the stiffness can depend on them (a
         # section that is not round): the exact solver's path fixes them, so
@@ -234,7 +132,7 @@ class BatchPoseSolver:
         return (np.concatenate([r, err], axis=1), np.concatenate([J, Jt], axis=1),
                 np.concatenate([ln, self._tcp_lengths]), R, t)
 
-    def _warm(self, start: _Evaluation, target: np.ndarray, ik: bool):
+    def _warm(self, start: Evaluation, target: np.ndarray, ik: bool):
         """The first Newton evaluation at the start poses for a new target,
         from what they were solved with: the closure rows and the Jacobian
         are the start's, the target rows change."""
@@ -269,34 +167,8 @@ class BatchPoseSolver:
             systems.append((self._ik(state, self.task_ref[None]), self._scales[self._ik]))
         out = []
         for (_, J, _, _, _), scale in systems:
-            Js = self._scaled(None, J, scale)[1][0]
-            w = np.linalg.eigvalsh(Js.T @ Js)
-            out.append(int(np.sum(w < NULL_GAP * max(w[-1], 1e-300))))
+            out.append(certificates.null_directions(self._scaled(None, J, scale)[1][0]))
         return np.array(out)
-
-    @staticmethod
-    def _clearly_regular(Js: np.ndarray, compiled: bool = False) -> np.ndarray:
-        """(P,) the scaled Jacobians (P, e, n) are certainly of full column
-        rank: with G = JᵀJ scaled to unit diagonal, the bound
-        ``λ_min ≥ 1 / trace(G⁻¹)`` from its Cholesky factor exceeds
-        REGULAR_GAP times ``trace(G) ≥ λ_max``."""
-        if compiled:
-            kernel = kernels.load().kinematics
-            return kernel.clearly_regular(Js, REGULAR_GAP)
-        G = np.swapaxes(Js, 1, 2) @ Js
-        d = np.diagonal(G, axis1=1, axis2=2)
-        ok = np.all(d > 0, axis=1)
-        s = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
-        G = s[:, :, None] * G * s[:, None, :]
-        n = G.shape[1]
-        try:
-            L, good = np.linalg.cholesky(G), np.ones(G.shape[0], dtype=bool)
-        except np.linalg.LinAlgError:  # some matrix is not positive definite
-            L, good = cholesky(G, np.ones((G.shape[0], n)))
-        # L⁻¹: LAPACK per matrix for a few, substitution over the batch for many
-        Linv = np.linalg.inv(L) if G.shape[0] <= 64 else forward_solve(L, np.broadcast_to(np.eye(n), G.shape).copy())
-        trace_inv = np.einsum("pij,pij->p", Linv, Linv)
-        return ok & good & (1.0 / trace_inv > REGULAR_GAP * n)
 
     # -- Newton ---------------------------------------------------------------------
     def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20, first=None,
@@ -367,7 +239,7 @@ class BatchPoseSolver:
         return state, converged, (R, t, Js, rs)
 
     def _continue(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0, retries: int = 2,
-                  warm: _Evaluation | None = None, home: tuple | None = None):
+                  warm: Evaluation | None = None, home: tuple | None = None):
         """Continuation from ``start`` (values ``v0``) to ``v1`` in equal
         steps of at most ``max_step``; poses that fail are tried again with
         four times as many steps, ``retries`` times. Returns the state,
@@ -408,7 +280,7 @@ class BatchPoseSolver:
         return state, ok, last, reached, stop
 
     def _near_first(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
-                    warm: _Evaluation | None):
+                    warm: Evaluation | None):
         """:meth:`_march`, for inverse kinematics from warm starts in rounds:
         the poses within one continuation step of their starts first, each
         other pose then from the nearest pose solved so far where that is
@@ -442,7 +314,7 @@ class BatchPoseSolver:
             src = source[now]
             # a solved pose's state and evaluation, or the pose's start (its row not yet overwritten)
             sub, good, ev = self._march(state.take(src), np.where((src != now)[:, None], v1[src], v0[now]), v1[now],
-                                        system, max_step, last[0][src, :nb], _Evaluation(*last, index=src))
+                                        system, max_step, last[0][src, :nb], Evaluation(*last, index=src))
             state.put(now, sub)
             ok[now] = good
             for full, part in zip(last, ev):
@@ -451,7 +323,7 @@ class BatchPoseSolver:
             todo[now] = False
         return state, ok, last
 
-    def _table(self, warm: _Evaluation, P: int) -> tuple:
+    def _table(self, warm: Evaluation, P: int) -> tuple:
         """A last evaluation's arrays (see :meth:`_newton`) holding the warm
         starts (R, t, the ground appended, Js, the closure residuals, the
         TCP rows zero), each copied once."""
@@ -510,7 +382,7 @@ class BatchPoseSolver:
         return state, done, last, np.where(done, np.nan, s), np.where(done[:, None], np.nan, stop)
 
     def _march(self, start: State, v0: np.ndarray, v1: np.ndarray, system, max_step: float, R0,
-               warm: _Evaluation | None = None):
+               warm: Evaluation | None = None):
         """Continuation from ``start`` (values ``v0``, placements ``R0``) to
         ``v1`` in equal steps of at most ``max_step``, each converged and
         turning no body by more than ``max_turn``. The first Newton
@@ -536,7 +408,7 @@ class BatchPoseSolver:
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
             everyone = idx.size == P  # the usual first step: no copies in and out
             seed = (warm if everyone or warm is None else warm.take(idx)) if k == 1 else \
-                (_Evaluation(*last, index=idx) if ik else None)
+                (Evaluation(*last, index=idx) if ik else None)
             first = begin = None
             if seed is not None:
                 if self._kernel is not None and ik:
@@ -578,7 +450,8 @@ class BatchPoseSolver:
             cols = np.where(self.tk.is_translation, self.L, 1.0)
             q, task, regular, condition, exact = kernel.finish(
                 self._kernel, R, t, Js, ok, q_near, self._row_scale(self.prismatic), cols, self._task_rows,
-                (int(self._null_ref[0]), self._null_task), REGULAR_GAP, GRAM_CONDITION)
+                (int(self._null_ref[0]), self._null_task), certificates.REGULAR_GAP,
+                certificates.GRAM_CONDITION)
             if exact.any():  # near a singularity: the SVD of the NumPy reference
                 sub = np.flatnonzero(exact)
                 _, _, J_fk, J_ik = self._systems(R[sub], t[sub], Js[sub], q_near[sub], ik)
@@ -587,7 +460,7 @@ class BatchPoseSolver:
             q, task, J_fk, J_ik = self._systems(R, t, Js, q_near, ik)
             regular = np.ones(len(q), dtype=bool)
             for J in [J_fk] + ([J_ik] if J_ik is not None else []):
-                regular &= self._clearly_regular(J, self._kernel is not None)
+                regular &= certificates.clearly_regular(J, self._kernel is not None)
             condition = np.full(len(q), np.nan)
             if ok.any():
                 condition[ok] = self._condition(J_fk[ok], None if J_ik is None else J_ik[ok][:, self._task_rows])
@@ -610,38 +483,10 @@ class BatchPoseSolver:
         return q, task, J_fk, J_ik
 
     def _condition(self, J_fk: np.ndarray, J_task: np.ndarray | None) -> np.ndarray:
-        """(P,) the kinematic condition: the larger condition number of the
-        scaled Jacobians (joint coordinates) of the FK equations (closures
-        and actuated values) and of the IK equations restricted to the task
-        coordinates (closures and those TCP rows), each without its null
-        directions in the file's configuration (idle motions). It grows
-        without bound towards a singularity: at the workspace boundary (a
-        serial singularity) the IK one, at a parallel singularity the FK
-        one."""
-        out = np.zeros(J_fk.shape[0])
-        for J, null in ((J_fk, self._null_ref[0]), (J_task, self._null_task)):
-            if J is None:
-                continue
-            n = J.shape[2] - int(null)
-            if n < 1:
-                continue
-            # singular values from the Gram matrix's eigenvalues (half the
-            # cost of an SVD); where that would lose digits (σ_min²
-            # resolves to ε σ_max²), from the SVD itself
-            if self._kernel is not None:
-                kernel = kernels.load().kinematics
-                w = kernel.gram_eigenvalues(J)[:, ::-1]
-            else:
-                w = np.linalg.eigvalsh(np.swapaxes(J, 1, 2) @ J)[:, ::-1]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                c = np.sqrt(w[:, 0] / w[:, n - 1])
-            exact = ~(np.isfinite(c) & (c < GRAM_CONDITION))
-            if exact.any():
-                sv = np.linalg.svd(J[exact], compute_uv=False)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    c[exact] = sv[:, 0] / sv[:, n - 1]
-            out = np.maximum(out, np.where(np.isfinite(c), c, np.inf))
-        return out
+        """(P,) the kinematic condition (:func:`~pkmcli.engine.certificates.condition`)
+        of the FK Jacobians and the IK ones restricted to the task
+        coordinates, without the null directions of the file's configuration."""
+        return certificates.condition(((J_fk, self._null_ref[0]), (J_task, self._null_task)), self._kernel is not None)
 
     def _home(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The file's configuration as a start: its values and placements

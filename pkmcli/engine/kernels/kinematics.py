@@ -27,7 +27,8 @@ import numpy as np
 from numba import njit
 
 from pkmcli.fem import frames
-from pkmcli.model.kinematics import KinematicsTable, TreeKinematics
+from pkmcli.model.kinematics import TreeKinematics
+from pkmcli.model.kinematics_table import KinematicsTable
 
 
 def supports(tk: TreeKinematics) -> bool:
@@ -91,7 +92,7 @@ def newton(t: KinematicsTable, theta, balls, target, start, iterations: int, tol
 
 
 def clearly_regular(Js: np.ndarray, gap: float) -> np.ndarray:
-    """``BatchPoseSolver._clearly_regular``: (P,) the scaled Jacobians
+    """:func:`pkmcli.engine.certificates.clearly_regular`: (P,) the scaled Jacobians
     (P, e, n) are certainly of full column rank, by the bound
     ``λ_min ≥ 1 / trace(G⁻¹)`` on their Gram matrices scaled to unit
     diagonal, against ``gap`` times n."""
@@ -285,7 +286,7 @@ def _sort(d):
 @njit(cache=True)
 def _condition_of(d, null, limit):
     """The condition number from ascending Gram eigenvalues ``d`` without
-    the ``null`` smallest (``BatchPoseSolver._condition``): NaN where it
+    the ``null`` smallest (:func:`pkmcli.engine.certificates.condition`): NaN where it
     is not below ``limit`` (the Gram matrix would lose digits there: the
     caller takes an SVD, which also tells a singular Jacobian: infinite).
     (numba raises on a division by zero: a zero eigenvalue is checked.)"""
