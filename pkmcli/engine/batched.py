@@ -33,9 +33,8 @@ from pkmcli.model.compile import GeometryMap
 #: batched answer; below it the exact path decides (free directions).
 DEFINITE = 1e-8
 #: Poses per batch of :meth:`CompiledRobot.evaluate` (larger inputs are
-#: cut): on the Delta 512 poses run 9 % faster per pose than 1024 (the
-#: batch's arrays stay in the cache), 256 a little slower than 512 again
-#: (NumPy's cost per call).
+#: cut): small enough that a batch's arrays stay in the processor's cache,
+#: large enough to spread NumPy's cost per call (docs/kinematics_speed.md).
 BATCH = 512
 #: Strides of the coarse-to-fine kinematics of a batch: every 256th pose
 #: from the file's configuration, then every 16th and the rest from the
@@ -88,8 +87,7 @@ class BatchResult:
 def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
     """Whether numba's cache holds the machine code of the kernels that
     ``compiled`` uses for poses of ``kind``, and of the compiled functions
-    ``also`` (else their first use compiles them: about 20 s on two cores,
-    once per installation)."""
+    ``also`` (else their first use compiles them, once per installation)."""
     entries = list(also)
     ks = kernels.load()
     if compiled.kinematics is not None:

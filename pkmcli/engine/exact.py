@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -193,16 +194,66 @@ def _reactions(graph: NodeGraph, system: LinearSystem, x_full: np.ndarray, lam: 
     return tuple(JointReaction(name, w[:3].copy(), w[3:].copy()) for name, w in out.items())
 
 
-def sparse_solver() -> tuple:
+def sparse_solver() -> tuple[ModuleType, ModuleType, ModuleType]:
     """The sparse Lagrange solver (SciPy), imported when a pose is first
     solved exactly: maps of the compiled robot start without it. Its
-    ``assemble``, ``Condensation``, ``HeldPoint``, ``IllConditioned`` and
-    ``SingularSystem``."""
-    from pkmcli.fem.assembly import assemble  # noqa: PLC0415 -- SciPy: the exact solve only
-    from pkmcli.fem.condense import Condensation, HeldPoint  # noqa: PLC0415 -- as above
-    from pkmcli.fem.solve import IllConditioned, SingularSystem  # noqa: PLC0415 -- as above
+    modules ``assembly``, ``condense`` and ``solve`` of :mod:`pkmcli.fem`."""
+    from pkmcli.fem import assembly, condense, solve  # noqa: PLC0415 -- SciPy: the exact solve only
 
-    return assemble, Condensation, HeldPoint, IllConditioned, SingularSystem
+    return assembly, condense, solve
+
+
+def _condense(structure: Structure, graph: NodeGraph, system, node: int, point: str, condense: ModuleType,
+              solve: ModuleType):
+    """The condensation of ``system`` onto ``node``, or the AnalysisError
+    that says why there is none."""
+    L = extent(graph.positions)
+    try:
+        return condense.Condensation(system, node, L)
+    except solve.SingularSystem as exc:
+        raise _mechanism(structure, graph, system, exc.mode, exc.condition) from None
+    except condense.HeldPoint as exc:
+        # held in all six directions: no direction in which to report a
+        # compliance (a point held in some is reported, see held_directions)
+        why = "it is a point of the ground" if exc.ground else "exact relations hold it in all 6 of its directions"
+        raise AnalysisError(
+            f"point {point} is held rigidly (infinite stiffness): {why}; "
+            "nothing can deflect there: choose a point that can"
+        ) from None
+    except solve.IllConditioned as exc:
+        raise AnalysisError(f"the system is ill-conditioned: {exc}", Failure.ILL_CONDITIONED) from None
+
+
+def _check_idle_work(graph: NodeGraph, system, idle_modes: np.ndarray, F: np.ndarray) -> None:
+    """An idle motion is gauged out of the solve: right only when no load
+    works on it, otherwise the structure is a mechanism under that load."""
+    if idle_modes.shape[1] and np.any(F != 0.0):
+        work = np.abs(idle_modes.T @ F) / (np.linalg.norm(idle_modes, axis=0) * np.linalg.norm(F))
+        if work.max() > 1e-9:
+            mode = idle_modes[:, int(np.argmax(work))]
+            text, _ = _describe_motion(graph, system, mode)
+            raise MechanismError(f"the load works on a motion nothing resists: {text.removeprefix('free motion of ')}")
+
+
+def _load_case(graph: NodeGraph, system, cond, node: int, point: str, F: np.ndarray, solve: ModuleType):
+    """The point's displacement (6,), the node displacements (nodes, 6)
+    and the joint reactions under the loads ``F``."""
+    try:
+        resp = cond.respond(F)
+    except solve.IllConditioned as exc:
+        raise AnalysisError(f"the system is ill-conditioned: {exc}", Failure.ILL_CONDITIONED) from None
+    except ValueError:
+        raise AnalysisError(
+            f"the load moves point {point} along a direction in which it has no stiffness"
+        ) from None
+    full = np.zeros(6 * graph.n_nodes)
+    full[system.free_dofs] = resp.x
+    node_disp = full.reshape(-1, 6)
+    # the point's own motion from the condensed 6×6 solve (exact to its
+    # conditioning), not read back from the full system's solution
+    node_disp[node] = resp.u
+    displacement = resp.u.copy()
+    return displacement, node_disp, _reactions(graph, system, node_disp, resp.lam)
 
 
 def analyse(
@@ -220,24 +271,9 @@ def analyse(
     point's DOFs that must have stiffness (default all): a free direction
     with a component there is a mechanism; one outside it is reported.
     """
-    assemble, Condensation, HeldPoint, IllConditioned, SingularSystem = sparse_solver()
-    system = assemble(graph)
-    L = extent(graph.positions)
-    try:
-        cond = Condensation(system, node, L)
-    except SingularSystem as exc:
-        raise _mechanism(structure, graph, system, exc.mode, exc.condition) from None
-    except HeldPoint as exc:
-        # held in all six directions: no direction in which to report a
-        # compliance (a point held in some is reported, see held_directions)
-        why = "it is a point of the ground" if exc.ground else "exact relations hold it in all 6 of its directions"
-        raise AnalysisError(
-            f"point {point} is held rigidly (infinite stiffness): {why}; "
-            "nothing can deflect there: choose a point that can"
-        ) from None
-    except IllConditioned as exc:
-        raise AnalysisError(f"the system is ill-conditioned: {exc}", Failure.ILL_CONDITIONED) from None
-
+    assembly, condense, solve = sparse_solver()
+    system = assembly.assemble(graph)
+    cond = _condense(structure, graph, system, node, point, condense, solve)
     task = np.ones(6, dtype=bool) if task is None else np.asarray(task, dtype=bool)
     mech, allowed = _task_motions(cond.free, task)
     if mech.shape[1]:
@@ -251,34 +287,11 @@ def analyse(
         F[system.dof_index[6 * node + np.arange(6)]] = wrench
     else:
         F = system.F
-    # an idle motion is gauged out of the solve: right only when no load
-    # works on it, otherwise the structure is a mechanism under that load
-    idle_modes = cond.solver.idle
-    if idle_modes.shape[1] and np.any(F != 0.0):
-        work = np.abs(idle_modes.T @ F) / (np.linalg.norm(idle_modes, axis=0) * np.linalg.norm(F))
-        if work.max() > 1e-9:
-            mode = idle_modes[:, int(np.argmax(work))]
-            text, _ = _describe_motion(graph, system, mode)
-            raise MechanismError(f"the load works on a motion nothing resists: {text.removeprefix('free motion of ')}")
+    _check_idle_work(graph, system, cond.solver.idle, F)
     displacement = node_disp = None
     reactions: tuple[JointReaction, ...] = ()
     if np.any(F != 0.0):
-        try:
-            resp = cond.respond(F)
-        except IllConditioned as exc:
-            raise AnalysisError(f"the system is ill-conditioned: {exc}", Failure.ILL_CONDITIONED) from None
-        except ValueError:
-            raise AnalysisError(
-                f"the load moves point {point} along a direction in which it has no stiffness"
-            ) from None
-        full = np.zeros(6 * graph.n_nodes)
-        full[system.free_dofs] = resp.x
-        node_disp = full.reshape(-1, 6)
-        # the point's own motion from the condensed 6×6 solve (exact to its
-        # conditioning), not read back from the full system's solution
-        node_disp[node] = resp.u
-        displacement = resp.u.copy()
-        reactions = _reactions(graph, system, node_disp, resp.lam)
+        displacement, node_disp, reactions = _load_case(graph, system, cond, node, point, F, solve)
     unit = np.zeros((6 * graph.n_nodes, 6))
     unit[system.free_dofs] = cond.motion(np.eye(6))
     return StaticResult(

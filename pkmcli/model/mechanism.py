@@ -467,9 +467,8 @@ def clear_gram(J: np.ndarray, tol: float) -> np.ndarray | None:
     less ``c·‖J‖_F²`` times the identity, ``c = max((100·tol)², 1e-10)``,
     bounds the smallest singular value below by ``√c·‖J‖_F ≥ 100·tol·σ_max``
     (the rounding errors of the Gram matrix and its factor are ~n·ε·‖J‖_F²,
-    far below), so every singular value counts in :func:`rank`. Ten times
-    cheaper than an SVD for the Jacobians of the pose solver (their
-    condition is 10²–10³)."""
+    far below), so every singular value counts in :func:`rank`. Cheaper
+    than an SVD (docs/kinematics_speed.md)."""
     G = J @ J.T if J.shape[0] < J.shape[1] else J.T @ J
     shifted = G.copy()
     shifted[np.diag_indices_from(G)] -= max((100.0 * tol) ** 2, 1e-10) * np.trace(G)

@@ -47,8 +47,8 @@ def least_squares(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     Where J clearly has full rank (:func:`~pkmcli.model.mechanism.clear_gram`),
     gelsy would leave nothing out, and the same solution comes from the
     Cholesky factor of the smaller Gram matrix with one correction step (the
-    corrected semi-normal equations, as accurate at these conditions, in
-    two thirds of the time)."""
+    corrected semi-normal equations, as accurate at these conditions, and
+    cheaper)."""
     lapack = scipy_lapack()
     m, n = J.shape
     if m == 0 or n == 0:

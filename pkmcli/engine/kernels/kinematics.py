@@ -22,6 +22,7 @@ file does, nor a constant it imports (those are passed as arguments).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -36,12 +37,51 @@ def supports(tk: TreeKinematics) -> bool:
     return not tk.mimics
 
 
-def _arrays(t: KinematicsTable) -> tuple:
-    """The tables as the kernel's argument tuple (numba unpacks it)."""
-    return (t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot,
-            t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
-            t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point,
-            frames.NEAR_HALF_TURN)  # read here: numba would freeze another module's constant in its cache
+class Arrays(NamedTuple):
+    """The :class:`~pkmcli.model.kinematics_table.KinematicsTable` as the
+    compiled functions' one argument ``tb`` (numba passes a named tuple as
+    one struct: no copies, fields by name), with the constant
+    ``near_half_turn`` (:data:`pkmcli.fem.frames.NEAR_HALF_TURN`)."""
+
+    nb: int
+    j_parent: np.ndarray
+    j_child: np.ndarray
+    j_forward: np.ndarray
+    j_o: np.ndarray
+    j_first: np.ndarray
+    j_ntrans: np.ndarray
+    j_trans: np.ndarray
+    j_nrot: np.ndarray
+    j_rot: np.ndarray
+    j_ball: np.ndarray
+    c_carrier: np.ndarray
+    c_axis: np.ndarray
+    c_sign: np.ndarray
+    c_body2: np.ndarray
+    c_pivot: np.ndarray
+    c_rot: np.ndarray
+    moves: np.ndarray
+    k_a: np.ndarray
+    k_b: np.ndarray
+    k_pa: np.ndarray
+    k_pb: np.ndarray
+    k_frame: np.ndarray
+    k_full: np.ndarray
+    k_trans: np.ndarray
+    k_rots: np.ndarray
+    rows: int
+    tcp_body: int
+    tcp_point: np.ndarray
+    near_half_turn: float
+
+
+def _arrays(t: KinematicsTable) -> Arrays:
+    """The table as the compiled functions' argument."""
+    return Arrays(t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot,
+                  t.j_rot, t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
+                  t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body,
+                  t.tcp_point,
+                  frames.NEAR_HALF_TURN)  # read here: numba would freeze another module's constant in its cache
 
 
 def evaluate(t: KinematicsTable, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
@@ -122,8 +162,8 @@ def _regular(J, e, gap, G, Li, s):
 def _add_rows(G, J, start, stop):
     """G (n, n) += J[k]ᵀ J[k] for rows k in [start, stop), in order (one
     accumulation order wherever the same rows are added), skipping zeros:
-    the whole square, whose fixed-length inner loop vectorises (twice as
-    fast as the upper triangle alone)."""
+    the whole square, whose fixed-length inner loop vectorises (the upper
+    triangle alone would not)."""
     n = J.shape[1]
     for k in range(start, stop):
         for i in range(n):
@@ -273,7 +313,7 @@ def _eig(A, d, off, v, w):
 @njit(cache=True)
 def _sort(d):
     """Sort the few entries of ``d`` in place, ascending, NaN last (insertion
-    sort: numba's sort costs more than a small eigenvalue problem)."""
+    sort: numba's sort has a fixed cost out of scale with a few entries)."""
     for i in range(1, d.size):
         x = d[i]
         j = i - 1
@@ -325,9 +365,9 @@ def finish(t: KinematicsTable, R, t_, Js, ok, q_near, row_scale, col_scale, task
 
 @njit(cache=True)
 def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, tcp_task, others, null_fk, null_task, gap, limit, tb, act):
-    rows, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves = tb[26], tb[11], tb[12], tb[13], tb[14], tb[15], \
-        tb[16], tb[17]
-    tcp_body, tcp_point, near_half_turn = tb[27], tb[28], tb[29]
+    rows, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves = tb.rows, tb.c_carrier, tb.c_axis, tb.c_sign, \
+        tb.c_body2, tb.c_pivot, tb.c_rot, tb.moves
+    tcp_body, tcp_point, near_half_turn = tb.tcp_body, tb.tcp_point, tb.near_half_turn
     P, n, na = R.shape[0], c_axis.shape[0], act[6].size
     q = np.empty((P, na))
     task = np.empty((P, 6))
@@ -524,7 +564,7 @@ def _pivot_sums(d, b2, x):
 @njit(cache=True)
 def _hypot(a, b):
     """√(a² + b²), by the plain formula where it neither overflows nor
-    underflows (np.hypot costs more than the whole QL step)."""
+    underflows (np.hypot's scaling is needed only outside that range)."""
     m = max(abs(a), abs(b))
     if 1e-150 < m < 1e150:
         return np.sqrt(a * a + b * b)
@@ -537,11 +577,10 @@ def _tridiagonal(a, d, e, v, w):
     overwritten) to tridiagonal form: diagonal ``d``, subdiagonal ``e[1:]``
     (``e[0]`` = 0); ``v``, ``w`` (n,) scratch. Column by column from the
     first, as LAPACK's dsytrd of the lower triangle (which
-    ``numpy.linalg.eigvalsh`` runs; EISPACK's tred2, from the last,
-    lost up to 4× more of the smallest eigenvalue here); each reflection
-    updates the whole trailing square, row by row: contiguous row
-    operations, which vectorise (twice the flops of one triangle, in less
-    time)."""
+    ``numpy.linalg.eigvalsh`` runs; EISPACK's tred2, from the last, loses
+    more of the smallest eigenvalue); each reflection updates the whole
+    trailing square, row by row: contiguous row operations, which
+    vectorise (one triangle's would not)."""
     n = d.size
     e[0] = 0.0
     for k in range(n - 1):
@@ -847,7 +886,7 @@ def _substitute(L, b):
 @njit(cache=True)
 def _newton(theta, balls, target, warm, R0, t0, J0, r0, source, order, iterations, floor, L, row_scale, col_scale, damping,
             u_theta, u_coords, b_index, b_col, b_frame, tb):
-    nb, rows, n = tb[0], tb[26], tb[12].shape[0]
+    nb, rows, n = tb.nb, tb.rows, tb.c_axis.shape[0]
     P = theta.shape[0]
     e = rows + 6
     with_tcp = P >= 0  # True, typed as a plain bool: one compiled _eval_pose for both callers
@@ -911,13 +950,13 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, source, order, iteration
     return theta, balls, converged, R, t, Js, rs
 
 
-@njit(cache=True, inline='always')  # (a call per pose and step: inlined, 6 % of Newton's time)
+@njit(cache=True, inline='always')  # inlined: a call per pose and step
 def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
     """A pose's first Newton evaluation from row p of the starts
     (``BatchPoseSolver._warm``): their placements (the ground appended),
     scaled Jacobian and closure residuals, and the TCP rows against the
     pose's ``target``."""
-    nb, rows, tcp_body, tcp_point, near_half_turn = tb[0], tb[26], tb[27], tb[28], tb[29]
+    nb, rows, tcp_body, tcp_point, near_half_turn = tb.nb, tb.rows, tb.tcp_body, tb.tcp_point, tb.near_half_turn
     for k in range(nb + 1):
         for i in range(3):
             t[k, i] = t0[p, k, i] if k < nb else 0.0
@@ -932,7 +971,7 @@ def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
         rs[i] *= row_scale[i]
 
 
-@njit(cache=True, inline='always')  # (a call per pose and step: inlined, 6 % of Newton's time)
+@njit(cache=True, inline='always')  # inlined: a call per pose and step
 def _stepped(theta, balls, alpha, step, th, bt, u_theta, u_coords, b_index, b_col, b_frame, work):
     """The state ``th``, ``bt`` after ``alpha`` times the coordinate
     increments ``step`` from ``theta``, ``balls`` (``TreeKinematics.update``)."""
@@ -1091,7 +1130,7 @@ def _work(n):
 
 @njit(cache=True)
 def _evaluate(theta, balls, with_tcp, target, tb):
-    nb, rows, n = tb[0], tb[26], tb[12].shape[0]
+    nb, rows, n = tb.nb, tb.rows, tb.c_axis.shape[0]
     P = theta.shape[0]
     e = rows + (6 if with_tcp else 0)
     R = np.zeros((P, nb + 1, 3, 3))
