@@ -25,6 +25,7 @@ import numpy as np
 
 from pkmcli.engine import kernels
 from pkmcli.engine.pose_batch import BatchPose
+from pkmcli.engine.poses import BatchPoseSolver
 from pkmcli.errors import AnalysisError
 from pkmcli.fem.reduced import Geometry, ReducedModel, Unsupported
 from pkmcli.model.compile import GeometryMap
@@ -116,7 +117,7 @@ class CompiledRobot:
         key = robot.point(point)
         self.node = robot.topology.point_node[key]
         s = robot.solved_structure(key)
-        self.kinematics = None
+        self.kinematics: BatchPoseSolver | None = None
         reference = robot.graph(None, key)
         if s.actuated:
             self.kinematics = robot.batch_pose_solver
@@ -132,6 +133,7 @@ class CompiledRobot:
     def _nearest(self, points: np.ndarray, among: np.ndarray, scale: np.ndarray) -> np.ndarray:
         """Index of the nearest of ``among`` for each of ``points`` (scaled
         maximum norm, first on ties): compiled where the kinematics are."""
+        assert self.kinematics is not None
         if self.kinematics.compiled:
             return kernels.load().kinematics.nearest(points, among, scale)
         return np.argmin(np.abs((points[:, None, :] - among[None, :, :]) * scale).max(axis=2), axis=1)
@@ -142,6 +144,7 @@ class CompiledRobot:
         poses not yet solved from their nearest solved one (deterministic
         for a given batch)."""
         kin = self.kinematics
+        assert kin is not None
         coords = self.robot.structure.task_coordinates
         solve = (lambda v, start: kin.inverse(v, coords, start)) if kind is PoseKind.TASK else kin.forward
         P = values.shape[0]
@@ -157,13 +160,14 @@ class CompiledRobot:
             if level.size == 0:
                 continue
             good = np.flatnonzero(solved & out.ok) if out is not None else np.zeros(0, dtype=int)
-            if good.size:
+            if good.size and out is not None:
                 res = solve(values[level], out.take(good[self._nearest(values[level], values[good], scale)]))
             else:
                 res = solve(values[level], None)
             out = res.empty(P) if out is None else out
             out.put(level, res)
             solved[level] = True
+        assert out is not None  # (the first stride solves pose 0)
         return out
 
     def warm_up(self, kind: PoseKind = PoseKind.TASK) -> None:
@@ -192,7 +196,8 @@ class CompiledRobot:
             return self._exact(kind, np.zeros((1, 0)), w, np.zeros(1, dtype=bool), None)
         if kind is PoseKind.TASK:
             self.robot.check_task()
-        values = np.asarray(values, dtype=float).reshape(len(values), -1)
+        array = np.asarray(values, dtype=float)
+        values = array.reshape(len(array), -1)
         P = values.shape[0]
         if self.model is None or not self.kinematics.certifies:
             return self._exact(kind, values, w, np.zeros(P, dtype=bool), None)
@@ -246,6 +251,7 @@ class CompiledRobot:
 
     def _stiffness(self, kind, values, w, poses: BatchPose) -> BatchResult:
         """Stiffness of solved poses; the uncertain ones by the exact path."""
+        assert self.model is not None  # (else every pose is exact)
         P = values.shape[0]
         K = np.full((P, 6, 6), np.nan)
         C = np.full((P, 6, 6), np.nan)
@@ -275,14 +281,15 @@ class CompiledRobot:
             C[invert] = np.linalg.inv(K[invert])
             C[invert] = 0.5 * (C[invert] + np.swapaxes(C[invert], 1, 2))
         disp = None if w is None else np.full((P, 6), np.nan)
-        if w is not None and ok.any():
+        if disp is not None and ok.any():
             disp[ok] = C[ok] @ w
         kin = self.kinematics
-        q = task = None
+        q: np.ndarray | None = None
+        task: np.ndarray | None = None
         if kin is not None:
             q = np.full((P, len(kin.actuated)), np.nan) if poses is None else poses.q.copy()
             if kin.mech.tcp is not None:
-                task = np.full((P, 6), np.nan) if poses is None else poses.task.copy()
+                task = np.full((P, 6), np.nan) if poses is None or poses.task is None else poses.task.copy()
         status = ["ok"] * P
         message = [""] * P
         kc = np.full(P, np.nan) if poses is None or poses.condition is None else poses.condition.copy()
@@ -291,7 +298,7 @@ class CompiledRobot:
             if kin is not None:
                 kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
             try:
-                stopped = None if poses is None else kin.unreachable(poses, i, values[i])
+                stopped = None if poses is None or kin is None else kin.unreachable(poses, i, values[i])
                 if stopped is not None:  # what the exact solver would say, without its time
                     raise stopped
                 # no wrench: no load case either (the batched rows have none)
@@ -306,9 +313,10 @@ class CompiledRobot:
             K[i] = res.stiffness
             if res.compliance is not None:
                 C[i] = res.compliance
-            if w is not None:
+            if disp is not None:
                 disp[i] = res.displacement
             if res.pose is not None:
+                assert q is not None  # (a pose: the robot has actuated joints)
                 q[i] = res.pose.q
                 if task is not None:
                     task[i] = res.pose.task

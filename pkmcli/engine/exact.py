@@ -147,6 +147,7 @@ def _mechanism(structure: Structure, graph: NodeGraph, system: LinearSystem, mod
     if modes.shape[1] == 1:
         text, body = _describe_motion(graph, system, modes[:, 0])
     else:
+        assert ignore is not None  # (several modes come from the task check, with the motions to ignore)
         text, body = _describe_motions(graph, system, modes, ignore, node)
     where = ""
     if body is not None and body in structure.bodies:

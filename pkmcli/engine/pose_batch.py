@@ -73,7 +73,9 @@ class BatchPose:
     stop_residual: np.ndarray | None = None
 
     def evaluation(self) -> Evaluation:
-        """Its poses as warm starts (see ``BatchPoseSolver._warm``)."""
+        """Its poses as warm starts (see ``BatchPoseSolver._warm``); only
+        for a batch with its Jacobian and closure residuals."""
+        assert self.jacobian is not None and self.closure is not None
         return Evaluation(self.R, self.t, self.jacobian, self.closure, None if self.ik else self.q)
 
     def take(self, index) -> "BatchPose":
@@ -84,9 +86,11 @@ class BatchPose:
 
     def empty(self, count: int) -> "BatchPose":
         """A batch of ``count`` unsolved poses shaped like this one."""
-        z = lambda a: None if a is None else np.zeros((count,) + a.shape[1:])  # noqa: E731
+        zeros = lambda a: np.zeros((count,) + a.shape[1:])  # noqa: E731
+        z = lambda a: None if a is None else zeros(a)  # noqa: E731
         nan = lambda a: None if a is None else np.full((count,) + a.shape[1:], np.nan)  # noqa: E731
-        return BatchPose(State(z(self.state.theta), z(self.state.balls)), z(self.R), z(self.t), z(self.q),
+        return BatchPose(State(zeros(self.state.theta), zeros(self.state.balls)), zeros(self.R), zeros(self.t),
+                         zeros(self.q),
                          z(self.task), np.zeros(count, dtype=bool), z(self.jacobian), z(self.closure), self.ik,
                          nan(self.condition), nan(self.reached), nan(self.stop_residual))
 

@@ -13,6 +13,8 @@ kernels' one gateway (:func:`pkmcli.engine.kernels.load`).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from pkmcli.engine import certificates, kernels
@@ -20,6 +22,7 @@ from pkmcli.engine.pose_batch import BatchPose, Evaluation
 from pkmcli.fem.frames import log_rotation, wrap_angle
 from pkmcli.model import posing
 from pkmcli.model.kinematics import State, TreeKinematics, rotation_error
+from pkmcli.model.kinematics_table import KinematicsTable
 from pkmcli.model.mechanism import Mechanism, Pose
 from pkmcli.model.posing import SolvedPose
 from pkmcli.model.structure import JointType
@@ -56,8 +59,8 @@ class BatchPoseSolver:
         self.prismatic = np.array([je.type is JointType.PRISMATIC for je in mech.actuated], dtype=bool)
         self._closure_lengths = self.tk.closure(*self._frame(self.tk.reference(1)))[2]
         self._tcp_lengths = np.array([True] * 3 + [False] * 3)
-        self._kernel = None  # see compile()
-        self._home_R = None  # see _home()
+        self._kernel: KinematicsTable | None = None  # see compile()
+        self._home_R: np.ndarray | None = None  # see _home()
         self._lengths_ik = np.concatenate([self._closure_lengths, self._tcp_lengths])
         # the TCP rows of the posed coordinates (task and held) count, those
         # of the free ones weigh nothing: the mechanism sets them
@@ -73,6 +76,7 @@ class BatchPoseSolver:
                                           len(self._closure_lengths) + np.array(self._posed, dtype=int)])
         self._null_task = 0
         if mech.tcp is not None:
+            assert self.task_ref is not None  # (a TCP has its task in the file's configuration)
             _, J, _, _, _ = self._ik(self.tk.reference(1), self.task_ref[None])
             Js = self._scaled(None, J, self._scales[self._ik])[1][0][self._task_rows]
             self._null_task = certificates.null_directions(Js)
@@ -141,6 +145,7 @@ class BatchPoseSolver:
         R = np.concatenate([R, np.broadcast_to(np.eye(3), (P, 1, 3, 3))], axis=1)
         t = np.concatenate([t, np.zeros((P, 1, 3))], axis=1)
         if ik:
+            assert self.mech.tcp is not None
             body, p = self.mech.tcp
             x = R[:, body] @ p + t[:, body]
             err = np.concatenate([x - target[:, :3], rotation_error(R[:, body], target[:, 3:])], axis=1)
@@ -164,6 +169,7 @@ class BatchPoseSolver:
         one pose (its idle motions, in the file's configuration)."""
         systems = [(self._fk(state, self.q_ref[None]), self._scales[self._fk])]
         if self.mech.tcp is not None:
+            assert self.task_ref is not None
             systems.append((self._ik(state, self.task_ref[None]), self._scales[self._ik]))
         out = []
         for (_, J, _, _, _), scale in systems:
@@ -172,7 +178,7 @@ class BatchPoseSolver:
 
     # -- Newton ---------------------------------------------------------------------
     def _newton(self, state: State, system, target: np.ndarray, iterations: int = 20, first=None,
-                start: BatchPose | None = None):
+                start: BatchPose | Evaluation | None = None):
         """Newton with a damped least-squares step and backtracking; returns
         the state, whether each pose converged, and its last evaluation:
         placements with the ground appended, the scaled Jacobian and
@@ -314,7 +320,7 @@ class BatchPoseSolver:
             src = source[now]
             # a solved pose's state and evaluation, or the pose's start (its row not yet overwritten)
             sub, good, ev = self._march(state.take(src), np.where((src != now)[:, None], v1[src], v0[now]), v1[now],
-                                        system, max_step, last[0][src, :nb], Evaluation(*last, index=src))
+                                        system, max_step, last[0][src, :nb], Evaluation(last[0], last[1], last[2], last[3], index=src))
             state.put(now, sub)
             ok[now] = good
             for full, part in zip(last, ev):
@@ -359,7 +365,8 @@ class BatchPoseSolver:
         state, R_prev = start.copy(), R0.copy()
         active = np.ones(P, dtype=bool)
         done = np.zeros(P, dtype=bool)
-        last = stop = None
+        last: Any = None  # (tuple, stop: ndarray) after the first round
+        stop: Any = None
         while active.any():
             idx = np.flatnonzero(active)
             s_try = np.minimum(1.0, s[idx] + h[idx])
@@ -398,7 +405,7 @@ class BatchPoseSolver:
         state = start.copy()
         ok = np.ones(P, dtype=bool)
         R_prev = R0
-        last = None
+        last: Any = None  # the tuple of :meth:`_newton` after the first step
         ik = system == self._ik
         for k in range(1, int(steps.max(initial=1)) + 1):
             idx = np.flatnonzero((k <= steps) & ok)
@@ -408,7 +415,7 @@ class BatchPoseSolver:
             target = v0[idx] + (v1[idx] - v0[idx]) * lam
             everyone = idx.size == P  # the usual first step: no copies in and out
             seed = (warm if everyone or warm is None else warm.take(idx)) if k == 1 else \
-                (Evaluation(*last, index=idx) if ik else None)
+                (Evaluation(last[0], last[1], last[2], last[3], index=idx) if ik else None)
             first = begin = None
             if seed is not None:
                 if self._kernel is not None and ik:
@@ -496,7 +503,7 @@ class BatchPoseSolver:
         return values, self._home_R
 
     # -- public ---------------------------------------------------------------------
-    def unreachable(self, bp: BatchPose, i: int, values: np.ndarray):
+    def unreachable(self, bp: BatchPose, i: int | np.integer, values: np.ndarray):
         """The :class:`~pkmcli.model.posing.PoseError` of pose ``i`` if its
         continuation stopped short of its target ``values`` (the actuated
         values for a forward batch, the file's task coordinates for an
@@ -510,6 +517,7 @@ class BatchPoseSolver:
         else:
             what = posing.describe_q(values, self.mech.actuated)
             names = self.tk.closure_row_names + self.actuated
+        assert bp.stop_residual is not None  # (given with ``reached``)
         return posing.unreachable(what, float(bp.reached[i]), bp.stop_residual[i], names, self.L)
 
     def solved(self, bp: BatchPose, i: int):
@@ -543,9 +551,11 @@ class BatchPoseSolver:
         """Poses whose TCP task ``coordinates`` take the values ``task``
         (P, k) and whose held coordinates (the file's ``hold``) take theirs;
         the others are free (the mechanism sets them)."""
+        assert self.task_ref is not None  # (a robot with a TCP)
         P = task.shape[0]
         s0 = self.tk.reference(P) if start is None else start.state
         t0 = np.tile(self.task_ref, (P, 1)) if start is None else start.task
+        assert t0 is not None  # (an inverse batch has its task)
         target, _ = self.mech.structure.posed_target(t0, task, coordinates)
         R0 = self.tk.placements(s0)[0] if start is None else start.R
         warm = start.evaluation() if start is not None and start.jacobian is not None and start.ik else None
@@ -561,5 +571,6 @@ class BatchPoseSolver:
             # vector of R·exp(target)ᵀ, whose components are those of the
             # rotation vector itself only where the free ones kept their
             # values; elsewhere the exact solver decides
+            assert out.task is not None
             out.ok &= np.abs(wrap_angle(out.task[:, rots] - target[:, rots])).max(axis=1) < ROTATION_CHECK
         return out

@@ -1316,7 +1316,7 @@ def compiled_functions(newton: bool, task: bool) -> list:
     coordinates (``task``) Newton's rounds and their end, else (forward
     kinematics: NumPy Newton) the regularity certificate and the
     condition's eigenvalues."""
-    out = [_clearly_definite]
+    out: list = [_clearly_definite]
     if newton:
         out.append(_nearest)
         out += [_newton, _finish] if task else [_clearly_regular, _gram_eigenvalues]
