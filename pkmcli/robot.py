@@ -167,6 +167,7 @@ class Robot:
         """Mobility, redundancy and idle motions in the file's configuration,
         with each idle motion described body by body."""
         mech = self.gauged.file_mechanism if self.gauged.spins else self.mechanism
+        assert mech is not None  # (the search for spins builds the file's mechanism)
         mob = mobility(mech)
         ref = mech.reference()
         return mob, [describe_body_motion(mech, ref, mob.idle[:, k]) for k in range(mob.idle.shape[1])]
@@ -223,19 +224,19 @@ class Robot:
     def values_to_si(self, q: Sequence[float]) -> np.ndarray:
         """Actuated values as typed on the command line (deg for revolute,
         m for prismatic joints) in SI (rad, m)."""
-        q = np.asarray(q, dtype=float)
-        if q.size != len(self.actuated):
-            return q  # the count is checked, with a message, by pose()
+        values = np.asarray(q, dtype=float)
+        if values.size != len(self.actuated):
+            return values  # the count is checked, with a message, by pose()
         revolute = [self.is_revolute(n) for n in self.actuated]
-        return np.where(revolute, np.radians(q), q)
+        return np.where(revolute, np.radians(values), values)
 
     def task_to_si(self, tcp: Sequence[float]) -> np.ndarray:
         """Task coordinates as typed (m, and deg for rotations) in SI."""
-        tcp = np.asarray(tcp, dtype=float)
+        values = np.asarray(tcp, dtype=float)
         coords = self.structure.task_coordinates
-        if tcp.size != len(coords):
-            return tcp
-        return np.where(np.array(coords) >= 3, np.radians(tcp), tcp)
+        if values.size != len(coords):
+            return values
+        return np.where(np.array(coords) >= 3, np.radians(values), values)
 
     def pose(
         self,
@@ -261,20 +262,20 @@ class Robot:
                 raise InputError(Problem("--q/--tcp", "this structure has no actuated joints: it needs no pose"))
             return None
         if q is not None:
-            q = np.asarray(q, dtype=float).ravel()
-            if q.size != len(s.actuated):
-                raise InputError(Problem("--q", f"expected {len(s.actuated)} actuated values ({', '.join(s.actuated)}), got {q.size}"))
-            return (quick and self._quick_pose(q=q)) or self.pose_solver.forward(q, start)
+            q_si = np.asarray(q, dtype=float).ravel()
+            if q_si.size != len(s.actuated):
+                raise InputError(Problem("--q", f"expected {len(s.actuated)} actuated values ({', '.join(s.actuated)}), got {q_si.size}"))
+            return (quick and self._quick_pose(q=q_si)) or self.pose_solver.forward(q_si, start)
         if tcp is not None:
             if s.tcp is None:
                 raise InputError(Problem("--tcp", "this robot declares no tcp: give its pose with --q"))
             self.check_task()
-            tcp = np.asarray(tcp, dtype=float).ravel()
+            tcp_si = np.asarray(tcp, dtype=float).ravel()
             coords = s.task_coordinates
-            if tcp.size != len(coords):
+            if tcp_si.size != len(coords):
                 names = ", ".join(list(TaskCoordinate)[i].value for i in coords)
-                raise InputError(Problem("--tcp", f"expected {len(coords)} task coordinates ({names}), got {tcp.size}"))
-            return (quick and self._quick_pose(tcp=tcp)) or self.pose_solver.inverse(tcp, coords, start)
+                raise InputError(Problem("--tcp", f"expected {len(coords)} task coordinates ({names}), got {tcp_si.size}"))
+            return (quick and self._quick_pose(tcp=tcp_si)) or self.pose_solver.inverse(tcp_si, coords, start)
         q_ref = self.batch_pose_solver.q_ref
         return (quick and self._quick_pose(q=q_ref)) or self.pose_solver.forward(q_ref)
 

@@ -76,7 +76,7 @@ class Topology:
     nodes of split beams. ``point_node`` maps every used point to its node.
     """
 
-    nodes: tuple[tuple[str, str | None, tuple[int, int, int] | None], ...]
+    nodes: tuple[tuple[str, str | None, tuple[str, int, int] | None], ...]
     point_node: dict[PointKey, int]
     beam_nodes: dict[tuple[str, int], tuple[int, ...]]
 
@@ -84,13 +84,14 @@ class Topology:
         body, point, station = self.nodes[i]
         if point is not None:
             return point_name((body, point))
+        assert station is not None  # (a node is a point or a beam station)
         _, k, e = station
         return f"{body}.beams[{k}]#{e}"
 
 
 def topology(structure: Structure) -> Topology:
     """Number the nodes of ``structure``."""
-    nodes: list[tuple[str, str | None, tuple[int, int, int] | None]] = []
+    nodes: list[tuple[str, str | None, tuple[str, int, int] | None]] = []
     point_node: dict[PointKey, int] = {}
     beam_nodes: dict[tuple[str, int], tuple[int, ...]] = {}
     for name, body in structure.bodies.items():
@@ -140,11 +141,14 @@ def _plan(structure: Structure, topo: Topology) -> _GraphPlan:
     node_point = np.array([structure.bodies[b].points[p] if p is not None else np.zeros(3)
                            for b, p, _ in topo.nodes], dtype=float).reshape(-1, 3)
     st_node, st_a, st_b, st_f, beams = [], [], [], [], []
-    for (body, k), chain in topo.beam_nodes.items():
+    for (owner, k), chain in topo.beam_nodes.items():
         m = len(chain) - 1
         for e in range(1, m):
-            st_node.append(chain[e]), st_a.append(chain[0]), st_b.append(chain[-1]), st_f.append(e / m)
-        beams.append((index[body], structure.bodies[body].beams[k], body, k, chain))
+            st_node.append(chain[e])
+            st_a.append(chain[0])
+            st_b.append(chain[-1])
+            st_f.append(e / m)
+        beams.append((index[owner], structure.bodies[owner].beams[k], owner, k, chain))
     slaves, masters, labels = [], [], []
     fixed = np.zeros(len(topo.nodes), dtype=bool)
     for name, body in structure.bodies.items():

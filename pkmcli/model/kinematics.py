@@ -166,7 +166,7 @@ def _spanning_tree(mech: Mechanism, by_name: dict[str, JointEq]) -> tuple[list[T
         trans = tuple(d for d in free if d < 3)
         ball = -1
         if len(rot_free) == 3:
-            rot_axes: tuple[int, ...] = (0, 1, 2)
+            rot_axes = (0, 1, 2)
             ball = n_ball
             n_ball += 1
         elif len(rot_free) == 2:
@@ -477,14 +477,15 @@ class TreeKinematics:
                 jac[:, row : row + k] = (cross(u, w) @ omT) * (g.ma - g.mb).T[None]
                 row += k
         if self.mimics:
-            names = [je.name for je in self.mimics] + [je.mimic[0] for je in self.mimics]
+            couplings = [je.mimic for je in self.mimics if je.mimic is not None]  # (all of them)
+            names = [je.name for je in self.mimics] + [master for master, _, _ in couplings]
             refs = np.array([[self._by_name[n].reference for n in names]])
             vals, jv = self.joint_values(R, t, omega, v0, names, np.broadcast_to(refs, (P, len(names))))
             m = len(self.mimics)
-            k = np.array([je.mimic[1] for je in self.mimics])
-            c = np.array([je.mimic[2] for je in self.mimics])
-            res[:, row : row + m] = vals[:, :m] - k * vals[:, m:] - c
-            jac[:, row : row + m] = jv[:, :m] - k[None, :, None] * jv[:, m:]
+            gain = np.array([g for _, g, _ in couplings])
+            c = np.array([offset for _, _, offset in couplings])
+            res[:, row : row + m] = vals[:, :m] - gain * vals[:, m:] - c
+            jac[:, row : row + m] = jv[:, :m] - gain[None, :, None] * jv[:, m:]
         return res, jac, lengths
 
     def joint_values(self, R, t, omega, v0, names, previous: np.ndarray | None):
@@ -520,6 +521,7 @@ class TreeKinematics:
     def tcp(self, R, t, omega, v0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """TCP position (P, 3), rotation of its body (P, 3, 3) and the
         Jacobian (P, 6, n) of [position; small rotation]."""
+        assert self.mech.tcp is not None
         body, p = self.mech.tcp
         P = R.shape[0]
         x = self._place(R, t, body, p)

@@ -6,7 +6,7 @@ own structures."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -80,7 +80,7 @@ def v3(x) -> np.ndarray:
     return np.array(x, dtype=float).reshape(-1, 3)
 
 
-def joint_columns(joints: Sequence, body: Callable[[int], int]) -> dict[str, np.ndarray]:
+def joint_columns(joints: Sequence, body: Callable[[int], int]) -> dict[str, Any]:
     """The columns ``j_*`` of the :class:`KinematicsTable` of tree joints
     (:class:`~pkmcli.model.kinematics.TreeJoint`); ``body`` maps a body
     index to the table's (the ground to ``nb``)."""
@@ -103,7 +103,7 @@ def joint_columns(joints: Sequence, body: Callable[[int], int]) -> dict[str, np.
     )
 
 
-def closure_columns(groups: Sequence, body: Callable[[int], int]) -> dict:
+def closure_columns(groups: Sequence, body: Callable[[int], int]) -> dict[str, Any]:
     """The columns ``k_*`` and ``rows`` of the :class:`KinematicsTable` of
     closing joints grouped by their equations (the groups of
     :meth:`TreeKinematics.closure <pkmcli.model.kinematics.TreeKinematics.closure>`),
@@ -140,7 +140,7 @@ def closure_columns(groups: Sequence, body: Callable[[int], int]) -> dict:
     )
 
 
-def actuated_columns(mech: Mechanism, body: Callable[[int], int]) -> dict:
+def actuated_columns(mech: Mechanism, body: Callable[[int], int]) -> dict[str, Any]:
     """The columns ``tcp_*`` and ``q_*`` of the :class:`KinematicsTable`:
     ``mech``'s TCP and actuated joints."""
     act = mech.actuated

@@ -245,7 +245,7 @@ class Mechanism:
             pts = np.array(list(structure.bodies[n].points.values()) or [np.zeros(3)])
             centres.append(pts.mean(axis=0))
         self.centres = np.array(centres).reshape(-1, 3)
-        self.length = extent([p for b in structure.bodies.values() for p in b.points.values()])
+        self.length = extent(np.asarray([p for b in structure.bodies.values() for p in b.points.values()]))
 
         self.joints: list[JointEq] = []
         for j in structure.joints.values():
@@ -308,7 +308,9 @@ class Mechanism:
         self._pb = np.array([je.pb for je in self.joints], dtype=float).reshape(-1, 3)
         self._cg = np.vstack([self.centres, np.zeros((1, 3))])
         # (row, joint, axis, carried by body a) / (row, joint, u on body a, w on body b)
-        trans, rots, names = [], [], []
+        trans: list[tuple] = []
+        rots: list[tuple] = []
+        names: list[tuple[str, bool]] = []
         for k, je in enumerate(self.joints):
             if len(je.trans) == 3:  # coincident points: world components (axis None)
                 axes = [np.eye(3)[m] for m in range(3)]
@@ -372,11 +374,12 @@ class Mechanism:
         self._closure_rots.fill(placed, res, J)
         res, J, what = res, J[:, :n], list(self._closure_names)
         if self._mimics:  # mimic couplings: value = k · value(master) + c
-            masters = [self._by_name[je.mimic[0]] for je in self._mimics]
+            couplings = [je.mimic for je in self._mimics if je.mimic is not None]  # (all of them)
+            masters = [self._by_name[master] for master, _, _ in couplings]
             v, rows = self.joint_values(pose, self._mimics + masters, placed=placed)
             m = len(self._mimics)
-            k = np.array([je.mimic[1] for je in self._mimics])
-            c = np.array([je.mimic[2] for je in self._mimics])
+            k = np.array([gain for _, gain, _ in couplings])
+            c = np.array([offset for _, _, offset in couplings])
             res = np.concatenate([res, v[:m] - k * v[m:] - c])
             J = np.vstack([J, rows[:m] - k[:, None] * rows[m:]])
             what += [(je.name, je.type is JointType.PRISMATIC) for je in self._mimics]
@@ -408,6 +411,7 @@ class Mechanism:
     def tcp_frame(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`tcp_pose` with the TCP position (3,) and the rotation of
         its body (3, 3) instead of its rotation vector."""
+        assert self.tcp is not None
         body, p = self.tcp
         x, r = self._place(pose, body, p)
         J = np.zeros((6, 6 * self.nb))

@@ -154,8 +154,8 @@ def _failing_joints(joints: list[str]) -> str:
 
     parts = []
     if len(chains) > 1 and len({tuple(v) for v in chains.values()}) == 1:
-        local = next(iter(chains.values()))
-        parts.append(f"alike in chains {quoted(chains)} (at {plural(len(local), 'joint')} {', '.join(local)} of each)")
+        each = next(iter(chains.values()))
+        parts.append(f"alike in chains {quoted(chains)} (at {plural(len(each), 'joint')} {', '.join(each)} of each)")
     else:
         parts += [f"in chain {c!r} (at {plural(len(v), 'joint')} {quoted(c + '.' + j for j in v)})" for c, v in chains.items()]
     if loose:
@@ -265,6 +265,7 @@ class PoseSolver:
         return self._null_dim(pose, self._fk_system(self.q_ref, None))
 
     def _ik_free(self, pose: Pose) -> int:
+        assert self.task_ref is not None  # (called with a TCP)
         return self._null_dim(pose, self._ik_system(self.task_ref, self.mech.structure.posed_coordinates))
 
     # -- Newton -----------------------------------------------------------------------
@@ -388,6 +389,7 @@ class PoseSolver:
         if self.mech.tcp is None:
             raise AnalysisError("inverse kinematics needs a tcp")
         t0 = self.task_ref if start is None else start.task
+        assert t0 is not None  # (a TCP: the file's task and every solved pose's)
         target, posed = self.mech.structure.posed_target(t0, task, coordinates)
         what = describe_task(task, coordinates)
         pose = self._continue(t0, target, lambda t: self._ik_system(t, posed), 0.1 * self.mech.length, what,
