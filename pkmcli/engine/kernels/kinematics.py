@@ -6,17 +6,32 @@ and Jacobian of the loop-closing joints, and the TCP with its Jacobian.
 These are the numbers of ``TreeKinematics.grounded_placements``, ``twists``,
 ``closure`` and ``tcp`` (the NumPy reference, tested equal to round-off),
 for the evaluations that Newton's method repeats many times per pose, and
-that method itself, its regularity certificate and the kinematic
-condition's eigenvalues. Mimic couplings are left to the reference
-(:func:`supports`).
+that method itself (:func:`newton`), its end (:func:`finish`: actuated
+values, regularity certificates, kinematic condition), and the linear
+algebra they share (Cholesky and LU solves, the Gram matrices' eigenvalues
+by Householder tridiagonalisation and QL or Laguerre's method). Mimic
+couplings are left to the reference (:func:`supports`).
 
-Imported only by the compiled robot (maps, benchmarks, the real-time API),
-never on the path of ``pkm solve``.
+The kernel reads the model only through its table view
+(:class:`~pkmcli.model.kinematics_table.KinematicsTable`), passed to the
+compiled functions as one named tuple (:class:`Arrays`); the state
+update's columns and the actuated joints' reach :func:`_newton` and
+:func:`_finish` as arguments of their own.
 
-Each kernel module is self-contained (its small helpers such as
-:func:`_fill` are its own): numba's cache of a function is invalidated when
-its own file changes, not when a compiled function it calls from another
-file does, nor a constant it imports (those are passed as arguments).
+Imported only through :func:`pkmcli.engine.kernels.load` (the compiled
+robot: maps, benchmarks, the real-time API), never on the path of
+``pkm solve``.
+
+Why one module: numba's cache of a compiled function is checked against
+its own file only (the file's modification time and size), not against
+the files of the compiled functions it calls, whose machine code it
+holds inlined, nor the constants it reads from other modules. Split over
+several files, an edit of the shared linear algebra would leave Newton's
+cached machine code running the old version (numba 0.68 does so) until
+the cache is cleared. So the compiled functions that call each other live
+in this one file, and another module's constants are passed as arguments
+(``near_half_turn``); each kernel module is self-contained in the same
+way (its small helpers such as :func:`_fill` are its own).
 """
 
 from __future__ import annotations
