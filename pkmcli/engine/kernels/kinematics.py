@@ -14,9 +14,11 @@ couplings are left to the reference (:func:`supports`).
 
 The kernel reads the model only through its table view
 (:class:`~pkmcli.model.kinematics_table.KinematicsTable`), passed to the
-compiled functions as one named tuple (:class:`Arrays`); the state
-update's columns and the actuated joints' reach :func:`_newton` and
-:func:`_finish` as arguments of their own.
+compiled functions as one named tuple (:class:`Arrays`: the same machine
+code as the positional tuple it replaces, its dispatch a few microseconds
+a call, docs/kinematics_speed.md); the state update's columns and the
+actuated joints reach :func:`_newton` and :func:`_finish` as arguments of
+their own.
 
 Imported only through :func:`pkmcli.engine.kernels.load` (the compiled
 robot: maps, benchmarks, the real-time API), never on the path of
