@@ -23,19 +23,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkmcli.engine import kernels
 from pkmcli.engine.condensation import condensed_stiffness, kernel_tables
+from pkmcli.engine.pose_batch import BatchPose
+from pkmcli.engine.poses import BatchPoseSolver
 from pkmcli.errors import AnalysisError
-from pkmcli.fem.reduced import ReducedModel, Unsupported
+from pkmcli.fem.reduced import Geometry, ReducedModel, Unsupported
 from pkmcli.model.compile import GeometryMap
-from pkmcli.model.kinematics import BatchPose
 
 #: Smallest eigenvalue of the unit-diagonal stiffness at the point for the
 #: batched answer; below it the exact path decides (free directions).
 DEFINITE = 1e-8
 #: Poses per batch of :meth:`CompiledRobot.evaluate` (larger inputs are
-#: cut): on the Delta 512 poses run 9 % faster per pose than 1024 (the
-#: batch's arrays stay in the cache), 256 a little slower than 512 again
-#: (NumPy's cost per call).
+#: cut): small enough that a batch's arrays stay in the processor's cache,
+#: large enough to spread NumPy's cost per call (docs/kinematics_speed.md).
 BATCH = 512
 #: Strides of the coarse-to-fine kinematics of a batch: every 256th pose
 #: from the file's configuration, then every 16th and the rest from the
@@ -88,28 +89,15 @@ class BatchResult:
 def kernels_cached(compiled: "CompiledRobot", kind: PoseKind, also=()) -> bool:
     """Whether numba's cache holds the machine code of the kernels that
     ``compiled`` uses for poses of ``kind``, and of the compiled functions
-    ``also`` (else their first use compiles them: about 20 s on two cores,
-    once per installation)."""
+    ``also`` (else their first use compiles them, once per installation)."""
     entries = list(also)
+    ks = kernels.load()
     if compiled.kinematics is not None:
-        from pkmcli.engine.kernels import geometry as geometry_kernel
-        from pkmcli.engine.kernels import kinematics as kernel
-
-        entries += [kernel._clearly_definite, geometry_kernel._geometry]
-        if compiled.kinematics.compiled:
-            entries.append(kernel._nearest)
-            if kind is PoseKind.TASK:
-                entries += [kernel._newton, kernel._finish]
-            else:  # forward kinematics: NumPy Newton, compiled certificate and eigenvalues
-                entries += [kernel._clearly_regular, kernel._gram_eigenvalues]
+        entries += ks.kinematics.compiled_functions(compiled.kinematics.compiled, kind is PoseKind.TASK)
+        entries += ks.geometry.KERNELS
     if compiled.model is not None and kernel_tables(compiled.model) is not None:
-        from pkmcli.engine.kernels import condensation
-
-        entries.append(condensation._stiffness)
-    try:  # numba's own index of the cached versions (empty when stale)
-        return all(bool(d._cache._cache_file._load_index()) for d in entries)
-    except Exception:  # another numba's internals: say nothing rather than guess
-        return True
+        entries += ks.condensation.KERNELS
+    return ks.cache.on_disk(entries)
 
 
 def unit_diagonal(K: np.ndarray) -> np.ndarray:
@@ -130,7 +118,7 @@ class CompiledRobot:
         key = robot.point(point)
         self.node = robot.topology.point_node[key]
         s = robot.solved_structure(key)
-        self.kinematics = None
+        self.kinematics: BatchPoseSolver | None = None
         reference = robot.graph(None, key)
         if s.actuated:
             self.kinematics = robot.batch_pose_solver
@@ -146,10 +134,9 @@ class CompiledRobot:
     def _nearest(self, points: np.ndarray, among: np.ndarray, scale: np.ndarray) -> np.ndarray:
         """Index of the nearest of ``among`` for each of ``points`` (scaled
         maximum norm, first on ties): compiled where the kinematics are."""
+        assert self.kinematics is not None
         if self.kinematics.compiled:
-            from pkmcli.engine.kernels.kinematics import nearest
-
-            return nearest(points, among, scale)
+            return kernels.load().kinematics.nearest(points, among, scale)
         return np.argmin(np.abs((points[:, None, :] - among[None, :, :]) * scale).max(axis=2), axis=1)
 
     def _poses(self, kind, values: np.ndarray) -> BatchPose:
@@ -158,6 +145,7 @@ class CompiledRobot:
         poses not yet solved from their nearest solved one (deterministic
         for a given batch)."""
         kin = self.kinematics
+        assert kin is not None
         coords = self.robot.structure.task_coordinates
         solve = (lambda v, start: kin.inverse(v, coords, start)) if kind is PoseKind.TASK else kin.forward
         P = values.shape[0]
@@ -173,13 +161,14 @@ class CompiledRobot:
             if level.size == 0:
                 continue
             good = np.flatnonzero(solved & out.ok) if out is not None else np.zeros(0, dtype=int)
-            if good.size:
+            if good.size and out is not None:
                 res = solve(values[level], out.take(good[self._nearest(values[level], values[good], scale)]))
             else:
                 res = solve(values[level], None)
             out = res.empty(P) if out is None else out
             out.put(level, res)
             solved[level] = True
+        assert out is not None  # (the first stride solves pose 0)
         return out
 
     def warm_up(self, kind: PoseKind = PoseKind.TASK) -> None:
@@ -208,7 +197,8 @@ class CompiledRobot:
             return self._exact(kind, np.zeros((1, 0)), w, np.zeros(1, dtype=bool), None)
         if kind is PoseKind.TASK:
             self.robot.check_task()
-        values = np.asarray(values, dtype=float).reshape(len(values), -1)
+        array = np.asarray(values, dtype=float)
+        values = array.reshape(len(array), -1)
         P = values.shape[0]
         if self.model is None or not self.kinematics.certifies:
             return self._exact(kind, values, w, np.zeros(P, dtype=bool), None)
@@ -244,10 +234,7 @@ class CompiledRobot:
         """The node graph's geometry at placements (P, nb, 3, 3), (P, nb, 3)
         by the compiled kernel, and which poses (P,) have it (a degenerate
         beam or joint direction goes to the exact path, which says why)."""
-        from pkmcli.engine.kernels.geometry import geometry
-        from pkmcli.fem.reduced import Geometry
-
-        pos, beams, rel, springs, placed = geometry(self.geometry, R, t)
+        pos, beams, rel, springs, placed = kernels.load().geometry.geometry(self.geometry, R, t)
         return Geometry(positions=pos, beam_frames=beams, relation_frames=rel, spring_frames=springs), placed
 
     @staticmethod
@@ -257,9 +244,7 @@ class CompiledRobot:
         bound, the others by their eigenvalues; and the compliances
         (P, 6, 6) the bound's Cholesky factor gives (NaN where it was not
         certain)."""
-        from pkmcli.engine.kernels.kinematics import clearly_definite
-
-        out, C = clearly_definite(K, DEFINITE)
+        out, C = kernels.load().kinematics.clearly_definite(K, DEFINITE)
         unsure = np.flatnonzero(~out)
         if unsure.size:
             out[unsure] = np.linalg.eigvalsh(unit_diagonal(K[unsure]))[:, 0] > DEFINITE
@@ -267,6 +252,7 @@ class CompiledRobot:
 
     def _stiffness(self, kind, values, w, poses: BatchPose) -> BatchResult:
         """Stiffness of solved poses; the uncertain ones by the exact path."""
+        assert self.model is not None  # (else every pose is exact)
         P = values.shape[0]
         K = np.full((P, 6, 6), np.nan)
         C = np.full((P, 6, 6), np.nan)
@@ -296,14 +282,15 @@ class CompiledRobot:
             C[invert] = np.linalg.inv(K[invert])
             C[invert] = 0.5 * (C[invert] + np.swapaxes(C[invert], 1, 2))
         disp = None if w is None else np.full((P, 6), np.nan)
-        if w is not None and ok.any():
+        if disp is not None and ok.any():
             disp[ok] = C[ok] @ w
         kin = self.kinematics
-        q = task = None
+        q: np.ndarray | None = None
+        task: np.ndarray | None = None
         if kin is not None:
             q = np.full((P, len(kin.actuated)), np.nan) if poses is None else poses.q.copy()
             if kin.mech.tcp is not None:
-                task = np.full((P, 6), np.nan) if poses is None else poses.task.copy()
+                task = np.full((P, 6), np.nan) if poses is None or poses.task is None else poses.task.copy()
         status = ["ok"] * P
         message = [""] * P
         kc = np.full(P, np.nan) if poses is None or poses.condition is None else poses.condition.copy()
@@ -312,7 +299,7 @@ class CompiledRobot:
             if kin is not None:
                 kwargs = {"tcp": values[i]} if kind is PoseKind.TASK else {"q": values[i]}
             try:
-                stopped = None if poses is None else kin.unreachable(poses, i, values[i])
+                stopped = None if poses is None or kin is None else kin.unreachable(poses, i, values[i])
                 if stopped is not None:  # what the exact solver would say, without its time
                     raise stopped
                 # no wrench: no load case either (the batched rows have none)
@@ -327,9 +314,10 @@ class CompiledRobot:
             K[i] = res.stiffness
             if res.compliance is not None:
                 C[i] = res.compliance
-            if w is not None:
+            if disp is not None:
                 disp[i] = res.displacement
             if res.pose is not None:
+                assert q is not None  # (a pose: the robot has actuated joints)
                 q[i] = res.pose.q
                 if task is not None:
                     task[i] = res.pose.task

@@ -18,6 +18,7 @@ from pkmcli.errors import AnalysisError, Failure
 from pkmcli.fem.frames import exp_rotation, log_jacobian, log_rotation, wrap_angle
 from pkmcli.model.compile import Placement
 from pkmcli.model.mechanism import Mechanism, Pose, clear_gram, matrix_rank
+from pkmcli.model.mechanism import lapack as scipy_lapack
 from pkmcli.model.structure import JointType
 
 #: Converged when every scaled residual is below this (≈ 1e-13 m per metre).
@@ -46,10 +47,9 @@ def least_squares(J: np.ndarray, r: np.ndarray) -> np.ndarray:
     Where J clearly has full rank (:func:`~pkmcli.model.mechanism.clear_gram`),
     gelsy would leave nothing out, and the same solution comes from the
     Cholesky factor of the smaller Gram matrix with one correction step (the
-    corrected semi-normal equations, as accurate at these conditions, in
-    two thirds of the time)."""
-    from scipy.linalg import lapack  # the exact solver only: maps start without SciPy
-
+    corrected semi-normal equations, as accurate at these conditions, and
+    cheaper)."""
+    lapack = scipy_lapack()
     m, n = J.shape
     if m == 0 or n == 0:
         return np.zeros(n)
@@ -154,8 +154,8 @@ def _failing_joints(joints: list[str]) -> str:
 
     parts = []
     if len(chains) > 1 and len({tuple(v) for v in chains.values()}) == 1:
-        local = next(iter(chains.values()))
-        parts.append(f"alike in chains {quoted(chains)} (at {plural(len(local), 'joint')} {', '.join(local)} of each)")
+        each = next(iter(chains.values()))
+        parts.append(f"alike in chains {quoted(chains)} (at {plural(len(each), 'joint')} {', '.join(each)} of each)")
     else:
         parts += [f"in chain {c!r} (at {plural(len(v), 'joint')} {quoted(c + '.' + j for j in v)})" for c, v in chains.items()]
     if loose:
@@ -265,6 +265,7 @@ class PoseSolver:
         return self._null_dim(pose, self._fk_system(self.q_ref, None))
 
     def _ik_free(self, pose: Pose) -> int:
+        assert self.task_ref is not None  # (called with a TCP)
         return self._null_dim(pose, self._ik_system(self.task_ref, self.mech.structure.posed_coordinates))
 
     # -- Newton -----------------------------------------------------------------------
@@ -388,6 +389,7 @@ class PoseSolver:
         if self.mech.tcp is None:
             raise AnalysisError("inverse kinematics needs a tcp")
         t0 = self.task_ref if start is None else start.task
+        assert t0 is not None  # (a TCP: the file's task and every solved pose's)
         target, posed = self.mech.structure.posed_target(t0, task, coordinates)
         what = describe_task(task, coordinates)
         pose = self._continue(t0, target, lambda t: self._ik_system(t, posed), 0.1 * self.mech.length, what,

@@ -3,167 +3,105 @@ compiled to machine code (numba), one pose after the other: the body
 placements along the spanning tree, the coordinates' twists, the residuals
 and Jacobian of the loop-closing joints, and the TCP with its Jacobian.
 
-These are the numbers of ``TreeKinematics._placements``, ``twists``,
+These are the numbers of ``TreeKinematics.grounded_placements``, ``twists``,
 ``closure`` and ``tcp`` (the NumPy reference, tested equal to round-off),
 for the evaluations that Newton's method repeats many times per pose, and
-that method itself, its regularity certificate and the kinematic
-condition's eigenvalues. Mimic couplings are left to the reference
-(:func:`supports`).
+that method itself (:func:`newton`), its end (:func:`finish`: actuated
+values, regularity certificates, kinematic condition), and the linear
+algebra they share (Cholesky and LU solves, the Gram matrices' eigenvalues
+by Householder tridiagonalisation and QL or Laguerre's method). Mimic
+couplings are left to the reference (:func:`supports`).
 
-Imported only by the compiled robot (maps, benchmarks, the real-time API),
-never on the path of ``pkm solve``.
+The kernel reads the model only through its table view
+(:class:`~pkmcli.model.kinematics_table.KinematicsTable`), passed to the
+compiled functions as one named tuple (:class:`Arrays`: the same machine
+code as the positional tuple it replaces, its dispatch a few microseconds
+a call, docs/kinematics_speed.md); the state update's columns and the
+actuated joints reach :func:`_newton` and :func:`_finish` as arguments of
+their own.
 
-Each kernel module is self-contained (its small helpers such as
-:func:`_fill` are its own): numba's cache of a function is invalidated when
-its own file changes, not when a compiled function it calls from another
-file does, nor a constant it imports (those are passed as arguments).
+Imported only through :func:`pkmcli.engine.kernels.load` (the compiled
+robot: maps, benchmarks, the real-time API), never on the path of
+``pkm solve``.
+
+Why one module: numba's cache of a compiled function is checked against
+its own file only (the file's modification time and size), not against
+the files of the compiled functions it calls, whose machine code it
+holds inlined, nor the constants it reads from other modules. Split over
+several files, an edit of the shared linear algebra would leave Newton's
+cached machine code running the old version (numba 0.68 does so) until
+the cache is cleared. So the compiled functions that call each other live
+in this one file, and another module's constants are passed as arguments
+(``near_half_turn``); each kernel module is self-contained in the same
+way (its small helpers such as :func:`_fill` are its own).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from pkmcli.fem import frames
-from pkmcli.model.mechanism import GROUND
-from pkmcli.model.structure import JointType
+from pkmcli.model.kinematics import TreeKinematics
+from pkmcli.model.kinematics_table import KinematicsTable
 
 
-@dataclass(frozen=True)
-class Tables:
-    """Per tree joint, per coordinate and per closing joint, the constants
-    of the equations (built by :func:`tables`); bodies are indices with the
-    ground as ``nb``."""
+def supports(tk: TreeKinematics) -> bool:
+    """Whether the kernel evaluates these kinematics (no mimic couplings)."""
+    return not tk.mimics
+
+
+class Arrays(NamedTuple):
+    """The :class:`~pkmcli.model.kinematics_table.KinematicsTable` as the
+    compiled functions' one argument ``tb`` (numba passes a named tuple as
+    one struct: no copies, fields by name), with the constant
+    ``near_half_turn`` (:data:`pkmcli.fem.frames.NEAR_HALF_TURN`)."""
 
     nb: int
-    j_parent: np.ndarray  # (J,) in an order that places parents first
+    j_parent: np.ndarray
     j_child: np.ndarray
-    j_forward: np.ndarray  # the parent is the joint's body 1
-    j_o: np.ndarray  # (J, 3) joint point
-    j_first: np.ndarray  # first column in theta
+    j_forward: np.ndarray
+    j_o: np.ndarray
+    j_first: np.ndarray
     j_ntrans: np.ndarray
-    j_trans: np.ndarray  # (J, 3, 3) translation axes (rows)
-    j_nrot: np.ndarray  # 0, 1 or 2 scalar rotations
-    j_rot: np.ndarray  # (J, 2, 3) their axes
-    j_ball: np.ndarray  # index of its ball rotation, or −1
-    c_carrier: np.ndarray  # (n,) per coordinate: body carrying its axis
-    c_axis: np.ndarray  # (n, 3)
+    j_trans: np.ndarray
+    j_nrot: np.ndarray
+    j_rot: np.ndarray
+    j_ball: np.ndarray
+    c_carrier: np.ndarray
+    c_axis: np.ndarray
     c_sign: np.ndarray
-    c_body2: np.ndarray  # body of its pivot
-    c_pivot: np.ndarray  # (n, 3)
-    c_rot: np.ndarray  # a rotation (else a translation)
-    moves: np.ndarray  # (n, nb + 1) coordinate c moves body b
-    k_a: np.ndarray  # (C,) per closing joint: its bodies, points, frame
+    c_body2: np.ndarray
+    c_pivot: np.ndarray
+    c_rot: np.ndarray
+    moves: np.ndarray
+    k_a: np.ndarray
     k_b: np.ndarray
     k_pa: np.ndarray
     k_pb: np.ndarray
-    k_frame: np.ndarray  # (C, 3, 3)
-    k_full: np.ndarray  # first of its 3 point rows, or −1
-    k_trans: np.ndarray  # (C, 3, 2) (row, axis m) of held translations, row −1 padding
-    k_rots: np.ndarray  # (C, 3, 3) (row, axis i of a, axis j of b) of held rotations
+    k_frame: np.ndarray
+    k_full: np.ndarray
+    k_trans: np.ndarray
+    k_rots: np.ndarray
     rows: int
     tcp_body: int
     tcp_point: np.ndarray
-    u_theta: np.ndarray  # state update: theta[u_theta] += delta[u_coords]
-    u_coords: np.ndarray
-    b_index: np.ndarray  # per ball joint: its rotation, first coordinate, frame
-    b_col: np.ndarray
-    b_frame: np.ndarray
-    q_revolute: np.ndarray  # (na,) per actuated joint: revolute (else prismatic),
-    q_a: np.ndarray  # its bodies, points, frame and reference value
-    q_b: np.ndarray
-    q_pa: np.ndarray
-    q_pb: np.ndarray
-    q_frame: np.ndarray  # (na, 3, 3)
-    q_ref: np.ndarray
+    near_half_turn: float
 
 
-def supports(tk) -> bool:
-    """Whether the kernel evaluates these kinematics (no mimic couplings)."""
-    return not tk._mimics
+def _arrays(t: KinematicsTable) -> Arrays:
+    """The table as the compiled functions' argument."""
+    return Arrays(t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot,
+                  t.j_rot, t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
+                  t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body,
+                  t.tcp_point,
+                  frames.NEAR_HALF_TURN)  # read here: numba would freeze another module's constant in its cache
 
 
-def tables(tk) -> Tables:
-    """The kernel's arrays of a :class:`TreeKinematics` it :func:`supports`."""
-    nb = tk.mech.nb
-    body = lambda b: nb if b == GROUND else b  # noqa: E731
-    J = len(tk.joints)
-    trans = np.zeros((J, 3, 3))
-    rot = np.zeros((J, 2, 3))
-    for k, tj in enumerate(tk.joints):
-        for i, d in enumerate(tj.trans):
-            trans[k, i] = tj.frame[d]
-        if tj.ball < 0:
-            for i, d in enumerate(tj.rot_axes):
-                rot[k, i] = tj.frame[d]
-    # closing joints, in closure()'s row order: by group, then its rows
-    rows = 0
-    a, b, pa, pb, frame, full, ktrans, krots = ([] for _ in range(8))
-    for g in tk._closure_groups:
-        k = g.a.size
-        first_full = rows if g.full else -1
-        rows += 3 * k if g.full else 0
-        trans_rows = [rows + m_i * k for m_i in range(len(g.trans))]
-        rows += k * len(g.trans)
-        rot_rows = [rows + r_i * k for r_i in range(len(g.rots))]
-        rows += k * len(g.rots)
-        for jj in range(k):
-            a.append(body(g.a[jj]))
-            b.append(body(g.b[jj]))
-            pa.append(g.pa[jj])
-            pb.append(g.pb[jj])
-            frame.append(g.frame[jj])
-            full.append(-1 if first_full < 0 else first_full + 3 * jj)
-            t = np.full((3, 2), -1, dtype=np.int64)
-            for m_i, m in enumerate(g.trans):
-                t[m_i] = (trans_rows[m_i] + jj, m)
-            ktrans.append(t)
-            r = np.full((3, 3), -1, dtype=np.int64)
-            for r_i, (i, j) in enumerate(g.rots):
-                r[r_i] = (rot_rows[r_i] + jj, i, j)
-            krots.append(r)
-    act = tk.mech.actuated
-    tcp_body, tcp_point = (nb, np.zeros(3)) if tk.mech.tcp is None else (body(tk.mech.tcp[0]), np.asarray(tk.mech.tcp[1], float))
-    i64 = lambda x: np.array(x, dtype=np.int64).reshape(-1)  # noqa: E731
-    v3 = lambda x: np.array(x, dtype=float).reshape(-1, 3)  # noqa: E731
-    return Tables(
-        nb=nb,
-        j_parent=i64([body(tj.parent) for tj in tk.joints]), j_child=i64([body(tj.child) for tj in tk.joints]),
-        j_forward=np.array([tj.parent == tj.body1 for tj in tk.joints], dtype=np.bool_),
-        j_o=v3([tj.o for tj in tk.joints]), j_first=i64([tj.first for tj in tk.joints]),
-        j_ntrans=i64([len(tj.trans) for tj in tk.joints]), j_trans=trans,
-        j_nrot=i64([0 if tj.ball >= 0 else len(tj.rot_axes) for tj in tk.joints]), j_rot=rot,
-        j_ball=i64([tj.ball for tj in tk.joints]),
-        c_carrier=i64([body(c) for c in tk._carrier]), c_axis=v3(tk._axis), c_sign=np.asarray(tk._sign, float),
-        c_body2=i64([body(c) for c in tk._body2]), c_pivot=v3(tk._pivot),
-        c_rot=np.asarray(~tk.is_translation, dtype=np.bool_), moves=np.ascontiguousarray(tk.moves, dtype=np.bool_),
-        k_a=i64(a), k_b=i64(b), k_pa=v3(pa), k_pb=v3(pb), k_frame=np.array(frame, dtype=float).reshape(-1, 3, 3),
-        k_full=i64(full), k_trans=np.array(ktrans, dtype=np.int64).reshape(-1, 3, 2),
-        k_rots=np.array(krots, dtype=np.int64).reshape(-1, 3, 3), rows=rows,
-        tcp_body=int(tcp_body), tcp_point=tcp_point,
-        u_theta=i64(tk._scalar_theta), u_coords=i64(tk._scalar_coords),
-        b_index=i64([tj.ball for tj, _ in tk._ball_joints]), b_col=i64([col for _, col in tk._ball_joints]),
-        b_frame=np.array([tj.frame for tj, _ in tk._ball_joints], dtype=float).reshape(-1, 3, 3),
-        q_revolute=np.array([je.type is JointType.REVOLUTE for je in act], dtype=np.bool_),
-        q_a=i64([body(je.a) for je in act]), q_b=i64([body(je.b) for je in act]),
-        q_pa=v3([je.pa for je in act]), q_pb=v3([je.pb for je in act]),
-        q_frame=np.array([je.frame for je in act], dtype=float).reshape(-1, 3, 3),
-        q_ref=np.array([je.reference for je in act], dtype=float),
-    )
-
-
-def _arrays(t: Tables) -> tuple:
-    """The tables as the kernel's argument tuple (numba unpacks it)."""
-    return (t.nb, t.j_parent, t.j_child, t.j_forward, t.j_o, t.j_first, t.j_ntrans, t.j_trans, t.j_nrot, t.j_rot,
-            t.j_ball, t.c_carrier, t.c_axis, t.c_sign, t.c_body2, t.c_pivot, t.c_rot, t.moves,
-            t.k_a, t.k_b, t.k_pa, t.k_pb, t.k_frame, t.k_full, t.k_trans, t.k_rots, t.rows, t.tcp_body, t.tcp_point,
-            frames.NEAR_HALF_TURN)  # read here: numba would freeze another module's constant in its cache
-
-
-def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
+def evaluate(t: KinematicsTable, theta: np.ndarray, balls: np.ndarray, target: np.ndarray | None):
     """For a batch of states (``theta`` (P, m), ``balls`` (P, k, 3, 3)):
     placements ``R`` (P, nb + 1, 3, 3), ``t`` (P, nb + 1, 3) with the ground
     last; the closure residuals (P, e) and Jacobian (P, e, n), followed,
@@ -177,7 +115,7 @@ def evaluate(t: Tables, theta: np.ndarray, balls: np.ndarray, target: np.ndarray
                      _arrays(t))
 
 
-def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: float, length: float,
+def newton(t: KinematicsTable, theta, balls, target, start, iterations: int, tolerance: float, length: float,
            row_scale, col_scale, damping: float):
     """Newton's method on the inverse kinematic equations of each pose,
     the steps of ``BatchPoseSolver._newton`` (damped normal equations, up
@@ -211,7 +149,7 @@ def newton(t: Tables, theta, balls, target, start, iterations: int, tolerance: f
 
 
 def clearly_regular(Js: np.ndarray, gap: float) -> np.ndarray:
-    """``BatchPoseSolver._clearly_regular``: (P,) the scaled Jacobians
+    """:func:`pkmcli.engine.certificates.clearly_regular`: (P,) the scaled Jacobians
     (P, e, n) are certainly of full column rank, by the bound
     ``λ_min ≥ 1 / trace(G⁻¹)`` on their Gram matrices scaled to unit
     diagonal, against ``gap`` times n."""
@@ -241,8 +179,8 @@ def _regular(J, e, gap, G, Li, s):
 def _add_rows(G, J, start, stop):
     """G (n, n) += J[k]ᵀ J[k] for rows k in [start, stop), in order (one
     accumulation order wherever the same rows are added), skipping zeros:
-    the whole square, whose fixed-length inner loop vectorises (twice as
-    fast as the upper triangle alone)."""
+    the whole square, whose fixed-length inner loop vectorises (the upper
+    triangle alone would not)."""
     n = J.shape[1]
     for k in range(start, stop):
         for i in range(n):
@@ -392,7 +330,7 @@ def _eig(A, d, off, v, w):
 @njit(cache=True)
 def _sort(d):
     """Sort the few entries of ``d`` in place, ascending, NaN last (insertion
-    sort: numba's sort costs more than a small eigenvalue problem)."""
+    sort: numba's sort has a fixed cost out of scale with a few entries)."""
     for i in range(1, d.size):
         x = d[i]
         j = i - 1
@@ -405,7 +343,7 @@ def _sort(d):
 @njit(cache=True)
 def _condition_of(d, null, limit):
     """The condition number from ascending Gram eigenvalues ``d`` without
-    the ``null`` smallest (``BatchPoseSolver._condition``): NaN where it
+    the ``null`` smallest (:func:`pkmcli.engine.certificates.condition`): NaN where it
     is not below ``limit`` (the Gram matrix would lose digits there: the
     caller takes an SVD, which also tells a singular Jacobian: infinite).
     (numba raises on a division by zero: a zero eigenvalue is checked.)"""
@@ -415,7 +353,7 @@ def _condition_of(d, null, limit):
     return c if c < limit else np.nan  # (not c < limit: NaN too)
 
 
-def finish(t: Tables, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nulls: tuple[int, int], gap: float,
+def finish(t: KinematicsTable, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nulls: tuple[int, int], gap: float,
            limit: float):
     """``BatchPoseSolver._finish`` of inverse kinematic poses, pose by pose:
     from the last Newton evaluation (placements ``R``, ``t_`` with the
@@ -444,9 +382,9 @@ def finish(t: Tables, R, t_, Js, ok, q_near, row_scale, col_scale, task_rows, nu
 
 @njit(cache=True)
 def _finish(R, tt, Js, ok, q_near, row_scale, col_scale, tcp_task, others, null_fk, null_task, gap, limit, tb, act):
-    rows, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves = tb[26], tb[11], tb[12], tb[13], tb[14], tb[15], \
-        tb[16], tb[17]
-    tcp_body, tcp_point, near_half_turn = tb[27], tb[28], tb[29]
+    rows, c_carrier, c_axis, c_sign, c_body2, c_pivot, c_rot, moves = tb.rows, tb.c_carrier, tb.c_axis, tb.c_sign, \
+        tb.c_body2, tb.c_pivot, tb.c_rot, tb.moves
+    tcp_body, tcp_point, near_half_turn = tb.tcp_body, tb.tcp_point, tb.near_half_turn
     P, n, na = R.shape[0], c_axis.shape[0], act[6].size
     q = np.empty((P, na))
     task = np.empty((P, 6))
@@ -643,7 +581,7 @@ def _pivot_sums(d, b2, x):
 @njit(cache=True)
 def _hypot(a, b):
     """√(a² + b²), by the plain formula where it neither overflows nor
-    underflows (np.hypot costs more than the whole QL step)."""
+    underflows (np.hypot's scaling is needed only outside that range)."""
     m = max(abs(a), abs(b))
     if 1e-150 < m < 1e150:
         return np.sqrt(a * a + b * b)
@@ -656,11 +594,10 @@ def _tridiagonal(a, d, e, v, w):
     overwritten) to tridiagonal form: diagonal ``d``, subdiagonal ``e[1:]``
     (``e[0]`` = 0); ``v``, ``w`` (n,) scratch. Column by column from the
     first, as LAPACK's dsytrd of the lower triangle (which
-    ``numpy.linalg.eigvalsh`` runs; EISPACK's tred2, from the last,
-    lost up to 4× more of the smallest eigenvalue here); each reflection
-    updates the whole trailing square, row by row: contiguous row
-    operations, which vectorise (twice the flops of one triangle, in less
-    time)."""
+    ``numpy.linalg.eigvalsh`` runs; EISPACK's tred2, from the last, loses
+    more of the smallest eigenvalue); each reflection updates the whole
+    trailing square, row by row: contiguous row operations, which
+    vectorise (one triangle's would not)."""
     n = d.size
     e[0] = 0.0
     for k in range(n - 1):
@@ -966,7 +903,7 @@ def _substitute(L, b):
 @njit(cache=True)
 def _newton(theta, balls, target, warm, R0, t0, J0, r0, source, order, iterations, floor, L, row_scale, col_scale, damping,
             u_theta, u_coords, b_index, b_col, b_frame, tb):
-    nb, rows, n = tb[0], tb[26], tb[12].shape[0]
+    nb, rows, n = tb.nb, tb.rows, tb.c_axis.shape[0]
     P = theta.shape[0]
     e = rows + 6
     with_tcp = P >= 0  # True, typed as a plain bool: one compiled _eval_pose for both callers
@@ -1030,13 +967,13 @@ def _newton(theta, balls, target, warm, R0, t0, J0, r0, source, order, iteration
     return theta, balls, converged, R, t, Js, rs
 
 
-@njit(cache=True, inline='always')  # (a call per pose and step: inlined, 6 % of Newton's time)
+@njit(cache=True, inline='always')  # inlined: a call per pose and step
 def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
     """A pose's first Newton evaluation from row p of the starts
     (``BatchPoseSolver._warm``): their placements (the ground appended),
     scaled Jacobian and closure residuals, and the TCP rows against the
     pose's ``target``."""
-    nb, rows, tcp_body, tcp_point, near_half_turn = tb[0], tb[26], tb[27], tb[28], tb[29]
+    nb, rows, tcp_body, tcp_point, near_half_turn = tb.nb, tb.rows, tb.tcp_body, tb.tcp_point, tb.near_half_turn
     for k in range(nb + 1):
         for i in range(3):
             t[k, i] = t0[p, k, i] if k < nb else 0.0
@@ -1051,7 +988,7 @@ def _warm_start(p, R0, t0, J0, r0, target, row_scale, R, t, Js, rs, work, tb):
         rs[i] *= row_scale[i]
 
 
-@njit(cache=True, inline='always')  # (a call per pose and step: inlined, 6 % of Newton's time)
+@njit(cache=True, inline='always')  # inlined: a call per pose and step
 def _stepped(theta, balls, alpha, step, th, bt, u_theta, u_coords, b_index, b_col, b_frame, work):
     """The state ``th``, ``bt`` after ``alpha`` times the coordinate
     increments ``step`` from ``theta``, ``balls`` (``TreeKinematics.update``)."""
@@ -1210,7 +1147,7 @@ def _work(n):
 
 @njit(cache=True)
 def _evaluate(theta, balls, with_tcp, target, tb):
-    nb, rows, n = tb[0], tb[26], tb[12].shape[0]
+    nb, rows, n = tb.nb, tb.rows, tb.c_axis.shape[0]
     P = theta.shape[0]
     e = rows + (6 if with_tcp else 0)
     R = np.zeros((P, nb + 1, 3, 3))
@@ -1387,3 +1324,17 @@ def _tcp_error(Rp_, tp_, target, res, rows, tcp_body, tcp_point, near_half_turn,
     _log_rotation(R_err, rv, near_half_turn)
     for i in range(3):
         res[rows + 3 + i] = rv[i]
+
+
+def compiled_functions(newton: bool, task: bool) -> list:
+    """The compiled functions the batched engine runs (for checks of
+    numba's cache): the stiffness's certificate always; with the compiled
+    inverse kinematics (``newton``) the nearest-start search, and for task
+    coordinates (``task``) Newton's rounds and their end, else (forward
+    kinematics: NumPy Newton) the regularity certificate and the
+    condition's eigenvalues."""
+    out: list = [_clearly_definite]
+    if newton:
+        out.append(_nearest)
+        out += [_newton, _finish] if task else [_clearly_regular, _gram_eigenvalues]
+    return out
