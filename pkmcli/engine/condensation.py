@@ -7,19 +7,19 @@ round-off and certify the same geometries).
 
 The reduced model knows nothing of the kernel: its tables are built here on
 first use, from the model's public attributes, and kept beside it. numba is
-imported by :func:`_condensation_kernel` only, the first time a kernel is
-asked for (never on the path of ``pkm solve``).
+imported through :func:`pkmcli.engine.kernels.load` only, the first time a
+kernel is asked for (never on the path of ``pkm solve``).
 """
 
 from __future__ import annotations
 
-import functools
 import weakref
 from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pkmcli.engine import kernels
 from pkmcli.fem.reduced import Geometry, ReducedModel
 
 if TYPE_CHECKING:
@@ -30,16 +30,15 @@ if TYPE_CHECKING:
 _TABLES: weakref.WeakKeyDictionary[ReducedModel, Tables | None] = weakref.WeakKeyDictionary()
 
 
-@functools.cache
 def _condensation_kernel() -> tuple[ModuleType, ModuleType] | None:
     """The compiled condensation and its table builder, or None where numba
-    is not installed: the gateway to numba of the condensation, imported
-    once."""
-    try:  # numba is a heavy edge: only where a kernel is asked for
-        from pkmcli.engine.kernels import condensation, condensation_tables  # noqa: PLC0415
+    is not installed (through the kernels' one gateway, :func:`kernels.load
+    <pkmcli.engine.kernels.load>`)."""
+    try:
+        ks = kernels.load()
     except ImportError:  # numba not installed on this platform
         return None
-    return condensation, condensation_tables
+    return ks.condensation, ks.condensation_tables
 
 
 def kernel_tables(model: ReducedModel) -> Tables | None:

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
-from pkmcli.fem.frames import cross, echelon_basis, exp_rotation, extent, log_rotation, skew
+from pkmcli.fem.frames import cross, echelon_basis, exp_rotation, extent, log_rotation, scipy_linalg, skew
 from pkmcli.fem.motion import describe_twist
 from pkmcli.model.compile import Placement
 from pkmcli.model.structure import BodyKind, JointType, Structure
@@ -456,12 +457,11 @@ def matrix_rank(J: np.ndarray, tol: float = 1e-9) -> int:
     return _rank_of(np.linalg.svd(J, compute_uv=False), tol)
 
 
-def lapack():
-    """SciPy's LAPACK wrappers, imported on the first exact solve: maps of
-    the compiled robot start without SciPy."""
-    from scipy.linalg import lapack as module  # noqa: PLC0415 -- SciPy: the exact solver only
-
-    return module
+def lapack() -> ModuleType:
+    """SciPy's LAPACK wrappers, through SciPy's one gateway
+    (:func:`~pkmcli.fem.frames.scipy_linalg`): maps of the compiled robot
+    start without SciPy."""
+    return scipy_linalg().lapack
 
 
 def clear_gram(J: np.ndarray, tol: float) -> np.ndarray | None:

@@ -1,6 +1,7 @@
 """Compiled (numba) kernels of the batched engine: the pose solver's
 equations and Newton rounds (:mod:`.kinematics`), the node geometry of a
-pose (:mod:`.geometry`), the condensation (:mod:`.condensation`) and the
+pose (:mod:`.geometry`), the condensation (:mod:`.condensation`, its
+tables built by :mod:`.condensation_tables`) and the
 check of numba's cache (:mod:`.cache`).
 
 Those modules import numba: the engine reaches them only through
@@ -20,6 +21,7 @@ class Kernels(NamedTuple):
     kinematics: ModuleType
     geometry: ModuleType
     condensation: ModuleType
+    condensation_tables: ModuleType
     cache: ModuleType
 
 
@@ -27,6 +29,12 @@ class Kernels(NamedTuple):
 def load() -> Kernels:
     """The kernel modules, imported (with numba) on the first call."""
     # numba takes a second to import: only the compiled robot pays it
-    from pkmcli.engine.kernels import cache, condensation, geometry, kinematics  # noqa: PLC0415
+    from pkmcli.engine.kernels import (  # noqa: PLC0415
+        cache,
+        condensation,
+        condensation_tables,
+        geometry,
+        kinematics,
+    )
 
-    return Kernels(kinematics, geometry, condensation, cache)
+    return Kernels(kinematics, geometry, condensation, condensation_tables, cache)
