@@ -308,9 +308,9 @@ def test_a_long_chain_is_checked_in_linear_time(tmp_path):
     p = tmp_path / "chain.urdf"
     p.write_text(f'<?xml version="1.0"?><robot name="c">{links}{joints}</robot>')
     from pkmcli.io.safe_xml import read_xml
-    from pkmcli.io.urdf_source import _check_tree
+    from pkmcli.io.urdf_tree import check_tree
 
-    base, found, loops = _check_tree(str(p), read_xml(p))
+    base, found, loops = check_tree(str(p), read_xml(p))
     assert base == "l0" and len(found) == n and not loops
 
 

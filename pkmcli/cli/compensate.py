@@ -87,7 +87,7 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
         return
     if out is None:
         raise InputError(Problem("-o", "--poses needs -o OUT.csv|.jsonl|.parquet"))
-    from pkmcli.io.files import refuse_overwrite
+    from pkmcli.io.robot_file import refuse_overwrite
 
     refuse_overwrite(out, file, [poses_file])
     _many(robot, poses_file, w, out, run)

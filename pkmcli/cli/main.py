@@ -172,7 +172,7 @@ def export(file, target, q, tcp, wrench, point, out, overrides) -> None:
     the model at a pose, or the robot file as URDF or as YAML (the same
     model, every result preserved)."""
     from pkmcli.io.atomic import write_text
-    from pkmcli.io.files import refuse_overwrite
+    from pkmcli.io.robot_file import refuse_overwrite
     from pkmcli.robot import load
 
     refuse_overwrite(out, file)
@@ -246,7 +246,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     still written; the summary says how many and why), 2 on bad input."""
     import numpy as np
 
-    from pkmcli.io.files import refuse_overwrite
+    from pkmcli.io.robot_file import refuse_overwrite
     from pkmcli.io.map_output import check_place, output_format
     from pkmcli.robot import load
     from pkmcli.studies import maps

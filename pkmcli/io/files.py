@@ -20,14 +20,3 @@ def read_capped(path: str | Path, limit: int) -> bytes:
     if len(data) > limit:
         raise InputError(Problem("", f"file is larger than {limit} bytes", Location(name, 1, 1)))
     return data
-
-
-def refuse_overwrite(out: str | Path, robot_file: str | Path, inputs=(), option: str = "-o") -> None:
-    """Refuse (exit 2) an output that is one of the run's inputs: the robot
-    file, a file it extends, or ``inputs`` (a pose or measurements file)."""
-    from pkmcli.io.robot_file import source_files
-
-    target = Path(out).resolve()
-    for p in [*source_files(robot_file), *inputs]:
-        if Path(p).resolve() == target:
-            raise InputError(Problem(option, f"{out} is an input of this run ({p}): write the output elsewhere"))

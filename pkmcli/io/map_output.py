@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import json
 import os
 import re
@@ -31,11 +32,15 @@ import shutil
 from pathlib import Path
 from typing import Iterator
 
-from pkmcli.errors import InputError, Problem
-from pkmcli.io.run_record import PARQUET_KEY, RunRecord, check_same_run, read_record, writer_lock
+import numpy as np
 
-#: The columns of a map that hold text; every other one is a float64.
-TEXT_COLUMNS = ("status", "message")
+from pkmcli.errors import InputError, Problem
+from pkmcli.io.arrow import pyarrow
+from pkmcli.io.atomic import write_text
+from pkmcli.io.map_columns import TEXT_COLUMNS
+from pkmcli.io.run_record import PARQUET_KEY, RunRecord, check_same_run, read_record, writer_lock
+from pkmcli.io.tables import csv_header, table_format
+
 _PART = re.compile(r"^part-(\d{6,})\.(parquet|arrow)$")
 MANIFEST = "_pkm_run.json"
 #: Chunks of a row group of a Parquet map's file (64 × 1024 rows, some
@@ -52,8 +57,6 @@ def check_place(out: str | Path) -> None:
     """Fail at once, before any work (the kernels' first compilation takes
     20 s), if ``out`` cannot be where it is asked: its folder missing, its
     name too long (OSError named after ``out``)."""
-    import errno
-
     path = Path(out)
     try:
         path.stat()
@@ -67,8 +70,6 @@ def check_place(out: str | Path) -> None:
 
 def output_format(out: str | Path) -> str:
     """``csv``, ``jsonl``, ``parquet`` (by the suffix) or ``dataset``."""
-    from pkmcli.io.tables import table_format
-
     if is_dataset(out):
         table_format("dataset.parquet")  # the same need of pyarrow
         return "dataset"
@@ -85,8 +86,7 @@ def part_table(columns: list[str], table: dict, record: str | None = None):
     """A chunk's columns as an Arrow table: text columns as strings, every
     other one float64 (NaN cells as nulls), the run's record in its
     metadata when given."""
-    import numpy as np
-    import pyarrow as pa
+    pa, _ = pyarrow()
 
     arrays, schema = [], []
     n = len(next(iter(table.values()), []))
@@ -107,7 +107,7 @@ def write_part(folder: Path, chunk: int, columns: list[str], table: dict) -> Non
     """Write chunk ``chunk`` of a dataset as a complete Parquet part in
     ``folder``: to a hidden temporary name, synced, then renamed (readers
     skip names starting with ``.``)."""
-    import pyarrow.parquet as pq
+    _, pq = pyarrow()
 
     target = Path(folder) / part_name(chunk)
     tmp = target.with_name("." + target.name + ".tmp")
@@ -120,7 +120,7 @@ def write_journal(folder: Path, chunk: int, table) -> None:
     """Write chunk ``chunk`` of a Parquet map (an Arrow table) as its
     journal part: Arrow IPC, complete or absent (a hidden temporary name,
     synced, renamed)."""
-    import pyarrow as pa
+    pa, _ = pyarrow()
 
     target = Path(folder) / part_name(chunk, "arrow")
     tmp = target.with_name("." + target.name + ".tmp")
@@ -131,7 +131,7 @@ def write_journal(folder: Path, chunk: int, table) -> None:
 
 def read_journal(path: Path):
     """A journal part's table (memory-mapped)."""
-    import pyarrow as pa
+    pa, _ = pyarrow()
 
     with pa.memory_map(str(path)) as source:
         return pa.ipc.open_file(source).read_all()
@@ -217,9 +217,6 @@ class MapOutput:
         return self._record_path.exists() or any(self._part_chunks())
 
     def _fresh(self) -> None:
-        from pkmcli.io.atomic import write_text
-        from pkmcli.io.tables import csv_header
-
         if self.fmt == "dataset":
             self._clear_dataset()
         elif self.fmt == "parquet":
@@ -267,7 +264,7 @@ class MapOutput:
 
     def _resume_finished(self) -> None:
         """A complete Parquet map: this run's, and then nothing to do."""
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
 
         try:
             meta = pq.read_metadata(self.out)
@@ -283,7 +280,7 @@ class MapOutput:
         self._merged = True
 
     def _resume_parts(self, n_rows: int) -> None:
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
 
         for p in self.parts.glob(".part-*.tmp"):  # a part a killed worker was writing
             p.unlink()
@@ -352,7 +349,7 @@ class MapOutput:
             self._flush()
 
     def _flush(self) -> None:
-        import pyarrow as pa
+        pa, _ = pyarrow()
 
         if self._buffer:
             group = pa.concat_tables(self._buffer)
@@ -371,8 +368,6 @@ class MapOutput:
         if self.fmt == "parquet" and not self._merged:
             self._end_merge(complete)
         if complete and self.fmt == "dataset":
-            from pkmcli.io.atomic import write_text
-
             doc = json.loads(self.record.to_json())
             doc["complete"] = dict(summary or {}, parts=self.n_chunks)
             write_text(self._record_path, json.dumps(doc, sort_keys=True) + "\n")
@@ -384,7 +379,7 @@ class MapOutput:
         parts' folder: a run killed halfway leaves nothing beside the
         output (the folder goes on a resume, which builds it again from
         the parts, or on a fresh start)."""
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
 
         if self._writer is None:
             self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")

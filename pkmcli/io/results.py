@@ -23,22 +23,16 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pkmcli.errors import InputError, Location, Problem
+from pkmcli.errors import InputError, Location, Problem, did_you_mean
+from pkmcli.io.arrow import pyarrow
 from pkmcli.io.csv_input import Columns, Others, parse_number, raise_problems, read_table
+from pkmcli.io.map_columns import OUTPUT_COLUMNS, TEXT_COLUMNS
 from pkmcli.limits import check_json_nesting
 
 #: Task coordinate names, positions first.
 COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
 POSITIONS = ("x", "y", "z")
 SUFFIXES = (".csv", ".jsonl", ".ndjson", ".parquet")
-#: Columns of a map (or a compensation) that hold text, not numbers.
-TEXT_COLUMNS = ("status", "message")
-
-
-def _did_you_mean(word: str, choices) -> str:
-    from pkmcli.errors import did_you_mean
-
-    return did_you_mean(word, choices)
 
 
 def _cell(column: str, text: str, where: Location, problems: list[Problem]) -> Any:
@@ -88,8 +82,6 @@ def _read_csv(p: Path, name: str) -> list[dict]:
     """The rows of a map's CSV, read strictly (:mod:`pkmcli.io.csv_input`):
     its columns are a map's (or a compensation's), those of any name
     before ``status`` being the robot's actuated joints."""
-    from pkmcli.studies.maps import OUTPUT_COLUMNS  # named where maps are made
-
     columns = Columns.of(optional=set(COORDINATES) | OUTPUT_COLUMNS, others=Others.BEFORE_STATUS)
     table = read_table(p, "plot", columns)
     problems: list[Problem] = []
@@ -119,7 +111,7 @@ def _read_jsonl(p: Path, name: str) -> list[dict]:
 
 def _read_parquet(p: Path, name: str) -> list[dict]:
     try:
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
     except ImportError:
         raise InputError(Problem(name, "reading .parquet needs pyarrow (pip install pyarrow); "
                                        "or write the map as .csv or .jsonl")) from None
@@ -203,7 +195,7 @@ class MapData:
         if column not in self.columns:
             known = [k for k in self.names if k != "status"]
             raise InputError(Problem("--column", f"unknown column {column!r} in {self.name}"
-                                     + _did_you_mean(column, known)
+                                     + did_you_mean(column, known)
                                      + "; columns: " + ", ".join(known)))
         return self.columns[column]
 
@@ -299,7 +291,7 @@ class MapData:
         for c in at:
             if c not in self.coords:
                 raise InputError(Problem("--at", f"unknown coordinate {c!r} in {self.name}"
-                                         + _did_you_mean(c, self.coords)
+                                         + did_you_mean(c, self.coords)
                                          + "; coordinates: " + ", ".join(self.coords)))
         values = self.column(column)
         vary = [c for c in self.varying() if c not in at]

@@ -12,7 +12,8 @@ from pydantic import BaseModel, ValidationError
 
 from pkmcli.errors import InputError, Location, Problem, did_you_mean
 from pkmcli.io.overrides import Override, apply_overrides, value_at
-from pkmcli.io.yaml_source import SourceMap, dotted, read_yaml
+from pkmcli.io.urdf_source import read_urdf
+from pkmcli.io.yaml_source import SourceMap, dotted, merge, read_yaml
 from pkmcli.limits import (
     MAX_BODIES,
     MAX_ELEMENTS,
@@ -260,31 +261,11 @@ def validate_document(data: Any, source: SourceMap) -> RobotSpec:
 
 
 
-def merge(base: Any, override: Any) -> Any:
-    """``override`` merged into ``base``: mappings key by key (recursively),
-    anything else replaced; a key of ``override`` whose value is null
-    removes that key of ``base`` (the only way a derived file can take a
-    key away, e.g. ``axis2: null`` to make a universal joint spherical).
-    A null for a key that ``base`` lacks is kept, so that validation still
-    reports a misspelled key."""
-    if isinstance(base, dict) and isinstance(override, dict):
-        out = dict(base)
-        for k, v in override.items():
-            if k in base and v is None:
-                del out[k]
-            else:
-                out[k] = merge(base[k], v) if k in base else v
-        return out
-    return override
-
-
 def read_document(path: str | Path, _depth: int = 0) -> tuple[Any, SourceMap]:
     """Read a robot file -- YAML, a URDF (``.urdf``) or a YAML sidecar of a
     URDF (key ``urdf:``, see :mod:`pkmcli.io.urdf_source`) -- and, through
     ``extends``, the files it modifies."""
     if Path(path).suffix.lower() == ".urdf":
-        from pkmcli.io.urdf_source import read_urdf
-
         return read_urdf(path)
     data, source = read_yaml(path)
     if isinstance(data, dict) and "urdf" in data:
@@ -339,10 +320,17 @@ def source_files(path: str | Path) -> list[Path]:
     return out
 
 
+def refuse_overwrite(out: str | Path, robot_file: str | Path, inputs=(), option: str = "-o") -> None:
+    """Refuse (exit 2) an output that is one of the run's inputs: the robot
+    file, a file it extends, or ``inputs`` (a pose or measurements file)."""
+    target = Path(out).resolve()
+    for p in [*source_files(robot_file), *inputs]:
+        if Path(p).resolve() == target:
+            raise InputError(Problem(option, f"{out} is an input of this run ({p}): write the output elsewhere"))
+
+
 def _sidecar(path, data: dict, source: SourceMap) -> tuple[Any, SourceMap]:
     """A YAML sidecar: the structural data of the URDF it names."""
-    from pkmcli.io.urdf_source import read_urdf
-
     where = source.value(("urdf",))
     target = data["urdf"]
     if not isinstance(target, str):

@@ -21,6 +21,11 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Iterator, Sequence
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not on POSIX (Windows): no lock
+    fcntl = None  # type: ignore[assignment]
+
 import numpy as np
 
 from pkmcli.errors import InputError, Problem
@@ -132,9 +137,7 @@ def writer_lock(path: Path, out: str | Path) -> Iterator[None]:
     second writer is refused (exit 2). The system drops the lock when its
     holder ends, however it ends, so a killed run leaves nothing that
     blocks ``--resume``. Without ``fcntl`` (Windows) there is no lock."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not on POSIX
+    if fcntl is None:  # pragma: no cover - not on POSIX
         yield
         return
     fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from types import ModuleType
 
 from pkmcli.errors import InputError, Location, Problem
 from pkmcli.io.files import read_capped
@@ -51,11 +52,18 @@ def _check_shape(data: bytes, name: str) -> None:
             raise InputError(Problem("", f"more than {MAX_XML_ELEMENTS} elements in the file (pkm's limit)", where))
 
 
+def lxml_etree() -> ModuleType:
+    """lxml's ``etree``, imported on first use: the one door to lxml, which
+    only URDF files need (YAML robot files never load it)."""
+    from lxml import etree  # noqa: PLC0415 -- heavy: only where a URDF is read or written
+
+    return etree
+
+
 def read_xml(path: str | Path):
     """The root element of the XML file ``path``; InputError, located,
     for an unreadable, oversized, DOCTYPE-carrying or malformed file."""
-    from lxml import etree
-
+    etree = lxml_etree()
     name = str(path)
     where = Location(name, 1, 1)
     data = read_capped(path, MAX_FILE_BYTES)

@@ -9,10 +9,13 @@ import io
 import json
 import math
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
 from pkmcli.errors import InputError, Problem
+from pkmcli.io.arrow import pyarrow
+from pkmcli.io.atomic import atomic_file, write_text
 
 FORMATS = {".csv": "csv", ".jsonl": "jsonl", ".parquet": "parquet"}
 
@@ -23,7 +26,7 @@ def table_format(path: str | Path) -> str:
         raise InputError(Problem("-o", f"{path}: the output must end in .csv, .jsonl or .parquet"))
     if fmt == "parquet":
         try:
-            import pyarrow  # noqa: F401
+            pyarrow()
         except ImportError:
             raise InputError(Problem("-o", "Parquet output needs pyarrow: pip install '.[parquet]'")) from None
     return fmt
@@ -99,9 +102,9 @@ def _quoted(cell: str) -> str:
 
 def _compiled_csv(cols: list) -> str:
     """CSV rows of several columns, float64 arrays among them."""
-    from pkmcli.io.csv_kernel import csv_rows
-
-    arrays, texts, layout = [], [], []
+    arrays: list[np.ndarray] = []
+    texts: list[list[str]] = []
+    layout: list[int] = []
     for c in cols:
         if _doubles(c):
             layout.append(len(arrays))
@@ -110,7 +113,15 @@ def _compiled_csv(cols: list) -> str:
             layout.append(-1 - len(texts))
             cells = _cells(_values(c))
             texts.append(cells if _plain(cells) else [_quoted(cell) for cell in cells])
-    return csv_rows(np.stack(arrays, axis=1), layout, texts)
+    return _csv_kernel().csv_rows(np.stack(arrays, axis=1), layout, texts)
+
+
+def _csv_kernel() -> ModuleType:
+    """The compiled CSV writer, imported on first use: it imports numba,
+    which commands that write no table (``pkm solve``) never load."""
+    from pkmcli.io import csv_kernel  # noqa: PLC0415 -- numba: only where a table is written
+
+    return csv_kernel
 
 
 def warm_up(fmt: str) -> None:
@@ -140,16 +151,12 @@ class TableWriter:
         """Write the file if ``complete``; else leave nothing."""
         if not complete:
             return
-        from pkmcli.io.atomic import atomic_file, write_text
-
         if self.fmt != "parquet":
             table = {c: [r[c] for r in self._rows] for c in self.columns}
             head = csv_header(self.columns) if self.fmt == "csv" else ""
             write_text(self.path, head + format_rows(self.fmt, self.columns, table))
             return
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
+        pa, pq = pyarrow()
         table = pa.Table.from_pylist(self._rows) if self._rows else pa.table({c: [] for c in self.columns})
         with atomic_file(self.path, "wb") as f:
             pq.write_table(table, f)

@@ -307,6 +307,24 @@ class _Builder:
         return value.translate(self.restore) if self.restore and isinstance(value, str) else value
 
 
+def merge(base: Any, override: Any) -> Any:
+    """``override`` merged into ``base``: mappings key by key (recursively),
+    anything else replaced; a key of ``override`` whose value is null
+    removes that key of ``base`` (the only way a derived file can take a
+    key away, e.g. ``axis2: null`` to make a universal joint spherical).
+    A null for a key that ``base`` lacks is kept, so that validation still
+    reports a misspelled key."""
+    if isinstance(base, dict) and isinstance(override, dict):
+        out = dict(base)
+        for k, v in override.items():
+            if k in base and v is None:
+                del out[k]
+            else:
+                out[k] = merge(base[k], v) if k in base else v
+        return out
+    return override
+
+
 def read_yaml(path: str | Path) -> tuple[Any, SourceMap]:
     """Read one YAML document; return its data and where each value was.
 

@@ -483,7 +483,7 @@ def identify(file: str | Path, measurements: str | Path, params: Sequence[str], 
     :func:`fitted_document`); InputError when ``out`` is one of the
     inputs (the robot file, a file it extends, the measurements)."""
     from pkmcli.io.atomic import write_text
-    from pkmcli.io.files import refuse_overwrite
+    from pkmcli.io.robot_file import refuse_overwrite
     from pkmcli.robot import load
 
     if out:

@@ -20,18 +20,11 @@ import numpy as np
 from pkmcli.engine.batched import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
+from pkmcli.io.map_columns import DISPLACEMENT_COLUMNS, DOF, INDEX_COLUMNS, MATRIX_COLUMNS, OUTPUT_COLUMNS
 
 #: Poses per chunk: the unit of work and of writing, two batches.
 CHUNK = 2 * BATCH
-DOF = ("x", "y", "z", "rx", "ry", "rz")
-DISPLACEMENT_COLUMNS = ["disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z"]
-INDEX_COLUMNS = [
-    "kt_min", "kt_max", "kr_min", "kr_max",
-    "ct_min", "ct_max", "cr_min", "cr_max",
-    "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz",
-    "stiffness_condition", "kinematic_condition",
-]
-MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
+
 
 @dataclass(frozen=True)
 class Poses:
@@ -135,11 +128,6 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
     check_size(count, "--count")
     s = np.linspace(0.0, 1.0, count)[:, None]
     return Poses(PoseKind.TASK, ("x", "y", "z"), a + s * (b - a))
-
-
-#: A map's own output columns: known in a pose file and ignored there, so
-#: that a map's CSV can be fed back as poses (or as targets).
-OUTPUT_COLUMNS = frozenset(["status", "message"] + DISPLACEMENT_COLUMNS + INDEX_COLUMNS + MATRIX_COLUMNS)
 
 
 def from_csv(robot, path: str | Path, option: str = "--poses",

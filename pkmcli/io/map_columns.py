@@ -1,0 +1,22 @@
+"""The columns of a map's output (``pkm map``, ``pkm compensate``): a file
+format, read back by ``pkm plot`` and as poses (``--poses``), named here
+once for the writers and the readers."""
+
+from __future__ import annotations
+
+#: The six components of a twist or a wrench, translations first.
+DOF = ("x", "y", "z", "rx", "ry", "rz")
+#: The columns of a row that hold text, not numbers: why a pose failed.
+TEXT_COLUMNS = ("status", "message")
+DISPLACEMENT_COLUMNS = ["disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z"]
+INDEX_COLUMNS = [
+    "kt_min", "kt_max", "kr_min", "kr_max",
+    "ct_min", "ct_max", "cr_min", "cr_max",
+    "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz",
+    "stiffness_condition", "kinematic_condition",
+]
+#: The upper triangle of the stiffness matrix, row by row.
+MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
+#: A map's own output columns: known in a pose file and ignored there, so
+#: that a map's CSV can be fed back as poses (or as targets).
+OUTPUT_COLUMNS = frozenset([*TEXT_COLUMNS, *DISPLACEMENT_COLUMNS, *INDEX_COLUMNS, *MATRIX_COLUMNS])
