@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 import pytest
-
 from helpers import ROBOTS, run
-from pkmcli.studies import bench
-from pkmcli.studies.maps import PoseKind
+
 from pkmcli.robot import Robot, load
+from pkmcli.studies import bench, bench_poses
+from pkmcli.studies.maps import PoseKind
 
 KEYS = ("poses_per_second", "single_pose_ms", "opensees_ms_per_pose", "ratio_vs_opensees")
 
@@ -140,7 +140,7 @@ def test_bad_options_exit_2(args):
 
 def test_per_axis_is_the_smallest_count():
     for n, k in [(1, 3), (8, 3), (9, 3), (20000, 3), (20000, 6), (64, 6), (5, 1)]:
-        c = bench.per_axis(n, k)
+        c = bench_poses.per_axis(n, k)
         assert c**k >= n and (c == 1 or (c - 1) ** k < n)
 
 
@@ -149,7 +149,7 @@ def test_task_grid_around_the_file_configuration():
     poses = bench.bench_poses(robot, 30)
     assert poses.kind is PoseKind.TASK and poses.values.shape == (30, 3)
     ref = robot.task_values(robot.pose_solver.task_ref)
-    half = bench.TRANSLATION_SPAN * robot.pose_solver.mech.length
+    half = bench_poses.TRANSLATION_SPAN * robot.pose_solver.mech.length
     assert np.all(np.abs(poses.values - ref) <= half * (1 + 1e-12))
     # a 4×4×4 grid truncated to 30 rows, the last axis fastest (as pkm map)
     assert np.allclose(poses.values[:4, :2], poses.values[0, :2]) and len(set(poses.values[:4, 2])) == 4
@@ -162,7 +162,7 @@ def test_joint_grid_without_tcp_and_no_poses_for_a_structure():
     poses = bench.bench_poses(no_tcp, 27)
     assert poses.kind is PoseKind.JOINTS and poses.names == robot.actuated
     assert np.allclose(poses.values.mean(axis=0), robot.pose_solver.q_ref)
-    assert np.allclose(np.ptp(poses.values, axis=0), 2 * bench.ROTATION_SPAN)
+    assert np.allclose(np.ptp(poses.values, axis=0), 2 * bench_poses.ROTATION_SPAN)
     assert bench.bench_poses(load(ROBOTS / "logan-5-8.yaml"), 10) is None
 
 

@@ -16,6 +16,9 @@ from typing import Sequence
 
 import numpy as np
 
+from pkmcli.engine.batched import PoseKind
+from pkmcli.studies.bench_poses import DEFAULT_POSES, DEFAULT_WRENCH, bench_poses, quiet_clock, spread
+
 #: Poses of :func:`median_exact_ms`, spread over the benchmark's grid.
 EXACT_POSES = 50
 #: Solves before the clock starts (imports, caches of the first pose).
@@ -29,11 +32,8 @@ def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] |
     coordinates or actuated values); ``values`` None for a structure
     without actuated joints (its one pose, timed 5 times). The deflection
     is under ``wrench`` (6,) at ``point`` (the file's loads when None)."""
-    from pkmcli.engine.batched import PoseKind
-    from pkmcli.studies.bench import quiet_clock  # bench imports this module
-
     if values is None:
-        calls = [{}] * 5
+        calls: list[dict[str, np.ndarray]] = [{}] * 5
     else:
         key = "tcp" if kind is PoseKind.TASK else "q"
         calls = [{key: v} for v in np.asarray(values, dtype=float)]
@@ -55,9 +55,7 @@ def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] |
 def median_exact_ms(robot, count: int = EXACT_POSES, wrench: Sequence[float] | None = None,
                     point: str | None = None) -> float:
     """Median ms per pose of the exact path over ``count`` poses spread over
-    the grid of ``pkm bench`` (:func:`~pkmcli.studies.bench.bench_poses`)."""
-    from pkmcli.studies.bench import DEFAULT_POSES, DEFAULT_WRENCH, bench_poses, spread
-
+    the grid of ``pkm bench`` (:func:`~pkmcli.studies.bench_poses.bench_poses`)."""
     poses = spread(bench_poses(robot, DEFAULT_POSES), count)
     w = DEFAULT_WRENCH if wrench is None else wrench
     if poses is None:
