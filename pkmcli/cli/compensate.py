@@ -90,13 +90,13 @@ def compensate(file, tcp, poses_file, wrench, out, fmt, overrides) -> None:
     from pkmcli.io.robot_file import refuse_overwrite
 
     refuse_overwrite(out, file, [poses_file])
-    _many(robot, poses_file, w, out, run)
+    _many(robot, poses_file, w, out)
 
 
-def _many(robot, poses_file, w, out, run) -> None:
+def _many(robot, poses_file, w, out) -> None:
     from pkmcli.engine.batched import PoseKind
-    from pkmcli.errors import AnalysisError
     from pkmcli.io.tables import TableWriter, table_format
+    from pkmcli.studies.compensation import compensate_many
     from pkmcli.studies.maps import from_csv
 
     table_format(out)
@@ -104,30 +104,12 @@ def _many(robot, poses_file, w, out, run) -> None:
     # a map's own file gives them next to its actuated values and results,
     # which are that map's output, not targets, and are ignored
     poses = from_csv(robot, poses_file, kinds=(PoseKind.TASK,), complete="a target")
-    names = robot.task_names
-    cols = (list(names) + [f"cmd_{n}" for n in names] + list(robot.actuated)
-            + ["error", "iterations", "status", "message"])
-    writer = TableWriter(out, cols)
-    failed = 0
-    complete = False
-    try:
-        for target in poses.values:
-            row = {n: [float(v)] for n, v in zip(names, target)}
-            try:
-                c = run(robot, target, w)
-            except AnalysisError as exc:
-                failed += 1
-                row.update(status=[exc.failure.value], message=[str(exc)])
-            else:
-                row.update({f"cmd_{n}": [float(v)] for n, v in zip(names, c.command_task)})
-                row.update({n: [float(v)] for n, v in zip(robot.actuated, c.command_q)})
-                row.update(error=[c.error], iterations=[c.iterations], status=["ok"], message=[""])
-            writer.write(row)
-        complete = True
-    finally:
-        writer.close(complete)
+    done = compensate_many(robot, poses.values, w)
+    writer = TableWriter(out, done.columns)
+    writer.write(done.table)
+    writer.close(True)
     click.echo(f"{out}: {len(poses)} rows", err=True)
-    if failed:
-        click.echo(f"{failed} of {len(poses)} targets could not be compensated (see the status and message columns)",
-                   err=True)
+    if done.failed:
+        click.echo(f"{done.failed} of {len(poses)} targets could not be compensated (see the status and message "
+                   "columns)", err=True)
         sys.exit(1)

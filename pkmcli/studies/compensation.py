@@ -105,3 +105,38 @@ def compensate(robot, target: np.ndarray, wrench: np.ndarray) -> Compensation:
         start = res.pose
     raise AnalysisError(f"the compensation did not converge: the loaded TCP is still {error:.3g} m from the target "
                         f"after {MAX_ITERATIONS} corrections", Failure.NOT_CONVERGED)
+
+
+@dataclass(frozen=True)
+class Compensations:
+    """The compensations of many targets as a table (``pkm compensate
+    --poses``): ``columns`` in order and their values, one per target
+    (None where a target could not be compensated, its reason in
+    ``status`` and ``message``); ``failed``: how many could not be."""
+
+    columns: list[str]
+    table: dict[str, list]
+    failed: int
+
+
+def compensate_many(robot, targets: np.ndarray, wrench: np.ndarray) -> Compensations:
+    """:func:`compensate` for each target of ``targets`` (n, k), SI; a target
+    that cannot be compensated gives its row its reason."""
+    names = robot.task_names
+    cols = (list(names) + [f"cmd_{n}" for n in names] + list(robot.actuated)
+            + ["error", "iterations", "status", "message"])
+    rows = []
+    failed = 0
+    for target in targets:
+        row: dict = {n: float(v) for n, v in zip(names, target)}
+        try:
+            c = compensate(robot, target, wrench)
+        except AnalysisError as exc:
+            failed += 1
+            row.update(status=exc.failure.value, message=str(exc))
+        else:
+            row.update({f"cmd_{n}": float(v) for n, v in zip(names, c.command_task)})
+            row.update({n: float(v) for n, v in zip(robot.actuated, c.command_q)})
+            row.update(error=c.error, iterations=c.iterations, status="ok", message="")
+        rows.append(row)
+    return Compensations(cols, {c: [row.get(c) for row in rows] for c in cols}, failed)
