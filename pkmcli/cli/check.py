@@ -59,23 +59,6 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}{'' if n == 1 else 's'}"
 
 
-def _read_baseline(path: Path):
-    from pkmcli.studies import regression as rg
-
-    if path.is_dir():
-        raise InputError(f"{path}: is a folder, not a baseline file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such baseline file; create it with "
-                         f"pkm check FILE --baseline {path} --update") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: corrupt baseline: not UTF-8 text; regenerate it with --update") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the baseline: {exc.strerror or exc}") from None
-    return rg.from_json(text, str(path))
-
-
 def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = False,
               overrides=()) -> tuple[str, int]:
     """Check robot ``file`` against ``baseline`` (or write it, ``update``).
@@ -83,6 +66,7 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
     Returns (text to print, exit code); raises InputError / AnalysisError.
     """
     from pkmcli.io.atomic import write_text
+    from pkmcli.io.baseline import read_baseline, to_json
     from pkmcli.robot import load
     from pkmcli.studies import regression as rg
 
@@ -93,12 +77,12 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
     robot = load(file, overrides)
 
     if update:
-        existing = _read_baseline(base_path) if base_path.exists() else None
+        existing = read_baseline(base_path) if base_path.exists() else None
         folder = base_path.parent if str(base_path.parent) else Path(".")
         if not folder.is_dir():
             raise InputError(f"{base_path}: the folder {folder} does not exist")
         rep = rg.update(robot, file, existing, rtol)
-        write_text(base_path, rg.to_json(rep.baseline))
+        write_text(base_path, to_json(rep.baseline))
         n = len(rep.baseline.cases)
         poses = len({c.q for c in rep.baseline.cases})
         what = (f"{_plural(n, 'case')} at {_plural(poses, 'pose')}" if robot.actuated
@@ -113,9 +97,9 @@ def run_check(file, baseline, rtol: float | None = DEFAULT_RTOL, update: bool = 
                 msg += f"; left out {_plural(len(rep.skipped), 'candidate pose')} that could not be solved"
         return msg, 0
 
-    base = _read_baseline(base_path)
+    base = read_baseline(base_path)
     report = rg.check(robot, file, base, rtol)
-    version = rg._version()
+    version = rg.pkmcli_version()
     note = (f"; baseline made with pkmcli {base.pkmcli_version}, now {version}"
             if base.pkmcli_version and version and base.pkmcli_version != version else "")
     if report.ok:

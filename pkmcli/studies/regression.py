@@ -24,22 +24,21 @@ The robot is only used through its public API (``solve``, ``actuated``,
 
 from __future__ import annotations
 
-import json
 import math
-import re
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from importlib.metadata import version
+from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
+from pkmcli import __version__
 from pkmcli.errors import AnalysisError, InputError, PkmError
 from pkmcli.fem.frames import extent
-from pkmcli.limits import check_json_nesting
+from pkmcli.io.baseline import Baseline, Case, CaseResult
+from pkmcli.model.structure import JointType
 
-FORMAT = "pkm-check-baseline"
-FORMAT_VERSION = 1
 DEFAULT_RTOL = 1e-9
-UNITS = "SI (m, rad, N, N·m); DOF order x, y, z, θx, θy, θz; world axes"
 DOF = ("x", "y", "z", "θx", "θy", "θz")
 QUANTITIES = ("position", "displacement", "stiffness")
 
@@ -50,43 +49,6 @@ PRISMATIC_STEP = 0.02
 
 
 # -- data -------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class CaseResult:
-    """What is compared, SI: position (3,), displacement (6,), stiffness (6, 6)."""
-
-    position: np.ndarray
-    displacement: np.ndarray
-    stiffness: np.ndarray
-
-    def quantity(self, name: str) -> np.ndarray:
-        return getattr(self, name)
-
-
-@dataclass(frozen=True)
-class Case:
-    """One stored case: ``q`` (SI) or None, the output point, the wrench,
-    and its results (None until computed)."""
-
-    name: str
-    q: tuple[float, ...] | None
-    point: str | None
-    wrench: tuple[float, ...]
-    results: CaseResult | None = None
-
-
-@dataclass(frozen=True)
-class Baseline:
-    """A baseline file's content."""
-
-    robot_file: str
-    robot_name: str
-    actuated: tuple[str, ...]
-    task: tuple[str, ...]
-    cases: tuple[Case, ...]
-    pkmcli_version: str = ""
-    units: str = UNITS
 
 
 @dataclass(frozen=True)
@@ -139,15 +101,13 @@ class UpdateReport:
 # -- computing --------------------------------------------------------------------
 
 
-def _version() -> str:
+def pkmcli_version() -> str:
+    """The installed pkmcli's version (the package's own when it is not
+    installed as a distribution)."""
     try:
-        from importlib.metadata import version
-
         return version("pkmcli")
     except Exception:  # not installed as a distribution
-        import pkmcli
-
-        return getattr(pkmcli, "__version__", "")
+        return __version__
 
 
 def default_point(robot) -> str:
@@ -204,8 +164,6 @@ def candidate_poses(robot) -> list[np.ndarray]:
     offsets of the reference values, each pattern at full and half step."""
     if not robot.actuated:
         return []
-    from pkmcli.model.structure import JointType
-
     q_ref = np.asarray(robot.pose_solver.q_ref, dtype=float)
     L = length_scale(robot)
     step = np.array([
@@ -260,9 +218,9 @@ def choose_cases(robot, n_extra: int = 3) -> tuple[list[Case], list[Failure]]:
     else:
         poses = [("static", None)]
     cases = []
-    for label, q in poses:
+    for label, at in poses:
         for k, w in enumerate(wrenches, start=1):
-            c = Case(f"{label}/w{k}", None if q is None else tuple(float(v) for v in q), point,
+            c = Case(f"{label}/w{k}", None if at is None else tuple(float(v) for v in at), point,
                      tuple(float(v) for v in w))
             cases.append(_with_results(robot, c))
     return cases, skipped
@@ -277,8 +235,6 @@ def _with_results(robot, case: Case) -> Case:
 
 
 def robot_file_name(file) -> str:
-    from pathlib import Path
-
     return Path(str(file)).name
 
 
@@ -317,7 +273,7 @@ def update(robot, file, existing: Baseline | None = None, rtol: float = DEFAULT_
         actuated=tuple(robot.actuated),
         task=tuple(robot.task),
         cases=tuple(cases),
-        pkmcli_version=_version(),
+        pkmcli_version=pkmcli_version(),
     )
     return UpdateReport(b, existing is not None, changes, tuple(skipped))
 
@@ -404,139 +360,3 @@ def check(robot, file, baseline: Baseline, rtol: float = DEFAULT_RTOL) -> CheckR
             res = None
         now.append(Case(c.name, c.q, c.point, c.wrench, res))
     return compare_cases(baseline.cases, now, rtol, failures)
-
-
-# -- JSON -------------------------------------------------------------------------
-
-
-def to_json(b: Baseline) -> str:
-    """The baseline file's text (floats round-trip exactly)."""
-
-    def lst(a):
-        return np.asarray(a, dtype=float).tolist()
-
-    doc = {
-        "format": FORMAT,
-        "format_version": FORMAT_VERSION,
-        "pkmcli": b.pkmcli_version,
-        "units": b.units,
-        "robot": {
-            "file": b.robot_file,
-            "name": b.robot_name,
-            "actuated": list(b.actuated),
-            "task": list(b.task),
-        },
-        "cases": [
-            {
-                "name": c.name,
-                "pose": None if c.q is None else {"q": list(c.q)},
-                "point": c.point,
-                "wrench": list(c.wrench),
-                "results": None if c.results is None else {
-                    "position": lst(c.results.position),
-                    "displacement": lst(c.results.displacement),
-                    "stiffness": lst(c.results.stiffness),
-                },
-            }
-            for c in b.cases
-        ],
-    }
-    text = json.dumps(doc, indent=1, ensure_ascii=False)
-    # lists of numbers on one line each (a matrix: one row a line)
-    text = _NUMBER_LIST.sub(lambda m: "[" + ", ".join(v.strip() for v in m.group(1).split(",")) + "]", text)
-    return text + "\n"
-
-
-_NUMBER_LIST = re.compile(r"\[\s*((?:-?[0-9][0-9.eE+-]*\s*,\s*)*-?[0-9][0-9.eE+-]*)\s*\]")
-
-
-class _Bad(Exception):
-    pass
-
-
-def _get(d: Any, key: str, where: str, types) -> Any:
-    if not isinstance(d, dict) or key not in d:
-        raise _Bad(f"{where}: missing key {key!r}")
-    v = d[key]
-    if not isinstance(v, types):
-        raise _Bad(f"{where}.{key}: expected {_type_name(types)}, got {type(v).__name__}")
-    return v
-
-
-def _type_name(types) -> str:
-    types = types if isinstance(types, tuple) else (types,)
-    names = {dict: "an object", list: "a list", str: "a string", int: "an integer", type(None): "null"}
-    return " or ".join(names.get(t, t.__name__) for t in types)
-
-
-def _numbers(v: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
-    def ok(x):
-        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-    try:
-        a = np.array(v, dtype=object)
-        if a.shape != shape or not all(ok(x) for x in a.ravel()):
-            raise ValueError
-    except (ValueError, TypeError):
-        dims = "×".join(map(str, shape))
-        raise _Bad(f"{where}: expected {dims} finite numbers") from None
-    return a.astype(float)
-
-
-def from_json(text: str, name: str = "baseline") -> Baseline:
-    """Parse a baseline file; InputError (exit 2) naming what is wrong."""
-    check_json_nesting(text, name)
-    try:
-        doc = json.loads(text)
-    except ValueError as exc:
-        raise InputError(f"{name}: not a valid JSON file ({exc}); regenerate it with --update") from None
-    try:
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-            raise _Bad(f"not a pkm check baseline (no \"format\": \"{FORMAT}\")")
-        ver = doc.get("format_version")
-        if ver != FORMAT_VERSION:
-            raise _Bad(f"format_version {ver!r} is not supported (expected {FORMAT_VERSION})")
-        robot = _get(doc, "robot", "baseline", dict)
-        robot_file = _get(robot, "file", "robot", str)
-        actuated = _get(robot, "actuated", "robot", list)
-        task = _get(robot, "task", "robot", list)
-        if not all(isinstance(a, str) for a in actuated + task):
-            raise _Bad("robot.actuated and robot.task must be lists of names")
-        raw_cases = _get(doc, "cases", "baseline", list)
-        if not raw_cases:
-            raise _Bad("cases: the baseline has no cases")
-        cases = []
-        names = set()
-        for i, c in enumerate(raw_cases):
-            w = f"cases[{i}]"
-            cname = _get(c, "name", w, str)
-            if cname in names:
-                raise _Bad(f"{w}.name: duplicate case name {cname!r}")
-            names.add(cname)
-            pose = _get(c, "pose", w, (dict, type(None)))
-            q = None
-            if pose is not None:
-                q = tuple(_numbers(_get(pose, "q", f"{w}.pose", list), (len(actuated),), f"{w}.pose.q"))
-            elif actuated:
-                raise _Bad(f"{w}.pose: null, but the robot has actuated joints")
-            point = _get(c, "point", w, (str, type(None)))
-            wrench = tuple(_numbers(_get(c, "wrench", w, list), (6,), f"{w}.wrench"))
-            res = _get(c, "results", w, dict)
-            results = CaseResult(
-                position=_numbers(_get(res, "position", f"{w}.results", list), (3,), f"{w}.results.position"),
-                displacement=_numbers(_get(res, "displacement", f"{w}.results", list), (6,), f"{w}.results.displacement"),
-                stiffness=_numbers(_get(res, "stiffness", f"{w}.results", list), (6, 6), f"{w}.results.stiffness"),
-            )
-            cases.append(Case(cname, None if q is None else tuple(map(float, q)), point,
-                              tuple(map(float, wrench)), results))
-        return Baseline(
-            robot_file=robot_file,
-            robot_name=str(robot.get("name", "")),
-            actuated=tuple(actuated),
-            task=tuple(task),
-            cases=tuple(cases),
-            pkmcli_version=str(doc.get("pkmcli", "")),
-            units=str(doc.get("units", UNITS)),
-        )
-    except _Bad as exc:
-        raise InputError(f"{name}: corrupt baseline: {exc}; regenerate it with --update") from None
