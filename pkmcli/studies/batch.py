@@ -3,18 +3,28 @@ Dask cluster, rows written as they complete, resumable."""
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import contextlib
+import ctypes
+import hashlib
 import os
 import signal
 import sys
+import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Callable, Iterator
 
+from threadpoolctl import ThreadpoolController, threadpool_limits
+
+from pkmcli import __version__
 from pkmcli.errors import InputError, MachineryError, Problem
 from pkmcli.io.map_output import MapOutput, output_format, write_part
+from pkmcli.io.robot_file import source_files
 from pkmcli.io.run_record import RunRecord, digest_files, digest_poses
 from pkmcli.io.tables import format_rows, warm_up
 from pkmcli.studies.maps import CHUNK, PoseKind, Poses, columns, evaluate_chunk
@@ -59,11 +69,9 @@ def _run_chunk(args) -> tuple[int, list[str], object]:
     return chunk, table["status"], payload
 
 
-def _run_remote(args) -> tuple[list[str], str]:
+def _run_remote(args) -> tuple[int, list[str], object]:
     """:func:`_run_chunk` on a Dask worker, with one BLAS thread (small
     matrices; the worker's other tasks share its cores)."""
-    from threadpoolctl import threadpool_limits
-
     with threadpool_limits(1, user_api="blas"):
         return _run_chunk(args)
 
@@ -72,8 +80,6 @@ def _blas_above_one():
     """threadpoolctl's controller of the BLAS libraries loaded in this
     process that use more than one thread, or None (reading the counts
     starts no thread)."""
-    from threadpoolctl import ThreadpoolController
-
     blas = ThreadpoolController().select(user_api="blas")
     many = [lib["filepath"] for lib in blas.info() if lib["num_threads"] != 1]
     return blas.select(filepath=many) if many else None
@@ -149,10 +155,7 @@ def _remote_result(client, fut):
     connection is :class:`_Lost`, an error of the chunk itself (a bug) is
     re-raised as it is. A cluster left without any worker is lost after
     :data:`NO_WORKER_PATIENCE` seconds (Dask itself would wait forever)."""
-    import time
-
-    from distributed import TimeoutError as DaskTimeout
-
+    DaskTimeout = _distributed().TimeoutError
     idle_since = None
     while True:
         try:
@@ -179,22 +182,27 @@ def _is_machinery(exc: BaseException) -> bool:
     """Whether ``exc`` is Dask's (a killed worker, a closed connection, a
     cancelled future), not the chunk's own error (a file-system error of a
     worker writing its part is the user's to fix, and said so)."""
-    import asyncio
-    import concurrent.futures
-
     return isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError, TimeoutError)) \
         or type(exc).__module__.split(".")[0] == "distributed"
+
+
+def _distributed() -> ModuleType:
+    """``dask.distributed``, imported on first use: the one door to Dask, an
+    optional and heavy dependency that only a map on a cluster needs."""
+    import dask.distributed  # noqa: PLC0415 -- heavy and optional: only for --scheduler
+
+    return dask.distributed
 
 
 def _connect(scheduler: str):
     """A Dask client of the scheduler at ``scheduler``; a malformed or
     unreachable address is the user's to fix (exit 2)."""
     try:
-        from dask.distributed import Client
+        distributed = _distributed()
     except ImportError:
         raise InputError(Problem("--scheduler", "Dask is not installed: pip install '.[dask]'")) from None
     try:
-        return Client(scheduler, timeout="10s")
+        return distributed.Client(scheduler, timeout="10s")
     except (ValueError, TypeError) as exc:
         raise InputError(Problem("--scheduler", f"{scheduler!r} is not a scheduler address ({exc}): expected "
                                  "tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786")) from None
@@ -238,11 +246,6 @@ def run_record(robot, poses: Poses, wrench, point: str | None, cols: list[str]) 
     the robot by the bytes of its file and of every file it extends (a
     robot made in Python by its structure), its ``--set`` values, the
     poses' values, wrench, point, columns and pkmcli's version."""
-    import hashlib
-
-    from pkmcli import __version__
-    from pkmcli.io.robot_file import source_files
-
     if robot.origin is not None:
         path, overrides = robot.origin
         robot_hash, settings = digest_files(source_files(path)), tuple(o.text for o in overrides)
@@ -326,8 +329,6 @@ def _die_with_parent() -> None:
     (documented)."""
     if not sys.platform.startswith("linux"):
         return
-    import ctypes
-
     parent = os.getppid()
     try:
         libc = ctypes.CDLL(None, use_errno=True)

@@ -45,13 +45,19 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+import yaml
+from scipy.optimize import least_squares
 
 from pkmcli.engine.batched import PoseKind
 from pkmcli.errors import AnalysisError, InputError, Location, Problem
+from pkmcli.io.atomic import write_text
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
-from pkmcli.io.overrides import Override
+from pkmcli.io.overrides import Override, apply_overrides, resolve_path
+from pkmcli.io.robot_file import read_document, refuse_overwrite
 from pkmcli.io.yaml_source import dotted
+from pkmcli.robot import load
 from pkmcli.schema.robot import TaskCoordinate
+from pkmcli.studies.maps import poses_from_table
 from pkmcli.studies.sensitivity import Case, Method, case_derivatives, displacement, resolve_parameters, with_values
 
 MEASURED = ("disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z")
@@ -119,8 +125,6 @@ def _poses(robot, table: Table, problems: list[Problem]) -> list[tuple[np.ndarra
                                               "readings are all at the file's configuration; remove the column",
                                         table.at(table.header, k)))
         return [(None, None)] * len(table.rows)
-    from pkmcli.studies.maps import poses_from_table
-
     try:
         poses = poses_from_table(robot, table, complete="a reading's pose")
     except InputError as exc:  # located: reported with the file's other problems
@@ -300,8 +304,6 @@ class Model:
         """Displacements (N, 6), m and rad, of the measured points at the
         parameters ``p`` (n,); AnalysisError where the model cannot be
         solved there."""
-        from pkmcli.robot import load
-
         if not np.isfinite(p).all():
             raise AnalysisError("the parameters left the finite numbers")
         try:
@@ -410,10 +412,6 @@ def fit(
     """Fit ``params`` (dotted paths or parameter names, starting from their
     values in ``file`` with ``overrides``) to ``measurements``; ``bounds``
     by parameter name as given, in file units."""
-    from scipy.optimize import least_squares
-
-    from pkmcli.robot import load
-
     overrides = tuple(overrides)
     paths, start = resolve_parameters(file, overrides, params, "--params")
     names = list(params)
@@ -482,10 +480,6 @@ def identify(file: str | Path, measurements: str | Path, params: Sequence[str], 
     and, with ``out``, write the fitted robot there (see
     :func:`fitted_document`); InputError when ``out`` is one of the
     inputs (the robot file, a file it extends, the measurements)."""
-    from pkmcli.io.atomic import write_text
-    from pkmcli.io.robot_file import refuse_overwrite
-    from pkmcli.robot import load
-
     if out:
         refuse_overwrite(out, file, [measurements])
     data = read_measurements(load(file, overrides), measurements, wrench)
@@ -499,11 +493,6 @@ def fitted_document(file: str | Path, out: str | Path, result: FitResult, measur
     """YAML text of the fitted robot: a file that ``extends`` the original
     and sets only the overridden and fitted values (the whole resolved
     document instead when one of them is inside a list)."""
-    import yaml
-
-    from pkmcli.io.overrides import apply_overrides, resolve_path
-    from pkmcli.io.robot_file import read_document
-
     lines = [f"# fitted by pkm fit to {measurements_file}:"]
     for p in result.parameters:
         lines.append(f"#   {p.path} = {p.estimate:.8g} ± {p.std_error:.3g} (start {p.start:.6g})"

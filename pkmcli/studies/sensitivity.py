@@ -45,6 +45,7 @@ from pkmcli.fem.frames import extent
 from pkmcli.io.overrides import Override, apply_overrides, parse_path, resolve_path, value_at
 from pkmcli.io.robot_file import read_document
 from pkmcli.io.yaml_source import dotted
+from pkmcli.robot import load
 
 #: Relative step of the element-matrix difference (stiffness parameters).
 STIFFNESS_STEP = 1e-5
@@ -174,8 +175,6 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
     parameter names; every model number by default, see
     :func:`default_parameters`) in ``file`` modified by ``overrides``;
     InputError, located, for a path that is not a non-zero number."""
-    from pkmcli.robot import load
-
     data, source = read_document(file)
     data = apply_overrides(data, source, tuple(overrides))
     if not isinstance(data, dict):
@@ -204,8 +203,6 @@ def resolve_parameters(file, overrides: Sequence[Override], params: Sequence[str
 
 
 def _loads(file, overrides) -> bool:
-    from pkmcli.robot import load
-
     try:
         load(file, overrides)
     except InputError:
@@ -223,8 +220,6 @@ def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple]
     """Derivatives of every case with respect to every parameter (see the
     module's docstring), ``values`` being the parameters' values; ``poses``:
     the cases' poses, when known to be those of these values."""
-    from pkmcli.robot import load
-
     def varied(j, h):
         """The robot with parameter ``j`` at ``value · (1 + h)`` (all of
         them as given for ``j`` None)."""
