@@ -96,7 +96,7 @@ class GuardedStdout(io.TextIOWrapper):
         if out is None or not hasattr(out, "buffer") or isinstance(out, cls):
             return
         out.flush()
-        sys.stdout = cls(out.buffer, encoding=out.encoding, errors=out.errors, line_buffering=out.line_buffering)
+        sys.stdout = cls(out.buffer, encoding=out.encoding, errors=out.errors, line_buffering=bool(out.line_buffering))
 
 
 def describe_os_error(exc: OSError) -> str:
@@ -239,7 +239,7 @@ def compile_notice(robot, point: str | None = None, kind=None, csv: bool = False
 
     if kind is None:
         kind = PoseKind.TASK if robot.structure.tcp is not None else PoseKind.JOINTS
-    also = ()
+    also: tuple = ()
     if csv:
         from pkmcli.io import csv_kernel
 

@@ -20,7 +20,7 @@ def atomic_file(path: str | Path, mode: str = "w") -> Iterator[IO]:
     except OSError as exc:  # named after the target, not the temporary file
         raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as f:
+        with os.fdopen(fd, mode, encoding=None if "b" in mode else "utf-8") as f:
             yield f
             f.flush()
             os.fsync(f.fileno())

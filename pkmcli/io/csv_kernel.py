@@ -304,15 +304,15 @@ def csv_rows(values: np.ndarray, layout: list[int], texts: list[list[str]]) -> s
     index into ``values``' columns (≥ 0) or −1 − t for ``texts[t]``."""
     values = np.ascontiguousarray(values, dtype=np.float64)
     n, F = values.shape
-    layout = np.asarray(layout, dtype=np.int64).reshape(-1)
-    if ((layout >= F) | (layout < -len(texts))).any() or any(len(t) != n for t in texts):
-        raise ValueError(f"a layout of {F} double and {len(texts)} text columns of {n} rows: {layout.tolist()}")
+    order = np.asarray(layout, dtype=np.int64).reshape(-1)
+    if ((order >= F) | (order < -len(texts))).any() or any(len(t) != n for t in texts):
+        raise ValueError(f"a layout of {F} double and {len(texts)} text columns of {n} rows: {order.tolist()}")
     cells = [cell.encode() for column in texts for cell in column]
     lengths = np.fromiter((len(c) for c in cells), dtype=np.int64, count=len(cells))
     starts = np.zeros(len(cells) + 1, dtype=np.int64)
     np.cumsum(lengths, out=starts[1:])
     # every double cell at its longest, a separator or line end per column, and the texts
-    size = n * (int(np.count_nonzero(layout >= 0)) * MAX_CELL + len(layout)) + int(starts[-1])
+    size = n * (int(np.count_nonzero(order >= 0)) * MAX_CELL + len(order)) + int(starts[-1])
     out = np.empty(size, dtype=np.uint8)
-    end = _rows(values.view(np.uint64), layout, np.frombuffer(b"".join(cells), dtype=np.uint8), starts, out)
+    end = _rows(values.view(np.uint64), order, np.frombuffer(b"".join(cells), dtype=np.uint8), starts, out)
     return out[:end].tobytes().decode("utf-8")

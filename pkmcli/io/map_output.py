@@ -30,7 +30,7 @@ import os
 import re
 import shutil
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -160,9 +160,12 @@ class MapOutput:
         self.chunk_rows = chunk_rows
         self.pending: list[int] = []
         self.kept = 0
-        self._file = None
+        self._file: Any = None  # a text map's file, open for appending
         self._merged = False  # a finished Parquet file, resumed: nothing to merge
-        self._writer = self._merge_file = self._arrow_schema = None  # the Parquet file being built
+        # the Parquet file being built: pyarrow's writer, its file and schema
+        self._writer: Any = None
+        self._merge_file: Any = None
+        self._arrow_schema: Any = None
         self._next = 0  # the next part it takes
         self._buffer: list = []  # chunks of its next row group
         self._stack = contextlib.ExitStack()
@@ -177,6 +180,13 @@ class MapOutput:
             self._record_path, lock = self.out.with_name(self.out.name + ".run.json"), \
                 self.out.with_name("." + self.out.name + ".lock")
         self._lock = lock
+
+    @property
+    def folder(self) -> Path:
+        """The folder of the parts (a Parquet map or a dataset: not for text)."""
+        if self.parts is None:
+            raise ValueError(f"a {self.fmt} map has no parts")
+        return self.parts
 
     @contextlib.contextmanager
     def _named(self) -> Iterator[None]:
@@ -213,15 +223,15 @@ class MapOutput:
         if self.fmt in ("csv", "jsonl"):
             return self.out.exists()
         if self.fmt == "parquet":
-            return self.out.exists() or self.parts.exists()
+            return self.out.exists() or self.folder.exists()
         return self._record_path.exists() or any(self._part_chunks())
 
     def _fresh(self) -> None:
         if self.fmt == "dataset":
             self._clear_dataset()
         elif self.fmt == "parquet":
-            shutil.rmtree(self.parts, ignore_errors=True)
-            self.parts.mkdir()
+            shutil.rmtree(self.folder, ignore_errors=True)
+            self.folder.mkdir()
         write_text(self._record_path, self.record.to_json() + "\n")
         if self.fmt == "csv":
             write_text(self.out, csv_header(self.columns))
@@ -275,19 +285,19 @@ class MapOutput:
             raise InputError(Problem("--resume", f"{self.out} has no record of the run that wrote it: it "
                                      "cannot be continued; write to another file, or remove it"))
         check_same_run(read_record_bytes(found, self.out), self.record, self.out)
-        shutil.rmtree(self.parts, ignore_errors=True)  # left by a run killed as it finished
+        shutil.rmtree(self.folder, ignore_errors=True)  # left by a run killed as it finished
         self.kept, self.pending = meta.num_rows, []
         self._merged = True
 
     def _resume_parts(self, n_rows: int) -> None:
         _, pq = pyarrow()
 
-        for p in self.parts.glob(".part-*.tmp"):  # a part a killed worker was writing
+        for p in self.folder.glob(".part-*.tmp"):  # a part a killed worker was writing
             p.unlink()
         done = [c for c in self._part_chunks() if c < self.n_chunks]
         for c in done:
             want = min(n_rows, (c + 1) * self.chunk_rows) - c * self.chunk_rows
-            path = self.parts / part_name(c, self._suffix)
+            path = self.folder / part_name(c, self._suffix)
             try:
                 if self._suffix == "parquet":
                     rows, names = pq.read_metadata(path).num_rows, pq.read_schema(path).names
@@ -334,7 +344,7 @@ class MapOutput:
         earlier run left are appended first)."""
         with self._named():
             arrow = part_table(self.columns, table, self.record.to_json())
-            write_journal(self.parts, chunk, arrow)
+            write_journal(self.folder, chunk, arrow)
             self._absorb(until=chunk)
             if self._next == chunk:
                 self._append(arrow)
@@ -382,10 +392,10 @@ class MapOutput:
         _, pq = pyarrow()
 
         if self._writer is None:
-            self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
+            self._merge_file = open(self.folder / ".merged.parquet.tmp", "wb")
             self._writer = pq.ParquetWriter(self._merge_file, self._schema(), use_dictionary=list(TEXT_COLUMNS))
-        while self._next < until and (self.parts / part_name(self._next, "arrow")).exists():
-            self._append(read_journal(self.parts / part_name(self._next, "arrow")))
+        while self._next < until and (self.folder / part_name(self._next, "arrow")).exists():
+            self._append(read_journal(self.folder / part_name(self._next, "arrow")))
             self._next += 1
 
     def _schema(self):
@@ -410,8 +420,8 @@ class MapOutput:
             return
         if self._next != self.n_chunks:
             raise RuntimeError(f"part {self._next} of {self.out} is missing at the end of its map")
-        os.replace(self.parts / ".merged.parquet.tmp", self.out)
-        shutil.rmtree(self.parts, ignore_errors=True)
+        os.replace(self.folder / ".merged.parquet.tmp", self.out)
+        shutil.rmtree(self.folder, ignore_errors=True)
 
 
 def read_record_bytes(data: bytes, out) -> RunRecord:

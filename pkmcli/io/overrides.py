@@ -113,7 +113,7 @@ def _replaced(node: Any, path: tuple[str | int, ...], value: Any) -> Any:
     elsewhere)."""
     if not path:
         return value
-    out = dict(node) if isinstance(node, dict) else list(node)
+    out: Any = dict(node) if isinstance(node, dict) else list(node)
     out[path[0]] = _replaced(node[path[0]], path[1:], value)
     return out
 

@@ -84,9 +84,9 @@ def _model_at(tp: Any, loc: tuple[Any, ...]) -> Any:
         else:
             return None
     tp = _strip(tp)
-    members = [m for m in _union_members(tp) if m is not type(None)]
-    if len(members) == 1:
-        tp = _strip(members[0])
+    present = [m for m in _union_members(tp) if m is not type(None)]
+    if len(present) == 1:
+        tp = _strip(present[0])
     return tp
 
 

@@ -10,6 +10,7 @@ import json
 import math
 from pathlib import Path
 from types import ModuleType
+from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -40,7 +41,7 @@ def _cell(v) -> str:
     return str(v)
 
 
-def _cells(values: list) -> list[str]:
+def _cells(values: Iterable) -> list[str]:
     """:func:`_cell` of a column (one pass: the map's hot loop)."""
     return [("" if v - v != 0.0 else repr(v)) if type(v) is float else ("" if v is None else str(v)) for v in values]
 
@@ -60,7 +61,7 @@ def _clean(v):
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
-def format_rows(fmt: str, columns: list[str], table: dict[str, list | np.ndarray]) -> str:
+def format_rows(fmt: str, columns: list[str], table: Mapping[str, list | np.ndarray]) -> str:
     """Rows given as columns as the lines of a ``fmt`` table (``csv``, or
     JSON lines for ``jsonl`` and the ``parquet`` journal), so that workers
     can format what they computed. A column is a list of values (None or

@@ -56,7 +56,7 @@ import io
 from fractions import Fraction
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -297,7 +297,7 @@ class _Build:
                 world = self.at(name, tuple(x * scale for x in v_exact), v / self.per_length)
                 self.own[name][p] = world
                 self.bodies[name]["points"][p] = list(world * self.per_length)
-                self.source.values[("bodies", name, "points", p)] = self.ssrc.value(path)
+                self.source.values[("bodies", name, "points", p)] = cast(Location, self.ssrc.value(path))
 
     def add_point(self, link: str, point: str, world: np.ndarray, el) -> str:
         """The name of the link's point at ``world`` (SI): one of its own
@@ -377,7 +377,7 @@ class _Build:
                 self.bodies[name]["beams"] = beams
                 _relocate(ssrc, source, ("links", name, "beams"), ("bodies", name, "beams"))
             if "type" in extra:
-                source.values[("bodies", name, "type")] = ssrc.value(("links", name, "type"))
+                source.values[("bodies", name, "type")] = cast(Location, ssrc.value(("links", name, "type")))
 
 
 def _mimic(file: str, name: str, el, j) -> dict | None:
@@ -428,8 +428,9 @@ def _exact_vector(v, path, ssrc) -> tuple[np.ndarray, tuple]:
         raise InputError(Problem(".".join(map(str, path)), "expected three numbers (expressions are not allowed in "
                                  "the vectors of a URDF's structural data: they are rotated to world axes)",
                                  ssrc.value(path)))
-    exact = tuple(number(x) if isinstance(x, str) else Fraction(float(x)) for x in v)
-    if any(x is None or abs(x) >= Fraction(10) ** 300 for x in exact):
+    read = [number(x) if isinstance(x, str) else Fraction(float(x)) for x in v]
+    exact = tuple(x for x in read if x is not None and abs(x) < Fraction(10) ** 300)
+    if len(exact) != len(read):
         raise InputError(Problem(".".join(map(str, path)), "numbers of ordinary size expected", ssrc.value(path)))
     return np.array([float(x) for x in exact]), exact
 

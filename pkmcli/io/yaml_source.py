@@ -76,9 +76,9 @@ class _CoreResolver(BaseResolver):
 
 
 # int before float: a plain "1" matches both, and the first match wins
-for _tag in ("null", "bool", "int", "float"):
-    _CoreResolver.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", _FORM[_tag],
-                                        list(_CORE[_tag][1]) + ([""] if _tag == "null" else []))
+for _kind in ("null", "bool", "int", "float"):
+    _CoreResolver.add_implicit_resolver(f"tag:yaml.org,2002:{_kind}", _FORM[_kind],
+                                        list(_CORE[_kind][1]) + ([""] if _kind == "null" else []))
 _CoreResolver.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), ["<"])
 
 
@@ -110,8 +110,8 @@ class _CoreConstructor(SafeConstructor):
         self._core(node, "null")
 
 
-for _tag in ("int", "float", "bool", "null"):
-    _CoreConstructor.add_constructor(f"tag:yaml.org,2002:{_tag}", getattr(_CoreConstructor, f"construct_yaml_{_tag}"))
+for _kind in ("int", "float", "bool", "null"):
+    _CoreConstructor.add_constructor(f"tag:yaml.org,2002:{_kind}", getattr(_CoreConstructor, f"construct_yaml_{_kind}"))
 
 
 class _Composer(Composer, _CoreConstructor, _CoreResolver):
@@ -187,16 +187,16 @@ class _PyLoader(_Composer, Reader, Scanner, Parser):
         _Composer.__init__(self)
 
 
-class _CLoader(_Composer, CParser or object):
-    """The counting composer over libyaml's parser (the same events, some
-    fifty times faster than PyYAML's own scanner)."""
+class _CLoader(_Composer, CParser or object):  # type: ignore[misc]  # object where libyaml is missing
+    """The counting composer over libyaml's parser (the same events as
+    PyYAML's own scanner, faster: see docs/performance.md)."""
 
     def __init__(self, text: str):
         CParser.__init__(self, text)
         _Composer.__init__(self)
 
 
-_Loader = _CLoader if CParser is not None else _PyLoader
+_Loader: type[_Composer] = _CLoader if CParser is not None else _PyLoader
 # libyaml's scanner refuses flow collections nested 1000 deep, scanning
 # ahead of the parser (for simple keys), so before the composer sees the
 # level too many: the text up to there nests that deep, and PyYAML's
@@ -266,7 +266,7 @@ def dotted(path: Path_) -> str:
 
 
 class _Builder:
-    def __init__(self, file: str, loader: _Loader, restore: dict[int, str]):
+    def __init__(self, file: str, loader: Any, restore: dict[int, str]):
         self.file = file
         self.loader = loader
         self.restore = restore  # stand-in → the Unicode line break it hides

@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator, cast
 
 from threadpoolctl import ThreadpoolController, threadpool_limits
 
@@ -50,7 +50,7 @@ def _bounds(chunk: int, n: int) -> tuple[int, int]:
     return chunk * CHUNK, min(n, (chunk + 1) * CHUNK)
 
 
-def _run_chunk(args) -> tuple[int, list[str], object]:
+def _run_chunk(args) -> tuple[int, list[str], Any]:
     """One chunk: its index, its statuses and its rows for the output, done
     by the worker: text formatted for a text map, the columns for a
     Parquet map, or written as a part of a dataset by the worker itself
@@ -59,6 +59,7 @@ def _run_chunk(args) -> tuple[int, list[str], object]:
     start, stop = _bounds(chunk, len(poses))
     table = evaluate_chunk(robot, poses, start, stop, wrench, point, matrix)
     cols = columns(robot, wrench is not None, matrix)
+    payload: Any
     if fmt in ("csv", "jsonl"):
         payload = format_rows(fmt, cols, table)
     elif parts is None:
@@ -66,10 +67,10 @@ def _run_chunk(args) -> tuple[int, list[str], object]:
     else:
         write_part(parts, chunk, cols, table)
         payload = None
-    return chunk, table["status"], payload
+    return chunk, cast(list, table["status"]), payload
 
 
-def _run_remote(args) -> tuple[int, list[str], object]:
+def _run_remote(args) -> tuple[int, list[str], Any]:
     """:func:`_run_chunk` on a Dask worker, with one BLAS thread (small
     matrices; the worker's other tasks share its cores)."""
     with threadpool_limits(1, user_api="blas"):
@@ -211,7 +212,7 @@ def _connect(scheduler: str):
 
 
 def _results(robot, poses, chunks, wrench, point, matrix, fmt, parts, workers: int,
-             scheduler: str | None) -> Iterator[tuple[int, list[str], object]]:
+             scheduler: str | None) -> Iterator[tuple[int, list[str], Any]]:
     compiled = robot.compiled(point)  # compiled once, here: workers receive it ready
     if not scheduler:  # the kernels' machine code too, all of it (forked workers inherit it)
         compiled.warm_up(poses.kind)
@@ -288,7 +289,7 @@ def run_map(
         complete = False
         # a dataset's parts are written by whoever computes them; a Parquet
         # file's columns come back, to be its row groups as they arrive
-        parts = output.parts.resolve() if fmt == "dataset" else None
+        parts = output.folder.resolve() if fmt == "dataset" else None
         finished = 0
         try:
             results = _results(robot, poses, output.pending, wrench, point, matrix, fmt, parts, workers, scheduler)

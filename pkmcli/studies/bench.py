@@ -233,7 +233,7 @@ def time_opensees(robot, poses: Poses | None, wrench: np.ndarray, point: str | N
     chosen = [None] if poses is None else spread_index(len(poses), count)
     for i in chosen:
         try:
-            if i is None:
+            if i is None or poses is None:  # (the one None with the other)
                 pose = robot.pose()
             elif poses.kind is PoseKind.TASK:
                 pose = robot.pose(tcp=poses.values[i])

@@ -25,7 +25,7 @@ EXACT_POSES = 50
 WARMUP = 2
 
 
-def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] | None = None,
+def time_exact(robot, values: np.ndarray | None, kind, wrench: Sequence[float] | np.ndarray | None = None,
                point: str | None = None) -> np.ndarray:
     """ms of the exact path at each pose of ``values`` (P, k) SI, of
     ``kind`` (:class:`~pkmcli.engine.batched.PoseKind`: task

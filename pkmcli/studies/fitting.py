@@ -42,7 +42,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence, cast
 
 import numpy as np
 import yaml
@@ -319,7 +319,7 @@ class Model:
             out[i] = _at_offset(displacement(res), self.m.offset[i])
         return out
 
-    def residuals(self, x: np.ndarray) -> np.ndarray:
+    def residuals(self, x: np.ndarray) -> np.ndarray | None:
         """The measured readings' residuals over their standard deviations
         (n_obs,) at optimiser coordinates ``x``."""
         try:
@@ -341,7 +341,7 @@ class Model:
         J = np.empty((len(self.m.cases), 6, len(self.paths)))
         for i, d in enumerate(ders):
             for j, du in enumerate(d.d_displacement):
-                J[i, :, j] = _at_offset(du, self.m.offset[i])
+                J[i, :, j] = _at_offset(cast(np.ndarray, du), self.m.offset[i])  # every case has its load
         J *= np.where(self.scale.log, p, 1.0)[None, None, :]  # d/d(log p) = p d/dp
         J /= self.m.std[:, :, None]
         self._last = (key, J[self.m.mask])
@@ -413,12 +413,12 @@ def fit(
     values in ``file`` with ``overrides``) to ``measurements``; ``bounds``
     by parameter name as given, in file units."""
     overrides = tuple(overrides)
-    paths, start = resolve_parameters(file, overrides, params, "--params")
+    paths, start_values = resolve_parameters(file, overrides, params, "--params")
     names = list(params)
     m = measurements
     if int(m.mask.sum()) < len(paths):
         raise InputError(Problem("--measurements", f"{int(m.mask.sum())} readings cannot determine {len(paths)} parameters"))
-    start = np.asarray(start)
+    start = np.asarray(start_values)
     lo, hi = _box(names, start, bounds)
     scale = Scale((start > 0) & ~(np.isfinite(lo) & (lo < 0)))  # positive and not bounded below 0: log scale
     x_lo, x_hi = scale.to_x(lo), scale.to_x(hi)
@@ -501,10 +501,11 @@ def fitted_document(file: str | Path, out: str | Path, result: FitResult, measur
     lines.append(f"#   RMS residual (m, rad): before {rms(result.rms_before)}; after {rms(result.rms_after)}")
     ovs = result.overrides
     base, source = read_document(file)
+    doc: Any
     if any(isinstance(k, int) for ov in ovs for k in ov.path):
         doc = apply_overrides(base, source, ovs)
     else:
-        doc: dict = {"extends": os.path.relpath(Path(file).resolve(), Path(out).resolve().parent)}
+        doc = {"extends": os.path.relpath(Path(file).resolve(), Path(out).resolve().parent)}
         for ov in ovs:
             path = resolve_path(base, ov.path, ov.location)
             node = doc

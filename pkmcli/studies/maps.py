@@ -228,7 +228,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
     else:
         values = np.stack([given[:, poses.names.index(n)] for n in robot.actuated], axis=1)
     res = robot.compiled(point).evaluate(poses.kind, values, wrench)
-    table: dict[str, list] = {}
+    table: dict[str, np.ndarray] = {}
     ok = np.array([st == "ok" for st in res.status], dtype=bool)
     if poses.kind is PoseKind.TASK:
         for j, n in enumerate(task_names):
@@ -252,7 +252,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
     # float arrays, NaN where undefined (an empty CSV cell, a JSON null),
     # and the lists of statuses and messages: a failed pose keeps its
     # coordinates and its reason only
-    n = len(given)
+    rows = len(given)
     out: dict[str, list | np.ndarray] = {}
     keep = set(task_names) | set(poses.names)
     for c in cols:
@@ -264,5 +264,5 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
             v = np.asarray(table[c], dtype=float)
             out[c] = v if c in keep else np.where(ok, v, np.nan)
         else:
-            out[c] = np.full(n, np.nan)
+            out[c] = np.full(rows, np.nan)
     return out

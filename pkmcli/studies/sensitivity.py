@@ -35,7 +35,7 @@ import enum
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Sequence, cast
 
 import numpy as np
 
@@ -210,12 +210,13 @@ def _loads(file, overrides) -> bool:
     return True
 
 
-def with_values(overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float]) -> tuple[Override, ...]:
+def with_values(overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float] | np.ndarray
+                ) -> tuple[Override, ...]:
     """``overrides`` followed by ``path = value`` for each parameter."""
     return tuple(overrides) + tuple(Override(p, float(v), f"{dotted(p)}={float(v)!r}") for p, v in zip(paths, values))
 
 
-def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float],
+def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple], values: Sequence[float] | np.ndarray,
                      cases: Sequence[Case], poses: Sequence | None = None) -> list[CaseDerivatives]:
     """Derivatives of every case with respect to every parameter (see the
     module's docstring), ``values`` being the parameters' values; ``poses``:
@@ -242,7 +243,7 @@ def case_derivatives(file, overrides: Sequence[Override], paths: Sequence[tuple]
     for k, case in enumerate(cases):
         res = case.solve(robot, None if poses is None else poses[k])
         bases.append((res, robot.graph(res.pose)))
-    per_case = [([], [], []) for _ in cases]
+    per_case: list[tuple[list, list, list]] = [([], [], []) for _ in cases]
     for j, (path, v) in enumerate(zip(paths, values)):
         rp, rm = varied(j, STIFFNESS_STEP), varied(j, -STIFFNESS_STEP)
         far = None
@@ -281,8 +282,8 @@ def sensitivities(
     params: Sequence[str] | None = None,
     point: str | None = None,
     wrench: Sequence[float] | None = None,
-    q: Sequence[float] | None = None,
-    tcp: Sequence[float] | None = None,
+    q: Sequence[float] | np.ndarray | None = None,
+    tcp: Sequence[float] | np.ndarray | None = None,
 ) -> SensitivityResult:
     """Sensitivities of the point's deflection under ``wrench`` and of its
     stiffness diagonal to ``params`` (dotted paths or parameter names; all
@@ -300,8 +301,8 @@ def sensitivities(
         out.append(ParameterSensitivity(
             path=dotted(path), value=v, method=method,
             d_displacement=du, d_stiffness=dk,
-            relative_displacement=None if du is None else _relative(v, du, u),
-            relative_stiffness=_relative(v, dk, np.diagonal(base.stiffness)),
+            relative_displacement=None if du is None else _relative(v, du, cast(np.ndarray, u)),
+            relative_stiffness=_relative(v, dk, np.diagonal(cast(np.ndarray, base.stiffness))),
             relative_deflection=_relative_norm(v, du, u),
         ))
     out.sort(key=lambda s: s.rank_key)
