@@ -213,8 +213,8 @@ def keep_heap() -> None:
     batches free in the process instead of returning it to the system and
     faulting it in again for the next batch (glibc's ``mallopt``: blocks
     up to 32 MiB from the heap, no trimming). Worker processes forked
-    afterwards inherit it; a map runs some 5 % faster on a virtual machine,
-    whose page faults are dear. Elsewhere (another C library) nothing."""
+    afterwards inherit it; page faults are dear on a virtual machine (see
+    docs/performance.md). Elsewhere (another C library) nothing."""
     if not sys.platform.startswith("linux"):
         return
     import ctypes

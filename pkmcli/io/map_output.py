@@ -111,7 +111,7 @@ def write_part(folder: Path, chunk: int, columns: list[str], table: dict) -> Non
 
     target = Path(folder) / part_name(chunk)
     tmp = target.with_name("." + target.name + ".tmp")
-    # float columns are not dictionary-encoded: no repeats to find (twice as fast)
+    # float columns are not dictionary-encoded: they have no repeats to find (docs/performance.md)
     pq.write_table(part_table(columns, table), tmp, use_dictionary=list(TEXT_COLUMNS))
     _sync_rename(tmp, target)
 

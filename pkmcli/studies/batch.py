@@ -92,7 +92,7 @@ def _one_blas_thread() -> Iterator[None]:
     after), and so in the workers it forks: set before the fork and never
     in a forked worker, because OpenBLAS starts its thread pool anew in a
     forked child at any change of its thread count, and the new threads
-    spin for about 0.1 s (each worker's first chunk took twice as long).
+    spin, slowing each worker's first chunk (docs/performance.md).
     Libraries at one thread already are left alone (``pkm`` sets those
     loaded at its start; SciPy's, loaded later by numba, is set here)."""
     many = _blas_above_one()
@@ -126,7 +126,7 @@ def _run_local(chunk: int):
     afresh (the forkserver or spawn start methods) loads its BLAS libraries
     at their default, some only in its first chunk, and sets each to one
     thread once, for its life: checked before its first two chunks (a
-    check costs 0.4 ms)."""
+    check is cheap next to a chunk, but not free)."""
     global _CHECKED
     if _CHECKED < 2:
         _CHECKED += 1
