@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 from importlib.metadata import version
 from pathlib import Path
 
@@ -12,13 +11,12 @@ import click
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from helpers import ROBOTS
 
 import pkmcli
 from pkmcli.cli.check import check, run_check
 from pkmcli.cli.main import _guard
 from pkmcli.errors import InputError
-
-from helpers import ROBOTS
 
 BASELINES = ROBOTS / "baselines"
 ROBOT_FILES = sorted([*ROBOTS.glob("*.yaml"), *ROBOTS.glob("*.urdf")])

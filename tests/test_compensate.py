@@ -7,10 +7,10 @@ import json
 
 import numpy as np
 import pytest
-
 from helpers import ROBOTS, run
-from pkmcli.studies.compensation import compensate, loaded_task
+
 from pkmcli.robot import load
+from pkmcli.studies.compensation import compensate, loaded_task
 
 
 @pytest.mark.parametrize("name", ["delta.yaml", "delta-joint-stiffness.yaml"])

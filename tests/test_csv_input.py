@@ -12,7 +12,6 @@ import csv
 
 import numpy as np
 import pytest
-
 from helpers import ROBOTS, run
 
 DELTA = ROBOTS / "delta.yaml"

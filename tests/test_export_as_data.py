@@ -16,9 +16,8 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from lxml import etree
-
 from helpers import ROBOTS, run, solve_json
+from lxml import etree
 
 HOSTILE_NAMES = [
     '"""; import os; os.system("touch PWNED"); """',

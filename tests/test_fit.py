@@ -11,7 +11,6 @@ import json
 import numpy as np
 import pytest
 import yaml
-
 from helpers import ROBOTS, run
 
 TRUE = {"K_r": 5.0e7, "K_rr": 2.0e4, "K_a": 2.0e7}  # robots/delta-joint-stiffness.yaml
@@ -83,8 +82,8 @@ def test_a_parameter_the_data_barely_see_is_reported_as_such(experiment):
     tmp, meas, valid = experiment
     # the premise: +5 % on K_a moves the readings by about 0.05 µm RMS
     ident = list(csv.DictReader(open(meas)))
-    from pkmcli.robot import load
     from pkmcli.io.overrides import parse_override
+    from pkmcli.robot import load
 
     base, more = load(FILE), load(FILE, (parse_override(f"K_a={1.05 * TRUE['K_a']}"),))
     moved = []

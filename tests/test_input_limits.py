@@ -15,8 +15,8 @@ to text editors, which count lines at LF and CR only.
 import json
 
 import pytest
-
 from helpers import ROBOTS, run
+
 from pkmcli.limits import MAX_NESTING
 
 TOO_DEEP = f"nesting deeper than {MAX_NESTING} levels"

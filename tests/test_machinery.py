@@ -13,7 +13,6 @@ import subprocess
 import sys
 
 import pytest
-
 from helpers import ROBOTS, children, wait_for_rows
 
 DELTA = ROBOTS / "delta.yaml"

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from helpers import ROBOTS, run, solve_json
 
 DELTA = ROBOTS / "delta.yaml"
