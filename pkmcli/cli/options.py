@@ -96,7 +96,7 @@ class GuardedStdout(io.TextIOWrapper):
         if out is None or not hasattr(out, "buffer") or isinstance(out, cls):
             return
         out.flush()
-        sys.stdout = cls(out.buffer, encoding=out.encoding, errors=out.errors, line_buffering=out.line_buffering)
+        sys.stdout = cls(out.buffer, encoding=out.encoding, errors=out.errors, line_buffering=bool(out.line_buffering))
 
 
 def describe_os_error(exc: OSError) -> str:
@@ -213,8 +213,8 @@ def keep_heap() -> None:
     batches free in the process instead of returning it to the system and
     faulting it in again for the next batch (glibc's ``mallopt``: blocks
     up to 32 MiB from the heap, no trimming). Worker processes forked
-    afterwards inherit it; a map runs some 5 % faster on a virtual machine,
-    whose page faults are dear. Elsewhere (another C library) nothing."""
+    afterwards inherit it; page faults are dear on a virtual machine (see
+    docs/performance.md). Elsewhere (another C library) nothing."""
     if not sys.platform.startswith("linux"):
         return
     import ctypes
@@ -239,7 +239,7 @@ def compile_notice(robot, point: str | None = None, kind=None, csv: bool = False
 
     if kind is None:
         kind = PoseKind.TASK if robot.structure.tcp is not None else PoseKind.JOINTS
-    also = ()
+    also: tuple = ()
     if csv:
         from pkmcli.io import csv_kernel
 

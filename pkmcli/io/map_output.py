@@ -24,18 +24,23 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import json
 import os
 import re
 import shutil
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
+
+import numpy as np
 
 from pkmcli.errors import InputError, Problem
+from pkmcli.io.arrow import pyarrow
+from pkmcli.io.atomic import write_text
+from pkmcli.io.map_columns import TEXT_COLUMNS
 from pkmcli.io.run_record import PARQUET_KEY, RunRecord, check_same_run, read_record, writer_lock
+from pkmcli.io.tables import csv_header, table_format
 
-#: The columns of a map that hold text; every other one is a float64.
-TEXT_COLUMNS = ("status", "message")
 _PART = re.compile(r"^part-(\d{6,})\.(parquet|arrow)$")
 MANIFEST = "_pkm_run.json"
 #: Chunks of a row group of a Parquet map's file (64 × 1024 rows, some
@@ -52,8 +57,6 @@ def check_place(out: str | Path) -> None:
     """Fail at once, before any work (the kernels' first compilation takes
     20 s), if ``out`` cannot be where it is asked: its folder missing, its
     name too long (OSError named after ``out``)."""
-    import errno
-
     path = Path(out)
     try:
         path.stat()
@@ -67,8 +70,6 @@ def check_place(out: str | Path) -> None:
 
 def output_format(out: str | Path) -> str:
     """``csv``, ``jsonl``, ``parquet`` (by the suffix) or ``dataset``."""
-    from pkmcli.io.tables import table_format
-
     if is_dataset(out):
         table_format("dataset.parquet")  # the same need of pyarrow
         return "dataset"
@@ -85,8 +86,7 @@ def part_table(columns: list[str], table: dict, record: str | None = None):
     """A chunk's columns as an Arrow table: text columns as strings, every
     other one float64 (NaN cells as nulls), the run's record in its
     metadata when given."""
-    import numpy as np
-    import pyarrow as pa
+    pa, _ = pyarrow()
 
     arrays, schema = [], []
     n = len(next(iter(table.values()), []))
@@ -107,11 +107,11 @@ def write_part(folder: Path, chunk: int, columns: list[str], table: dict) -> Non
     """Write chunk ``chunk`` of a dataset as a complete Parquet part in
     ``folder``: to a hidden temporary name, synced, then renamed (readers
     skip names starting with ``.``)."""
-    import pyarrow.parquet as pq
+    _, pq = pyarrow()
 
     target = Path(folder) / part_name(chunk)
     tmp = target.with_name("." + target.name + ".tmp")
-    # float columns are not dictionary-encoded: no repeats to find (twice as fast)
+    # float columns are not dictionary-encoded: they have no repeats to find (docs/performance.md)
     pq.write_table(part_table(columns, table), tmp, use_dictionary=list(TEXT_COLUMNS))
     _sync_rename(tmp, target)
 
@@ -120,7 +120,7 @@ def write_journal(folder: Path, chunk: int, table) -> None:
     """Write chunk ``chunk`` of a Parquet map (an Arrow table) as its
     journal part: Arrow IPC, complete or absent (a hidden temporary name,
     synced, renamed)."""
-    import pyarrow as pa
+    pa, _ = pyarrow()
 
     target = Path(folder) / part_name(chunk, "arrow")
     tmp = target.with_name("." + target.name + ".tmp")
@@ -131,7 +131,7 @@ def write_journal(folder: Path, chunk: int, table) -> None:
 
 def read_journal(path: Path):
     """A journal part's table (memory-mapped)."""
-    import pyarrow as pa
+    pa, _ = pyarrow()
 
     with pa.memory_map(str(path)) as source:
         return pa.ipc.open_file(source).read_all()
@@ -160,9 +160,12 @@ class MapOutput:
         self.chunk_rows = chunk_rows
         self.pending: list[int] = []
         self.kept = 0
-        self._file = None
+        self._file: Any = None  # a text map's file, open for appending
         self._merged = False  # a finished Parquet file, resumed: nothing to merge
-        self._writer = self._merge_file = self._arrow_schema = None  # the Parquet file being built
+        # the Parquet file being built: pyarrow's writer, its file and schema
+        self._writer: Any = None
+        self._merge_file: Any = None
+        self._arrow_schema: Any = None
         self._next = 0  # the next part it takes
         self._buffer: list = []  # chunks of its next row group
         self._stack = contextlib.ExitStack()
@@ -177,6 +180,13 @@ class MapOutput:
             self._record_path, lock = self.out.with_name(self.out.name + ".run.json"), \
                 self.out.with_name("." + self.out.name + ".lock")
         self._lock = lock
+
+    @property
+    def folder(self) -> Path:
+        """The folder of the parts (a Parquet map or a dataset: not for text)."""
+        if self.parts is None:
+            raise ValueError(f"a {self.fmt} map has no parts")
+        return self.parts
 
     @contextlib.contextmanager
     def _named(self) -> Iterator[None]:
@@ -213,18 +223,15 @@ class MapOutput:
         if self.fmt in ("csv", "jsonl"):
             return self.out.exists()
         if self.fmt == "parquet":
-            return self.out.exists() or self.parts.exists()
+            return self.out.exists() or self.folder.exists()
         return self._record_path.exists() or any(self._part_chunks())
 
     def _fresh(self) -> None:
-        from pkmcli.io.atomic import write_text
-        from pkmcli.io.tables import csv_header
-
         if self.fmt == "dataset":
             self._clear_dataset()
         elif self.fmt == "parquet":
-            shutil.rmtree(self.parts, ignore_errors=True)
-            self.parts.mkdir()
+            shutil.rmtree(self.folder, ignore_errors=True)
+            self.folder.mkdir()
         write_text(self._record_path, self.record.to_json() + "\n")
         if self.fmt == "csv":
             write_text(self.out, csv_header(self.columns))
@@ -267,7 +274,7 @@ class MapOutput:
 
     def _resume_finished(self) -> None:
         """A complete Parquet map: this run's, and then nothing to do."""
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
 
         try:
             meta = pq.read_metadata(self.out)
@@ -278,19 +285,19 @@ class MapOutput:
             raise InputError(Problem("--resume", f"{self.out} has no record of the run that wrote it: it "
                                      "cannot be continued; write to another file, or remove it"))
         check_same_run(read_record_bytes(found, self.out), self.record, self.out)
-        shutil.rmtree(self.parts, ignore_errors=True)  # left by a run killed as it finished
+        shutil.rmtree(self.folder, ignore_errors=True)  # left by a run killed as it finished
         self.kept, self.pending = meta.num_rows, []
         self._merged = True
 
     def _resume_parts(self, n_rows: int) -> None:
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
 
-        for p in self.parts.glob(".part-*.tmp"):  # a part a killed worker was writing
+        for p in self.folder.glob(".part-*.tmp"):  # a part a killed worker was writing
             p.unlink()
         done = [c for c in self._part_chunks() if c < self.n_chunks]
         for c in done:
             want = min(n_rows, (c + 1) * self.chunk_rows) - c * self.chunk_rows
-            path = self.parts / part_name(c, self._suffix)
+            path = self.folder / part_name(c, self._suffix)
             try:
                 if self._suffix == "parquet":
                     rows, names = pq.read_metadata(path).num_rows, pq.read_schema(path).names
@@ -337,7 +344,7 @@ class MapOutput:
         earlier run left are appended first)."""
         with self._named():
             arrow = part_table(self.columns, table, self.record.to_json())
-            write_journal(self.parts, chunk, arrow)
+            write_journal(self.folder, chunk, arrow)
             self._absorb(until=chunk)
             if self._next == chunk:
                 self._append(arrow)
@@ -352,7 +359,7 @@ class MapOutput:
             self._flush()
 
     def _flush(self) -> None:
-        import pyarrow as pa
+        pa, _ = pyarrow()
 
         if self._buffer:
             group = pa.concat_tables(self._buffer)
@@ -371,8 +378,6 @@ class MapOutput:
         if self.fmt == "parquet" and not self._merged:
             self._end_merge(complete)
         if complete and self.fmt == "dataset":
-            from pkmcli.io.atomic import write_text
-
             doc = json.loads(self.record.to_json())
             doc["complete"] = dict(summary or {}, parts=self.n_chunks)
             write_text(self._record_path, json.dumps(doc, sort_keys=True) + "\n")
@@ -384,13 +389,13 @@ class MapOutput:
         parts' folder: a run killed halfway leaves nothing beside the
         output (the folder goes on a resume, which builds it again from
         the parts, or on a fresh start)."""
-        import pyarrow.parquet as pq
+        _, pq = pyarrow()
 
         if self._writer is None:
-            self._merge_file = open(self.parts / ".merged.parquet.tmp", "wb")
+            self._merge_file = open(self.folder / ".merged.parquet.tmp", "wb")
             self._writer = pq.ParquetWriter(self._merge_file, self._schema(), use_dictionary=list(TEXT_COLUMNS))
-        while self._next < until and (self.parts / part_name(self._next, "arrow")).exists():
-            self._append(read_journal(self.parts / part_name(self._next, "arrow")))
+        while self._next < until and (self.folder / part_name(self._next, "arrow")).exists():
+            self._append(read_journal(self.folder / part_name(self._next, "arrow")))
             self._next += 1
 
     def _schema(self):
@@ -415,8 +420,8 @@ class MapOutput:
             return
         if self._next != self.n_chunks:
             raise RuntimeError(f"part {self._next} of {self.out} is missing at the end of its map")
-        os.replace(self.parts / ".merged.parquet.tmp", self.out)
-        shutil.rmtree(self.parts, ignore_errors=True)
+        os.replace(self.folder / ".merged.parquet.tmp", self.out)
+        shutil.rmtree(self.folder, ignore_errors=True)
 
 
 def read_record_bytes(data: bytes, out) -> RunRecord:

@@ -20,18 +20,11 @@ import numpy as np
 from pkmcli.engine.batched import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
+from pkmcli.io.map_columns import DISPLACEMENT_COLUMNS, DOF, INDEX_COLUMNS, MATRIX_COLUMNS, OUTPUT_COLUMNS
 
 #: Poses per chunk: the unit of work and of writing, two batches.
 CHUNK = 2 * BATCH
-DOF = ("x", "y", "z", "rx", "ry", "rz")
-DISPLACEMENT_COLUMNS = ["disp_x", "disp_y", "disp_z", "rot_x", "rot_y", "rot_z"]
-INDEX_COLUMNS = [
-    "kt_min", "kt_max", "kr_min", "kr_max",
-    "ct_min", "ct_max", "cr_min", "cr_max",
-    "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz",
-    "stiffness_condition", "kinematic_condition",
-]
-MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
+
 
 @dataclass(frozen=True)
 class Poses:
@@ -137,11 +130,6 @@ def line(robot, a: np.ndarray, b: np.ndarray, count: int) -> Poses:
     return Poses(PoseKind.TASK, ("x", "y", "z"), a + s * (b - a))
 
 
-#: A map's own output columns: known in a pose file and ignored there, so
-#: that a map's CSV can be fed back as poses (or as targets).
-OUTPUT_COLUMNS = frozenset(["status", "message"] + DISPLACEMENT_COLUMNS + INDEX_COLUMNS + MATRIX_COLUMNS)
-
-
 def from_csv(robot, path: str | Path, option: str = "--poses",
              kinds: tuple[PoseKind, ...] = (PoseKind.JOINTS, PoseKind.TASK), complete: str = "") -> Poses:
     """Poses from a CSV whose columns are task coordinates or actuated
@@ -240,7 +228,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
     else:
         values = np.stack([given[:, poses.names.index(n)] for n in robot.actuated], axis=1)
     res = robot.compiled(point).evaluate(poses.kind, values, wrench)
-    table: dict[str, list] = {}
+    table: dict[str, np.ndarray] = {}
     ok = np.array([st == "ok" for st in res.status], dtype=bool)
     if poses.kind is PoseKind.TASK:
         for j, n in enumerate(task_names):
@@ -264,7 +252,7 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
     # float arrays, NaN where undefined (an empty CSV cell, a JSON null),
     # and the lists of statuses and messages: a failed pose keeps its
     # coordinates and its reason only
-    n = len(given)
+    rows = len(given)
     out: dict[str, list | np.ndarray] = {}
     keep = set(task_names) | set(poses.names)
     for c in cols:
@@ -276,5 +264,5 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
             v = np.asarray(table[c], dtype=float)
             out[c] = v if c in keep else np.where(ok, v, np.nan)
         else:
-            out[c] = np.full(n, np.nan)
+            out[c] = np.full(rows, np.nan)
     return out
