@@ -10,11 +10,11 @@ import numpy as np
 import yaml
 from click.testing import CliRunner
 
-from pkmcli.robot import Robot
 from pkmcli.cli.main import cli
 from pkmcli.io.robot_file import validate_document
 from pkmcli.io.yaml_source import SourceMap, parse_yaml
 from pkmcli.model.build import build_structure
+from pkmcli.robot import Robot
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"

@@ -10,11 +10,12 @@ import math
 
 import numpy as np
 import pytest
-from helpers import ROBOTS, run
 
 from pkmcli.robot import Robot, load
 from pkmcli.studies import bench, bench_poses
 from pkmcli.studies.maps import PoseKind
+
+from helpers import ROBOTS, run
 
 KEYS = ("poses_per_second", "single_pose_ms", "opensees_ms_per_pose", "ratio_vs_opensees")
 

@@ -11,12 +11,13 @@ import click
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import ROBOTS
 
 import pkmcli
 from pkmcli.cli.check import check, run_check
 from pkmcli.cli.main import _guard
 from pkmcli.errors import InputError
+
+from helpers import ROBOTS
 
 BASELINES = ROBOTS / "baselines"
 ROBOT_FILES = sorted([*ROBOTS.glob("*.yaml"), *ROBOTS.glob("*.urdf")])

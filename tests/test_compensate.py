@@ -7,10 +7,11 @@ import json
 
 import numpy as np
 import pytest
-from helpers import ROBOTS, run
 
 from pkmcli.robot import load
 from pkmcli.studies.compensation import compensate, loaded_task
+
+from helpers import ROBOTS, run
 
 
 @pytest.mark.parametrize("name", ["delta.yaml", "delta-joint-stiffness.yaml"])

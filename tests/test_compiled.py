@@ -10,11 +10,12 @@ rank-revealing QR for redundant rows, SuperLU.
 
 import numpy as np
 import pytest
-from helpers import ROBOTS
 
 import pkmcli
 from pkmcli.engine.condensation import condensed_stiffness, kernel_tables
 from pkmcli.studies.maps import PoseKind
+
+from helpers import ROBOTS
 
 #: Issue 6: batched equals the plain Lagrange solve to 1e-10.
 RTOL = 1e-10

@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 
 import pkmcli
-from helpers import ROBOTS
 from pkmcli.engine.condensation import condensed_stiffness, kernel_tables
 from pkmcli.fem import reduced
 from pkmcli.fem.reduced import Geometry, geometry_of
 from pkmcli.fem.trees import column_scale
+
+from helpers import ROBOTS
 
 CASES = ROBOTS.parent / "tests" / "cases"
 #: Robots whose reduced model has closing relations, and offsets from the

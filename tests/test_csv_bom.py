@@ -8,9 +8,9 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from helpers import ROBOTS, ROOT, run
-
 from pkmcli.io.results import read_rows
+
+from helpers import ROBOTS, ROOT, run
 
 BOM = b"\xef\xbb\xbf"
 

@@ -12,6 +12,7 @@ import csv
 
 import numpy as np
 import pytest
+
 from helpers import ROBOTS, run
 
 DELTA = ROBOTS / "delta.yaml"

@@ -1,13 +1,13 @@
 """The reference Delta (robots/delta.yaml, robots/delta-joint-stiffness.yaml)
 against ../shared/delta-spec.md and the Delta's closed-form kinematics."""
 
-import json
 
 import numpy as np
 import pytest
 
-from helpers import ROBOTS, run, solve_json
 import pkmcli
+
+from helpers import ROBOTS, run, solve_json
 
 # delta-spec.md: dimensions
 R, L_ARM, W, r, L_FORE = 0.350, 0.750, 0.150, 0.100, 0.950

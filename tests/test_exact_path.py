@@ -13,14 +13,15 @@ import scipy.linalg as la
 from threadpoolctl import threadpool_limits
 
 import pkmcli
-from helpers import ROBOTS
 from pkmcli.engine.batched import PoseKind
-from pkmcli.studies.exact_timing import time_exact
 from pkmcli.errors import Failure
 from pkmcli.fem.frames import exp_rotation
 from pkmcli.fem.solve import _clearly_independent, _independent, _unit_rows
 from pkmcli.model.mechanism import Mechanism, clear_gram, rank
 from pkmcli.model.posing import STEP_COND, PoseError, PoseSolver, least_squares, unreachable
+from pkmcli.studies.exact_timing import time_exact
+
+from helpers import ROBOTS
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -16,8 +16,9 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from helpers import ROBOTS, run, solve_json
 from lxml import etree
+
+from helpers import ROBOTS, run, solve_json
 
 HOSTILE_NAMES = [
     '"""; import os; os.system("touch PWNED"); """',

@@ -11,6 +11,7 @@ import json
 import numpy as np
 import pytest
 import yaml
+
 from helpers import ROBOTS, run
 
 TRUE = {"K_r": 5.0e7, "K_rr": 2.0e4, "K_a": 2.0e7}  # robots/delta-joint-stiffness.yaml

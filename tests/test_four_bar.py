@@ -7,8 +7,9 @@ the translations are shared -- no Lagrange multipliers, no 3D code."""
 import numpy as np
 import pytest
 
-from helpers import ROBOTS
 import pkmcli
+
+from helpers import ROBOTS
 
 E = 70000e6  # Pa (70000 N/mm²)
 WIDTH, HEIGHT = 0.030, 0.015  # m; width lies in the plane

@@ -24,12 +24,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import ROBOTS, write_yaml
 
 import pkmcli
 from pkmcli.cli.main import cli
 from pkmcli.engine.batched import PoseKind
 from pkmcli.errors import InputError
+
+from helpers import ROBOTS, write_yaml
 
 FIVE_BAR = ROBOTS / "five-bar.yaml"
 # robots/five-bar.yaml: motors at (∓a, 0, 0), links l1, l2, rectangles of steel

@@ -25,9 +25,10 @@ import re
 import tempfile
 from pathlib import Path
 
-from helpers import ROBOTS, run
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
+
+from helpers import ROBOTS, run
 
 DELTA = ROBOTS / "delta.yaml"
 STIFF = ROBOTS / "delta-joint-stiffness.yaml"

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import pkmcli
+
 from helpers import ROBOTS, run, solve_json
 
 FILE = ROBOTS / "gough-stewart.yaml"

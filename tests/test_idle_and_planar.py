@@ -32,6 +32,7 @@ import numpy as np
 import pytest
 
 import pkmcli
+
 from helpers import ROBOTS, robot_from_dict, run, write_yaml
 
 # --------------------------------------------------------------------------

@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import numpy as np
 import yaml
-from helpers import ROBOTS, robot_from_dict, run
 
 import pkmcli
 from pkmcli.engine.batched import PoseKind
 from pkmcli.engine.exact import analyse
 from pkmcli.model.compile import compile_graph
+
+from helpers import ROBOTS, robot_from_dict, run
 
 CLAVEL = ROBOTS / "delta-clavel.yaml"
 

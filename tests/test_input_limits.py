@@ -15,9 +15,10 @@ to text editors, which count lines at LF and CR only.
 import json
 
 import pytest
-from helpers import ROBOTS, run
 
 from pkmcli.limits import MAX_NESTING
+
+from helpers import ROBOTS, run
 
 TOO_DEEP = f"nesting deeper than {MAX_NESTING} levels"
 DEEP = 100_000

@@ -14,11 +14,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import ROBOTS, robot_from_dict, run, write_yaml
-from pkmcli.robot import load
 from pkmcli.errors import InputError, MechanismError
 from pkmcli.fem.frames import exp_rotation
 from pkmcli.model.structure import DirectionState
+from pkmcli.robot import load
+
+from helpers import ROBOTS, robot_from_dict, run, write_yaml
 
 E, G, A, I, J = 210e9, 80e9, 3e-4, 4e-8, 8e-8
 L = 1.0

@@ -4,12 +4,13 @@ round-off or bit for bit, and certifies exactly what the long way did."""
 
 import numpy as np
 import pytest
-from helpers import ROBOTS
 
 import pkmcli
 from pkmcli.engine.certificates import REGULAR_GAP
 from pkmcli.engine.kernels import kinematics as kernel
 from pkmcli.model.kinematics import State
+
+from helpers import ROBOTS
 
 
 def _grams(rng, count=200, rows=24, n=16):

@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 import pytest
+
 from helpers import ROBOTS, children, wait_for_rows
 
 DELTA = ROBOTS / "delta.yaml"

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from helpers import ROBOTS, run, solve_json
 
 DELTA = ROBOTS / "delta.yaml"

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from helpers import ROBOTS, error_line, snapshot
 
 pa = pytest.importorskip("pyarrow")

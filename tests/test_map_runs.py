@@ -25,9 +25,10 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import ROBOTS, children, error_line, snapshot, wait_for_rows
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
+
+from helpers import ROBOTS, children, error_line, snapshot, wait_for_rows
 
 DELTA = ROBOTS / "delta.yaml"
 DELTA_JS = ROBOTS / "delta-joint-stiffness.yaml"  # extends delta.yaml

@@ -5,6 +5,7 @@ import shutil
 
 import numpy as np
 import pytest
+
 from helpers import ROBOTS, ROOT, run, solve_json
 
 CANT = ROOT / "tests" / "golden" / "base.yaml"

@@ -32,10 +32,11 @@ import json
 import numpy as np
 import pytest
 
-from helpers import ROOT, robot_from_yaml, run
-from pkmcli.robot import load
 from pkmcli.cli.render import result_table
 from pkmcli.errors import AnalysisError, MechanismError
+from pkmcli.robot import load
+
+from helpers import ROOT, robot_from_yaml, run
 
 CASES = ROOT / "tests" / "cases"
 BEAM = CASES / "two-span-beam.yaml"

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from helpers import ROBOTS
-
 from pkmcli.errors import InputError
+
+from helpers import ROBOTS
 
 try:
     import matplotlib  # noqa: F401
@@ -399,9 +399,9 @@ def test_deformed_beam_shape_follows_the_end_rotations():
 def test_deformed_beam_shape_matches_a_finer_mesh():
     """One element interpolated by its Hermite shape = the stations of the
     same beam meshed in 8 elements (end loads only), in any orientation."""
-    from helpers import cantilever_doc, robot_from_dict
-
     from pkmcli.plot.deformation import beam_shape
+
+    from helpers import cantilever_doc, robot_from_dict
 
     w = [30.0, -50.0, 70.0, 5.0, -8.0, 3.0]
     for direction, z_axis in [([1, 0, 0], [0, 0, 1]), ([0.3, -0.5, 0.8], [1, 0, 0])]:

@@ -10,9 +10,10 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import robot_from_dict
 from pkmcli.fem.assembly import assemble
 from pkmcli.model.compile import compile_graph
+
+from helpers import robot_from_dict
 
 coord = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
 point = st.tuples(coord, coord, coord)

@@ -8,10 +8,11 @@ import copy
 import numpy as np
 import pytest
 
-from helpers import cantilever_doc, robot_from_dict
 from pkmcli.fem.assembly import assemble
 from pkmcli.fem.solve import independent_rows
 from pkmcli.model.compile import compile_graph
+
+from helpers import cantilever_doc, robot_from_dict
 
 E, G, A, Iy, Iz, J = 210e9, 80e9, 3e-4, 4e-8, 9e-8, 5e-8
 

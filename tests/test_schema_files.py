@@ -4,8 +4,9 @@ import json
 
 import pytest
 
-from helpers import ROBOTS, ROOT, run
 from pkmcli.io.json_schema import robot_schema
+
+from helpers import ROBOTS, ROOT, run
 
 SCHEMA_FILE = ROOT / "schemas" / "robot.schema.json"
 EXAMPLES = sorted(ROBOTS.glob("*.yaml"))

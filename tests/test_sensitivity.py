@@ -12,11 +12,12 @@ import json
 import numpy as np
 import pytest
 
-from helpers import ROBOTS, ROOT, run
-from pkmcli.robot import load
-from pkmcli.studies.sensitivity import Method, sensitivities
 from pkmcli.errors import Location
 from pkmcli.io.overrides import Override, parse_path
+from pkmcli.robot import load
+from pkmcli.studies.sensitivity import Method, sensitivities
+
+from helpers import ROBOTS, ROOT, run
 
 CANT = ROOT / "tests" / "golden" / "base.yaml"
 WRENCH = [100, 50, 200, 3, 5, 9]

@@ -3,8 +3,9 @@ motions equals the same structure written out by hand."""
 
 import numpy as np
 
-from helpers import ROBOTS, robot_from_dict
 import pkmcli
+
+from helpers import ROBOTS, robot_from_dict
 
 
 def tripod_written_out():

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+
 from helpers import ROBOTS, run, solve_json
 
 RNG_SEED = 8

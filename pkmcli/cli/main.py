@@ -235,8 +235,8 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
     still written; the summary says how many and why), 2 on bad input."""
     import numpy as np
 
-    from pkmcli.io.robot_file import refuse_overwrite
     from pkmcli.io.map_output import check_place, output_format
+    from pkmcli.io.robot_file import refuse_overwrite
     from pkmcli.robot import load
     from pkmcli.studies import maps
     from pkmcli.studies.batch import run_map

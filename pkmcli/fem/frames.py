@@ -10,6 +10,7 @@ from __future__ import annotations
 from types import ModuleType
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 PARALLEL_TOL = 1e-9
 #: Lengths within this of 1 are unit already; dot products below it (times
@@ -17,7 +18,7 @@ PARALLEL_TOL = 1e-9
 UNIT_TOL = 4 * np.finfo(float).eps
 
 
-def unit(v: np.ndarray) -> np.ndarray:
+def unit(v: ArrayLike) -> np.ndarray:
     """Vectors ``v`` (..., 3) scaled to unit length; raises ValueError for
     any of length ~0."""
     v = np.asarray(v, dtype=float)
@@ -177,7 +178,7 @@ def log_jacobian(phi: np.ndarray) -> np.ndarray:
 
 
 
-def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
+def rotation_about(axis: ArrayLike, angle: float) -> np.ndarray:
     """Rotation matrix (3, 3) of ``angle`` rad about ``axis`` (Rodrigues)."""
     k = unit(axis)
     kx = skew(k)
