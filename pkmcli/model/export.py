@@ -28,6 +28,7 @@ import yaml
 
 from pkmcli.errors import AnalysisError
 from pkmcli.fem.frames import frame_from_x
+from pkmcli.io.safe_xml import lxml_etree
 from pkmcli.io.urdf_source import NAMESPACE
 from pkmcli.model.structure import FREE_DIRECTIONS, BodyKind, DirectionState, JointType, Structure
 
@@ -266,7 +267,7 @@ def _tree(s: Structure):
 def _loop_joint(parent, s: Structure, j, names, origin, fmt) -> None:
     if j.mimic is not None:
         raise AnalysisError(f"joint {j.name!r}: a mimic joint that closes a loop has no URDF form")
-    etree = _etree()
+    etree = lxml_etree()
     (b1, p1), (b2, p2) = j.ends
     el = etree.SubElement(parent, "loop_joint", name=names(j.name), type=j.type.value)
     etree.SubElement(el, "link1", link=names(b1), xyz=_exact_offset(s.point((b1, p1)), origin[b1]), rpy="0 0 0")
@@ -277,19 +278,12 @@ def _loop_joint(parent, s: Structure, j, names, origin, fmt) -> None:
             etree.SubElement(el, key, xyz=fmt(fields[key]))
 
 
-def _etree():
-    """lxml's etree: imported when a URDF is written, not when pkm starts."""
-    from lxml import etree  # noqa: PLC0415  (a heavy edge: only URDF needs lxml)
-
-    return etree
-
-
 _URDF_KINDS = {JointType.REVOLUTE: "continuous", JointType.PRISMATIC: "prismatic", JointType.FIXED: "fixed"}
 
 
 def _tree_joint(parent, j, child: str, names, origin, fmt) -> None:
     """A joint of the spanning tree as a URDF ``<joint>``."""
-    etree = _etree()
+    etree = lxml_etree()
     parent_body = j.ends[0][0]
     el = etree.SubElement(parent, "joint", name=names(j.name), type=_URDF_KINDS[j.type])
     etree.SubElement(el, "parent", link=names(parent_body))
@@ -348,7 +342,7 @@ def to_urdf(s: Structure) -> str:
     """The URDF text of ``s`` (see the module's docstring). Every name and
     text goes through lxml (XML) or the YAML emitter (the structural
     data), never into markup by string formatting."""
-    etree = _etree()
+    etree = lxml_etree()
     for j in s.joints.values():
         if j.type is JointType.CYLINDRICAL:
             raise AnalysisError(f"joint {j.name!r}: a cylindrical joint has no URDF form")

@@ -221,7 +221,7 @@ def time_opensees(robot, poses: Poses | None, wrench: np.ndarray, point: str | N
     OpenSees stiffness is singular (see :func:`pkmcli.studies.fea.compare`).
     """
     try:
-        import openseespy.opensees  # noqa: F401, PLC0415 -- optional and heavy: only to say whether it can be timed
+        fo.opensees()
     except Exception as exc:  # missing, or its shared libraries are
         return OpenSeesTiming(None, 0, f"OpenSeesPy cannot be imported ({exc})")
     idle = robot.idle_count(robot.point(point))
