@@ -106,3 +106,16 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     with its holder)."""
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
             if p.is_file() and not p.name.endswith(".lock")}
+
+
+#: the README's example (section "Identification and compensation"):
+#: readings of robots/four-bar.yaml's point M whose links are 31 mm wide and
+#: 14.5 mm high (pkm solve --set sections.link.width=31 --set
+#: sections.link.height=14.5, 6 digits), the file saying 30 and 15
+FOUR_BAR_READINGS = """\
+fx,fy,fz,mz,disp_x,disp_y,disp_z,rot_x,rot_z
+100,0,0,0,0.00282171,-0.00033161,,,0.00193982
+0,-100,0,0,0.00033161,-0.000317671,,,0.000200507
+0,0,20,0,,,0.00206683,0.00392395,
+0,0,0,5,9.69908e-05,-1.00254e-05,,,0.000184241
+"""

@@ -10,7 +10,7 @@ import sys
 
 from pkmcli.io.results import read_rows
 
-from helpers import ROBOTS, ROOT, run
+from helpers import FOUR_BAR_READINGS, ROBOTS, ROOT, run
 
 BOM = b"\xef\xbb\xbf"
 
@@ -54,21 +54,11 @@ def test_a_map_with_a_bom_and_crlf_plots_the_same_rows(tmp_path):
     assert read_rows(excel_map) == read_rows(grid)
 
 
-#: the readings of tests/test_fit.py's four-bar example
-READINGS = """\
-fx,fy,fz,mz,disp_x,disp_y,disp_z,rot_x,rot_z
-100,0,0,0,0.00282171,-0.00033161,,,0.00193982
-0,-100,0,0,0.00033161,-0.000317671,,,0.000200507
-0,0,20,0,,,0.00206683,0.00392395,
-0,0,0,5,9.69908e-05,-1.00254e-05,,,0.000184241
-"""
-
-
 def test_measurements_with_a_bom_and_crlf_fit_the_same(tmp_path):
     meas = tmp_path / "readings.csv"
     fitted = tmp_path / "fitted.yaml"
     out = {}
-    for name, data in (("plain", READINGS.encode()), ("excel", excel(READINGS))):
+    for name, data in (("plain", FOUR_BAR_READINGS.encode()), ("excel", excel(FOUR_BAR_READINGS))):
         meas.write_bytes(data)
         fitted.unlink(missing_ok=True)
         r = run("fit", ROBOTS / "four-bar.yaml", "--measurements", meas, "--params",

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from helpers import ROBOTS, run
+from helpers import FOUR_BAR_READINGS, ROBOTS, run
 
 TRUE = {"K_r": 5.0e7, "K_rr": 2.0e4, "K_a": 2.0e7}  # robots/delta-joint-stiffness.yaml
 A = 0.4 / np.sqrt(2)
@@ -247,19 +247,6 @@ def test_a_structure_s_section_under_one_wrench_for_every_row(tmp_path):
     both = _readings(FOUR_BAR, LOADS[1:2], {}, tmp_path / "both.csv")
     r = run("fit", FOUR_BAR, "--measurements", both, "--params", "sections.link.width", "--wrench", "0,-100,0,0,0,0")
     assert r.exit_code == 2 and "not both" in r.stderr
-
-
-#: the README's example (section "Identification and compensation"):
-#: readings of robots/four-bar.yaml's point M whose links are 31 mm wide and
-#: 14.5 mm high (pkm solve --set sections.link.width=31 --set
-#: sections.link.height=14.5, 6 digits), the file saying 30 and 15
-FOUR_BAR_READINGS = """\
-fx,fy,fz,mz,disp_x,disp_y,disp_z,rot_x,rot_z
-100,0,0,0,0.00282171,-0.00033161,,,0.00193982
-0,-100,0,0,0.00033161,-0.000317671,,,0.000200507
-0,0,20,0,,,0.00206683,0.00392395,
-0,0,0,5,9.69908e-05,-1.00254e-05,,,0.000184241
-"""
 
 
 def test_the_four_bar_example_recovers_its_link_section(tmp_path):
