@@ -21,6 +21,7 @@ Steps:
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -34,6 +35,9 @@ from pkmcli.fem.frames import echelon_basis
 
 #: Above this condition estimate of the equilibrated system, it is singular.
 SINGULAR_CONDITION = 1e12
+#: Seed of the condition estimate's random start vectors (see
+#: :func:`_seeded_global_random`).
+ESTIMATE_SEED = 0
 #: Normwise backward error that every solve must reach.
 RESIDUAL_TOL = 1e-9
 _RANK_TOL = 1e-10
@@ -57,6 +61,21 @@ class SingularSystem(Exception):
 
 class IllConditioned(Exception):
     """A solve did not reach :data:`RESIDUAL_TOL`."""
+
+
+@contextmanager
+def _seeded_global_random():
+    """NumPy's global generator seeded with :data:`ESTIMATE_SEED` inside,
+    restored after. SciPy's ``onenormest`` draws its start vectors from that
+    generator and takes no seed: unseeded, the condition estimate (which
+    ``pkm solve`` reports and the singularity test reads) would change from
+    one run to the next."""
+    state = np.random.get_state()
+    np.random.seed(ESTIMATE_SEED)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
 
 
 @dataclass(frozen=True)
@@ -313,7 +332,7 @@ class KKTSolver:
             rmatvec=lambda v: self.lu.solve(np.asarray(v, dtype=float).ravel(), trans="T"),
             dtype=float,
         )
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), _seeded_global_random():
             return float(spla.norm(self.matrix, 1) * spla.onenormest(inv))
 
     def _shifted(self):
