@@ -108,7 +108,7 @@ def snapshot(folder: Path) -> dict[str, bytes]:
             if p.is_file() and not p.name.endswith(".lock")}
 
 
-#: the README's example (section "Identification and compensation"):
+#: the fit example of docs/analyses.md (docs/examples/four-bar-readings.csv):
 #: readings of robots/four-bar.yaml's point M whose links are 31 mm wide and
 #: 14.5 mm high (pkm solve --set sections.link.width=31 --set
 #: sections.link.height=14.5, 6 digits), the file saying 30 and 15

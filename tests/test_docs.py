@@ -34,6 +34,8 @@ from pathlib import Path
 import pytest
 from markdown_it import MarkdownIt
 
+from helpers import FOUR_BAR_READINGS
+
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = sorted([ROOT / "README.md", *(ROOT / "docs").glob("*.md")])
 RUN_MARKER = "<!-- test: run -->"
@@ -186,6 +188,11 @@ def _pkm_on_path(tmp_path: Path) -> dict[str, str]:
 
 
 RUNNABLE = [path for path in DOCS if runnable_blocks(path)]
+
+
+def test_the_fit_example_reads_the_tests_readings():
+    """docs/examples/four-bar-readings.csv is the readings the fit tests use (tests/helpers.py)."""
+    assert (ROOT / "docs" / "examples" / "four-bar-readings.csv").read_text(encoding="utf-8") == FOUR_BAR_READINGS
 
 
 def test_there_are_runnable_examples():
