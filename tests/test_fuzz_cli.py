@@ -108,7 +108,7 @@ def test_map_with_fuzzed_lines(tmp_path_factory, a, b, count):
     ("map", DELTA, "--line", "0,0,-1", "0.1,0,-1", "--count", "1000000000"),
 ])
 def test_huge_maps_are_refused_up_front(tmp_path, args):
-    # the limit (README, Workspace maps): 20,000,000 poses; before it a
+    # the limit (docs/analyses.md, maps): 20,000,000 poses; before it a
     # billion-point axis was a MemoryError
     r = _run(*args, "-o", tmp_path / "m.csv")
     assert r.exit_code == 2 and "at most 20,000,000" in r.stderr

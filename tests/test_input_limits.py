@@ -70,7 +70,7 @@ def test_a_map_json_line_nested_too_deep_is_located(tmp_path):
 def test_a_resumed_json_lines_map_nested_too_deep_is_refused_where_it_is(tmp_path):
     # a map of this very run whose first row was replaced by JSON nested
     # deeper than any parser should recurse, with well-formed rows after
-    # it: damage, not an interrupted write (README, Workspace maps)
+    # it: damage, not an interrupted write (docs/analyses.md, maps)
     out = tmp_path / "map.jsonl"
     args = ("map", ROBOTS / "delta.yaml", "--line", "0,0,-1", "0.1,0.1,-1.1", "--count", "3", "-o", out)
     assert run(*args).exit_code == 0

@@ -216,7 +216,7 @@ def check_size(data: dict, source: SourceMap) -> None:
     def over(path: tuple, count: int, limit: int, what: str) -> None:
         if count > limit:
             problems.append(Problem(dotted(path), f"{count} {what}: more than pkm's limit of {limit} "
-                                    "(see limits in the README)", source.key(path)))
+                                    "(see Limits in docs/messages.md)", source.key(path)))
 
     over(("instances",), len(_mapping(data, "instances")), MAX_INSTANCES, "instances")
     totals = {"bodies": 0, "joints": 0, "points": 0, "elements": 0}

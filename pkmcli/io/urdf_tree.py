@@ -190,8 +190,8 @@ def _check_sizes(file: str, root) -> None:
     for tag, what, limit in (("link", "links", MAX_BODIES), ("joint", "joints", MAX_JOINTS)):
         found = root.findall(tag) + (root.findall("loop_joint") if tag == "joint" else [])
         if len(found) > limit:
-            raise InputError(Problem("", f"{len(found)} {what}: more than pkm's limit of {limit} (see limits in "
-                                     "the README)", where(file, found[limit])))
+            raise InputError(Problem("", f"{len(found)} {what}: more than pkm's limit of {limit} (see Limits in "
+                                     "docs/messages.md)", where(file, found[limit])))
 
 
 def _parents(file: str, root, links: dict[str, Any], names: set[str]) -> dict[str, tuple[str, Any]]:
