@@ -38,6 +38,7 @@ class _LazyGroup(click.Group):
         "fit": "pkmcli.cli.fit:fit",
         "plot": "pkmcli.cli.plot:plot",
         "sensitivity": "pkmcli.cli.sensitivity:sensitivity",
+        "validate": "pkmcli.cli.validate:validate",
     }
 
     def list_commands(self, ctx):
@@ -57,29 +58,6 @@ class _LazyGroup(click.Group):
 def cli() -> None:
     """Elastostatic stiffness of parallel kinematic machines and
     beam-and-joint structures (Deblaise, Hernot & Maurine, ICRA 2006)."""
-
-
-@cli.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@_set_option
-@_guard
-def validate(files: tuple[str, ...], overrides) -> None:
-    """Check robot files: exit 0 if all are valid, else print
-    FILE:LINE:COL: path: message for each problem and exit 2."""
-    from pkmcli.robot import load
-
-    bad = False
-    for f in files:
-        try:
-            load(f, overrides)
-        except InputError as exc:
-            bad = True
-            for p in exc.problems:
-                click.echo(str(p) if p.location else f"{f}: {p}", err=True)
-    if bad:
-        sys.exit(2)
-    for f in files:
-        click.echo(f"{f}: ok")
 
 
 @cli.command()

@@ -75,6 +75,17 @@ class Failure:
 
 
 @dataclass(frozen=True)
+class QuantityCheck:
+    """One quantity of one case as compared: its largest relative change
+    (None for a case that could not be solved) and how many values moved."""
+
+    case: str
+    quantity: str
+    largest: Change | None
+    n_moved: int
+
+
+@dataclass(frozen=True)
 class CheckReport:
     """The outcome of comparing a robot with its baseline."""
 
@@ -84,6 +95,7 @@ class CheckReport:
     moved: tuple[Change, ...]
     failures: tuple[Failure, ...]
     largest: Change | None = None  # the largest relative change, moved or not
+    quantities: tuple[QuantityCheck, ...] = ()  # every case × quantity, in the baseline's order
 
     @property
     def ok(self) -> bool:
@@ -329,17 +341,31 @@ def compare_cases(base_cases: Sequence[Case], now_cases: Sequence[Case], rtol: f
     moved: list[Change] = []
     largest: Change | None = None
     n_values = 0
+    quantities: list[QuantityCheck] = []
     position = max((float(np.abs(b.results.position).max()) for b in base_cases if b.results is not None), default=0.0)
     for b, n in zip(base_cases, now_cases):
         if n.results is None or b.results is None:
+            quantities += [QuantityCheck(b.name, qn, None, 0) for qn in QUANTITIES]
             continue
-        for ch in compare(b.name, b.results, n.results, position):
+        changes = compare(b.name, b.results, n.results, position)
+        for qn in QUANTITIES:
+            of_q = [ch for ch in changes if ch.quantity == qn]
+            quantities.append(QuantityCheck(b.name, qn, _largest(of_q), sum(ch.moved(rtol) for ch in of_q)))
+        for ch in changes:
             n_values += 1
             if ch.moved(rtol):
                 moved.append(ch)
-            if largest is None or not abs(ch.relative) <= abs(largest.relative):
-                largest = ch
-    return CheckReport(rtol, len(base_cases), n_values, tuple(moved), tuple(failures), largest)
+        largest = _largest(([largest] if largest else []) + changes)
+    return CheckReport(rtol, len(base_cases), n_values, tuple(moved), tuple(failures), largest, tuple(quantities))
+
+
+def _largest(changes: Sequence[Change]) -> Change | None:
+    """The change of largest magnitude (the first of equals), as the text report has always picked it."""
+    out: Change | None = None
+    for ch in changes:
+        if out is None or not abs(ch.relative) <= abs(out.relative):
+            out = ch
+    return out
 
 
 def check(robot, file, baseline: Baseline, rtol: float = DEFAULT_RTOL) -> CheckReport:
