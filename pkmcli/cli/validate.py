@@ -39,6 +39,9 @@ def validate(files: tuple[str, ...], fmt: str, overrides) -> None:
             results.append((f, ()))
         except InputError as exc:
             results.append((f, exc.problems))
+            if fmt == "text":  # as each file is read, as pkm validate always has
+                for p in exc.problems:
+                    click.echo(reports.problem_line(f, p), err=True)
     bad = any(problems for _, problems in results)
     if fmt == "json":
         click.echo(json_text(reports.validate_json(results)))
@@ -48,11 +51,7 @@ def validate(files: tuple[str, ...], fmt: str, overrides) -> None:
         text = reports.github_commands(reports.problem_annotations(results), "pkm validate")
         if text:
             click.echo(text)
-    elif bad:
-        for f, problems in results:
-            for p in problems:
-                click.echo(reports.problem_line(f, p), err=True)
-    else:
+    elif not bad:
         for f in files:
             click.echo(f"{f}: ok")
     if bad:
