@@ -10,8 +10,9 @@ list of :class:`Annotation` for GitHub. The commands build them
 * JUnit, the dialect that Jenkins, GitLab and GitHub's test reporters read:
   ``<testsuites><testsuite><testcase><failure/><system-out/>``, written by
   :mod:`xml.etree.ElementTree`, so that a message with ``<``, ``&`` or quotes
-  stays text; characters XML 1.0 cannot carry at all (control characters)
-  are written as ``\\xNN``, so the document is always well formed.
+  stays text; characters XML 1.0 cannot carry at all (control characters,
+  lone surrogates) are written as ``\\x`` and their code in hex, so the
+  document is always well formed.
 * GitHub: ``::error file=F,line=L,col=C,title=T::message``, escaped as the
   Actions toolkit does (``%``, CR and LF in the message; also ``:`` and
   ``,`` in a property), one command a line.
@@ -71,7 +72,7 @@ _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 
 def xml_text(s: str) -> str:
-    """``s`` with the characters XML cannot carry written as ``\\xNN``."""
+    """``s`` with the characters XML cannot carry written as ``\\x`` + hex code."""
     return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", s)
 
 
