@@ -9,6 +9,7 @@ import sys
 import numpy as np
 
 import pkmcli
+
 from helpers import ROBOTS, ROOT
 
 

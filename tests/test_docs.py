@@ -39,9 +39,6 @@ from helpers import FOUR_BAR_READINGS
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = sorted([ROOT / "README.md", *(ROOT / "docs").glob("*.md")])
 RUN_MARKER = "<!-- test: run -->"
-# docs/ci.md is written by a change made alongside this one; until it is in
-# the tree, links to it are the only ones allowed to point at nothing.
-WRITTEN_ALONGSIDE = {ROOT / "docs" / "ci.md"}
 
 _md = MarkdownIt("commonmark").enable("table")
 
@@ -123,8 +120,7 @@ def link_problems(path: Path) -> list[str]:
         dest = (path.parent / file_part).resolve() if file_part else path
         where = f"{_name(path)}:{line}: link {target!r}"
         if not dest.exists():
-            if dest not in WRITTEN_ALONGSIDE:
-                problems.append(f"{where}: no such file")
+            problems.append(f"{where}: no such file")
             continue
         if anchor and dest.suffix == ".md" and anchor not in anchors(dest):
             problems.append(f"{where}: {_name(dest)} has no heading with the anchor #{anchor}")
