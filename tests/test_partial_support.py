@@ -168,7 +168,10 @@ def test_pkm_solve_json_and_table_at_the_roller():
 def test_table_shows_the_held_directions(loaded):
     text = result_table(loaded.static, "two-span-beam.yaml")
     assert "held rigidly by exact relations along" in text
-    assert "kx, ky, kz (N/µm):" in text and text.count("held") >= 2 + 6 + 6 + 6
+    rows = {line.split()[0]: line.split()[1:4] for line in text.splitlines() if line.split()[:1] in (["Kᵢᵢ"], ["1/Cᵢᵢ"])}
+    assert rows["Kᵢᵢ"][1:] == ["held", "held"] and rows["1/Cᵢᵢ"][1:] == ["held", "held"]
+    # Kᵢᵢ and 1/Cᵢᵢ along y, z; two principal stiffnesses; rows y, z and columns y, z of the 6×6
+    assert text.count("held") >= 2 + 2 + 2 + 6 + 6 + 4 + 4
 
 
 def test_a_point_of_the_ground_keeps_its_error(beam):

@@ -15,6 +15,7 @@ import sys
 import click
 
 from pkmcli.cli.options import compile_notice, file_error
+from pkmcli.cli.options import direction_option as _direction_option
 from pkmcli.cli.options import floats as _floats
 from pkmcli.cli.options import format_option as _format_option
 from pkmcli.cli.options import guard as _guard
@@ -87,10 +88,11 @@ def validate(files: tuple[str, ...], overrides) -> None:
 @_pose_options
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
+@_direction_option
 @_format_option
 @_set_option
 @_guard
-def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
+def solve(file, q, tcp, wrench, point, direction, fmt, overrides) -> None:
     """Stiffness, compliance and deflection at one point of a structure."""
     from pkmcli.cli import render
     from pkmcli.robot import load
@@ -98,7 +100,7 @@ def solve(file, q, tcp, wrench, point, fmt, overrides) -> None:
 
     robot = load(file, overrides)
     report = run(robot, point=point, wrench=wrench, q=None if q is None else robot.values_to_si(q),
-                 tcp=None if tcp is None else robot.task_to_si(tcp))
+                 tcp=None if tcp is None else robot.task_to_si(tcp), direction=direction)
     if fmt == "json":
         click.echo(_json_text(render.solve_json(report)))
     else:
@@ -222,13 +224,14 @@ def _grid_axis(text: str):
 @click.option("--wrench", callback=_floats(6, "FX,FY,FZ,MX,MY,MZ"), help="Wrench at the point, N and N·m, world axes.")
 @click.option("--point", default=None, help="Output point: tcp, an outputs name, or BODY.POINT.")
 @click.option("--matrix", is_flag=True, help="Add the 21 independent entries of the 6×6 stiffness.")
+@_direction_option
 @click.option("-o", "--output", "out", required=True, type=click.Path(), help="OUT.csv, OUT.jsonl, OUT.parquet, or DIR/ for a Parquet dataset (one part per chunk).")
 @click.option("--workers", type=click.IntRange(1, 512), default=1, show_default=True, help="Local worker processes.")
 @click.option("--scheduler", default=None, help="Address of a Dask distributed scheduler to run the chunks on.")
 @click.option("--resume", is_flag=True, help="Continue from the rows already in OUT.")
 @_set_option
 @_guard
-def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, workers, scheduler, resume, overrides) -> None:
+def map_(file, grids, line, count, poses_file, wrench, point, matrix, direction, out, workers, scheduler, resume, overrides) -> None:
     """Stiffness over many poses, one row per pose, written as computed.
 
     Exit 0 when every pose was solved, 1 when any failed (the others are
@@ -270,7 +273,7 @@ def map_(file, grids, line, count, poses_file, wrench, point, matrix, out, worke
 
         bar = tqdm(total=len(poses), unit="pose", dynamic_ncols=True, file=sys.stderr)
     try:
-        summary = run_map(robot, poses, out, wrench=wrench, point=point, matrix=matrix,
+        summary = run_map(robot, poses, out, wrench=wrench, point=point, matrix=matrix, direction=direction,
                           workers=workers, scheduler=scheduler, resume=resume,
                           progress=bar.update if bar else None)
     except (KeyboardInterrupt, SystemError) as exc:

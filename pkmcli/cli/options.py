@@ -37,6 +37,21 @@ def floats(n: int | None, what: str):
     return convert
 
 
+def _direction(ctx, param, value):
+    """``--direction X,Y,Z``: three finite numbers, not all zero (any
+    length: the stiffness along it normalises it)."""
+    d = floats(3, "X,Y,Z")(ctx, param, value)
+    if d is not None and not any(d):
+        raise click.BadParameter(f"{value!r} is the zero vector: a direction needs a nonzero component")
+    return d
+
+
+#: ``--direction X,Y,Z`` of ``pkm solve`` and ``pkm map``.
+direction_option = click.option(
+    "--direction", callback=_direction, metavar="X,Y,Z",
+    help="Also the stiffness along this direction (world axes, any length): 1/(dᵀ C_tt d), d normalised, "
+         "N/m: what a force along d meets, the other directions free.")
+
 #: ``--format table|json`` of the commands that print a result.
 format_option = click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table",
                              show_default=True, help="A table for people, or one JSON object (SI).")

@@ -46,27 +46,164 @@ def solve_json(report) -> dict[str, Any]:
     out = result_json(r.static, pose_json(r.pose))
     out["kinematic_condition"] = kc if kc == kc else None
     out["warnings"] = [report.warning] if report.warning else []
+    out.update(stiffness_json(report))
     return out
 
 
+def stiffness_json(report) -> dict[str, Any]:
+    """The keys that name the stiffness of a point apart (SI, world axes;
+    null where undefined: held, or the compliance unbounded):
+    ``inverse_compliance_diagonal`` (1/Cᵢᵢ, a map's k_x .. k_rz; the
+    stiffness's diagonal Kᵢᵢ is in ``stiffness``), ``principal_stiffness``
+    (translational, N/m, and rotational, N·m/rad: 1/eigenvalues of C_tt and
+    C_rr, softest first, with their unit ``directions``, one a row) and
+    ``direction_stiffness`` (``--direction``: the unit ``direction`` and
+    1/(dᵀ C_tt d) in N/m; null without the option)."""
+    C = report.result.static.compliance
+    inv = None
+    if C is not None:
+        d = np.diag(C)
+        inv = [1.0 / v if v > 0 else None for v in d.tolist()]
+    principal = None if report.principal_t is None else {
+        name: {"stiffness": _list(p.stiffness), "directions": _list(p.directions)}
+        for name, p in (("translational", report.principal_t), ("rotational", report.principal_r))}
+    direction = None if report.direction is None else {
+        "direction": _list(report.direction), "stiffness": report.direction_stiffness}
+    return {"inverse_compliance_diagonal": inv, "principal_stiffness": principal, "direction_stiffness": direction}
+
+
 def solve_table(report, file: str, robot) -> str:
-    """``pkm solve``'s table: :func:`result_table`, and at a pose its
+    """``pkm solve``'s table: :func:`result_table` with the principal
+    stiffnesses and the stiffness along ``--direction``, and at a pose its
     kinematic condition and warning."""
     r, kc = report.result, report.kinematic_condition
-    table = result_table(r.static, file, r.pose, robot)
+    table = result_table(r.static, file, r.pose, robot, _principal_lines(report))
     if r.pose is not None:
         table += f"\nkinematic condition: {kc:.3g}" if kc == kc else "\nkinematic condition: n/a"
         table += f"\nwarning: {report.warning}" if report.warning else ""
     return table
 
 
-def _fmt(v: float, width: int = 11, digits: int = 4) -> str:
-    return f"{v + 0.0:{width}.{digits}g}"  # + 0.0 turns -0 into 0
+#: Below this fraction of the largest entry of its block a value is
+#: round-off, printed as 0 (the JSON keeps it).
+ROUND_OFF = 1e-12
+AXES = ("x", "y", "z", "θx", "θy", "θz")
 
 
-def _entry(v: float, width: int = 11, spec: str = "11.4g") -> str:
-    """A stiffness entry, or ``held`` where it is infinite (NaN)."""
-    return f"{'held':>{width}}" if np.isnan(v) else f"{v + 0.0:{spec}}"
+def _cleaned(values, scale: float) -> np.ndarray:
+    """``values`` with those below :data:`ROUND_OFF` × ``scale`` set to 0
+    (NaN and inf kept)."""
+    v = np.array(values, dtype=float)
+    v[np.abs(v) < ROUND_OFF * scale] = 0.0
+    return v
+
+
+def _block_max(values) -> float:
+    v = np.abs(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v)]
+    return float(v.max()) if v.size else 0.0
+
+
+def _cell(v: float, spec: str) -> str:
+    """A number for a table: ``held`` where infinite (NaN or inf), 0 where
+    it is zero, else by ``spec`` (-0 shown as 0)."""
+    if not np.isfinite(v):
+        return "held"
+    return "0" if v == 0 else f"{v + 0.0:{spec}}"
+
+
+def _grid(rows: list[list[str]], align: str, indent: str = "  ") -> list[str]:
+    """Rows of cells as text columns as wide as their widest cell, two
+    spaces apart, so that they never touch; ``align`` per column: ``<``
+    or ``>``."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(align))]
+    return [(indent + "  ".join(f"{c:{a}{w}}" for c, a, w in zip(row, align, widths))).rstrip() for row in rows]
+
+
+def _matrix_lines(M: np.ndarray, name: str, units: tuple[str, str, str, str]) -> list[str]:
+    """A 6×6 in SI with row and column labels and a bar between its 3×3
+    blocks, cleaned of round-off: an entry is 0 below :data:`ROUND_OFF` of
+    the largest of its block or of √|MᵢᵢMⱼⱼ|, whichever is larger (the
+    scale of an entry of a definite matrix: a Delta's z-θx compliance of
+    1e-12 of its coupling block is round-off, 2e-13 of √(C_zz C_θxθx));
+    ``units`` of the blocks tt, tr, rt, rr."""
+    M = np.asarray(M, dtype=float)
+    d = np.sqrt(np.abs(np.nan_to_num(np.diag(M))))
+    shown = np.empty((6, 6))
+    for rows in (slice(0, 3), slice(3, 6)):
+        for cols in (slice(0, 3), slice(3, 6)):
+            B = M[rows, cols]
+            shown[rows, cols] = np.where(np.abs(B) < ROUND_OFF * np.outer(d[rows], d[cols]), 0.0,
+                                         _cleaned(B, _block_max(B)))
+    cells = [["", *AXES[:3], "│", *AXES[3:]]]
+    cells += [[AXES[i], *(_cell(v, ".4e") for v in shown[i, :3]), "│", *(_cell(v, ".4e") for v in shown[i, 3:])]
+              for i in range(6)]
+    tt, tr, rt, rr = units
+    return [f"{name} (SI, world axes; blocks: x y z × x y z {tt}, x y z × θ {tr}, θ × x y z {rt}, θ × θ {rr}):",
+            *_grid(cells, "<>>>>>>>")]
+
+
+def _dof_row(label: str, values, spec: str, units: tuple[str, str]) -> list[str]:
+    """A row of six DOF values in display units, each half (translations,
+    rotations) cleaned of round-off on its own, with its units."""
+    t, r = np.asarray(values[:3], dtype=float), np.asarray(values[3:], dtype=float)
+    t, r = _cleaned(t, _block_max(t)), _cleaned(r, _block_max(r))
+    return [label, *(_cell(v, spec) for v in t), units[0], *(_cell(v, spec) for v in r), units[1]]
+
+
+def _displacement_lines(r: StaticResult) -> list[str]:
+    d = np.asarray(r.displacement, dtype=float)
+    lines = ["wrench (N, N·m): " + "  ".join(f"{c:g}" for c in r.wrench) if r.wrench is not None
+             else "load case: the file's loads", ""]
+    # in µm and µrad, unless that would overflow (a load of 1e308 N): then SI
+    scale, units = ((MICRON.factor, (MICRON.symbol, MICRORAD.symbol)) if all(abs(c) <= 1e300 for c in d)
+                    else (1.0, ("m", "rad")))
+    cells = [["", *AXES[:3], "", *AXES[3:], ""], _dof_row("displacement", scale * d, ".6g", units)]
+    return lines + _grid(cells, "<>>><>>><", "")
+
+
+def _axis_lines(r: StaticResult) -> list[str]:
+    """Kᵢᵢ and 1/Cᵢᵢ, named apart."""
+    units = (N_PER_MICRON.symbol, NM_PER_MICRORAD.symbol)
+    k = np.diag(r.stiffness)
+    cells = [["", *AXES[:3], "", *AXES[3:], ""],
+             _dof_row("Kᵢᵢ", [N_PER_MICRON.of(v) for v in k[:3]] + [NM_PER_MICRORAD.of(v) for v in k[3:]], ".4g", units)]
+    if r.compliance is not None:
+        with np.errstate(divide="ignore"):
+            inv = 1.0 / np.diag(r.compliance)  # 0 where held: inf, shown as held
+        cells.append(_dof_row("1/Cᵢᵢ", [N_PER_MICRON.of(v) for v in inv[:3]]
+                              + [NM_PER_MICRORAD.of(v) for v in inv[3:]], ".4g", units))
+    held = "; held: infinite, exact relations hold the point" if len(r.held_directions) else ""
+    lines = [f"stiffness along each axis{held}:", *_grid(cells, "<>>><>>><")]
+    lines.append("  Kᵢᵢ: the stiffness's diagonal, a motion along i with the other five held")
+    if r.compliance is not None:
+        lines.append("  1/Cᵢᵢ: 1 over the compliance's diagonal, what a force along i meets with the "
+                     "others free (a map's k_x .. k_rz); 1/Cᵢᵢ ≤ Kᵢᵢ")
+    return lines
+
+
+def _principal_lines(report) -> list[str]:
+    """The principal stiffnesses and directions of the compliance blocks,
+    and the stiffness along ``--direction``."""
+    lines: list[str] = []
+    if report.principal_t is not None:
+        lines += ["", "principal stiffnesses: k = 1/λ, λ the eigenvalues of the compliance blocks C_tt "
+                  "(translational) and C_rr (rotational); directions: unit vectors, world axes; softest first"]
+        cells = [["", "k", "", "x", "y", "z"]]
+        for name, p, unit in (("translational", report.principal_t, N_PER_MICRON),
+                              ("rotational", report.principal_r, NM_PER_MICRORAD)):
+            for i in range(3):
+                d = _cleaned(p.directions[i], 1.0)
+                cells.append([name if i == 0 else "", _cell(unit.of(p.stiffness[i]), ".4g"), unit.symbol,
+                              *(_cell(round(c, 4), ".4f") for c in d)])
+        lines += _grid(cells, "<><>>>")
+    if report.direction is not None:
+        shown = ", ".join(_cell(round(c, 4), ".4g") for c in _cleaned(report.direction, 1.0))
+        k = ("undefined: the compliance is unbounded" if report.direction_stiffness is None
+             else N_PER_MICRON.text(report.direction_stiffness, ".4g"))
+        lines += ["", f"stiffness along d = ({shown}): 1/(dᵀ C_tt d) = {k}  (d normalised; what a force along d "
+                  "meets, along d, the others free)"]
+    return lines
 
 
 def _directions(vectors: np.ndarray) -> list[str]:
@@ -74,42 +211,23 @@ def _directions(vectors: np.ndarray) -> list[str]:
     return ["  " + "".join(f"{c + 0.0:8.3f}" for c in v) + "   (x, y, z, θx, θy, θz)" for v in vectors]
 
 
-def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
-    """A human-readable report (µm, µrad, N/µm, N·m/µrad)."""
+def result_table(r: StaticResult, file: str = "", pose=None, robot=None, extra: list[str] | None = None) -> str:
+    """A human-readable report (µm, µrad, N/µm, N·m/µrad; the 6×6 in SI),
+    with ``extra`` lines after the stiffness along each axis."""
     lines = []
     title = f"{file}: point {r.point}" if file else f"point {r.point}"
     lines.append(title)
     lines += pose_lines(pose, robot)
     lines.append(f"position ({MM.symbol}): " + "  ".join(f"{MM.of(c):.3f}" for c in r.position))
     if r.displacement is not None:
-        d = r.displacement
-        if r.wrench is not None:
-            lines.append("wrench (N, N·m): " + "  ".join(f"{c:g}" for c in r.wrench))
-        else:
-            lines.append("load case: the file's loads")
-        lines.append("")
-        lines.append(f"{'':13}{'u':>11}{'v':>11}{'w':>11}   {'':7}{'θx':>11}{'θy':>11}{'θz':>11}")
-        # in µm and µrad, unless that would overflow (a load of 1e308 N): then SI
-        scale, units = ((MICRON.factor, (MICRON.symbol, MICRORAD.symbol)) if all(abs(c) <= 1e300 for c in d)
-                        else (1.0, ("m", "rad")))
-        lines.append(
-            f"{'displacement':13}" + "".join(_fmt(scale * c, 11, 6) for c in d[:3]) + f"   {units[0]:7}"
-            + "".join(_fmt(scale * c, 11, 6) for c in d[3:]) + f"   {units[1]}"
-        )
+        lines += _displacement_lines(r)
     lines.append("")
-    lines.append("stiffness diagonal:" + ("  (held: infinite, exact relations hold the point)"
-                                          if len(r.held_directions) else ""))
-    k = np.diag(r.stiffness)
-    lines.append(f"  kx, ky, kz ({N_PER_MICRON.symbol}):        " + "".join(_entry(N_PER_MICRON.of(c)) for c in k[:3]))
-    lines.append(f"  kθx, kθy, kθz ({NM_PER_MICRORAD.symbol}): " + "".join(_entry(NM_PER_MICRORAD.of(c)) for c in k[3:]))
+    lines += _axis_lines(r)
+    lines += extra or []
     lines.append("")
-    lines.append("stiffness 6×6 (SI: N/m, N/rad, N·m/rad):")
-    for row in r.stiffness:
-        lines.append("  " + "".join(_entry(c, 12, "12.4e") for c in row))
+    lines += _matrix_lines(r.stiffness, "stiffness K", ("N/m", "N/rad", "N", "N·m/rad"))
     if r.compliance is not None:
-        lines.append("compliance 6×6 (SI: m/N, m/(N·m), rad/(N·m)):")
-        for row in r.compliance:
-            lines.append("  " + "".join(f"{c + 0.0:12.4e}" for c in row))
+        lines += _matrix_lines(r.compliance, "compliance C", ("m/N", "m/(N·m)", "rad/N", "rad/(N·m)"))
     else:
         lines.append("compliance: unbounded; the point has no stiffness along")
         lines += _directions(r.free_directions)
@@ -120,14 +238,14 @@ def result_table(r: StaticResult, file: str = "", pose=None, robot=None) -> str:
     if r.idle:
         lines.append("idle motions (move nothing at the point; removed): " + "; ".join(r.idle))
     if r.reactions:
-        lines.append("")
-        lines.append("joint reactions on the second body (N, N·m, world axes):")
-        w = max(len(j.joint) for j in r.reactions)
+        lines += ["", "joint reactions on the second body (N, N·m, world axes):"]
+        f_max = _block_max([j.force for j in r.reactions])
+        m_max = _block_max([j.moment for j in r.reactions])
+        cells = [["", "", *AXES[:3], "", *AXES[3:]]]
         for j in r.reactions:
-            lines.append(
-                f"  {j.joint:{w}}  F " + "".join(" " + _fmt(c, 10) for c in j.force)
-                + "   M " + "".join(" " + _fmt(c, 10) for c in j.moment)
-            )
+            cells.append([j.joint, "F", *(_cell(v, ".4g") for v in _cleaned(j.force, f_max)),
+                          "M", *(_cell(v, ".4g") for v in _cleaned(j.moment, m_max))])
+        lines += _grid(cells, "<<>>><>>>")
     lines.append(f"condition estimate: {r.condition:.3g}")
     return "\n".join(lines)
 

@@ -90,7 +90,7 @@ def column_unit(name: str) -> tuple[str, float]:
         return MICRON.symbol, MICRON.factor
     if n.startswith("rot_"):
         return MICRORAD.symbol, MICRORAD.factor
-    if n.startswith("kt_") or n in ("k_x", "k_y", "k_z"):
+    if n.startswith("kt_") or n in ("k_x", "k_y", "k_z", "direction_stiffness"):
         return N_PER_MICRON.symbol, N_PER_MICRON.factor
     if n.startswith("kr_") or n in ("k_rx", "k_ry", "k_rz"):
         return NM_PER_MICRORAD.symbol, NM_PER_MICRORAD.factor

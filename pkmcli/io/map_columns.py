@@ -15,8 +15,18 @@ INDEX_COLUMNS = [
     "k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz",
     "stiffness_condition", "kinematic_condition",
 ]
+# The index columns, SI, named as ``pkm solve`` names them (its table and
+# JSON): k_x, k_y, k_z, k_rx, k_ry, k_rz are 1/Cᵢᵢ, one over the
+# compliance's diagonal (the stiffness a force or moment along i meets, the
+# other directions free: solve's ``inverse_compliance_diagonal``), not the
+# stiffness's diagonal Kᵢᵢ (solve's ``stiffness``, the others held);
+# kt_min .. kr_max are eigenvalues of the stiffness blocks K_tt, K_rr and
+# ct_min .. cr_max of the compliance blocks C_tt, C_rr.
+#: ``--direction``'s column: 1/(dᵀ C_tt d), d normalised, N/m (solve's
+#: ``direction_stiffness``), after every other column.
+DIRECTION_COLUMNS = ["direction_stiffness"]
 #: The upper triangle of the stiffness matrix, row by row.
 MATRIX_COLUMNS = [f"K_{DOF[i]}_{DOF[j]}" for i in range(6) for j in range(i, 6)]
 #: A map's own output columns: known in a pose file and ignored there, so
 #: that a map's CSV can be fed back as poses (or as targets).
-OUTPUT_COLUMNS = frozenset([*TEXT_COLUMNS, *DISPLACEMENT_COLUMNS, *INDEX_COLUMNS, *MATRIX_COLUMNS])
+OUTPUT_COLUMNS = frozenset([*TEXT_COLUMNS, *DISPLACEMENT_COLUMNS, *INDEX_COLUMNS, *MATRIX_COLUMNS, *DIRECTION_COLUMNS])

@@ -46,9 +46,13 @@ class RunRecord:
     point: str  # BODY.POINT, as resolved (tcp and its point are one)
     columns: tuple[str, ...]
     version: str
+    direction: tuple[float, ...] | None = None  # --direction as given; absent from the JSON without it
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True)
+        data = asdict(self)
+        if data["direction"] is None:  # a map without --direction: its record as before the option
+            del data["direction"]
+        return json.dumps(data, sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str | bytes) -> "RunRecord":
@@ -56,11 +60,12 @@ class RunRecord:
         data = json.loads(text)
         names = {f.name for f in fields(cls)}
         # a dataset's manifest adds the counts of the finished run
-        if not isinstance(data, dict) or set(data) - {"complete"} != names:
+        if not isinstance(data, dict) or set(data) - {"complete", "direction"} != names - {"direction"}:
             raise ValueError("not a run record")
         data = {k: v for k, v in data.items() if k in names}
         tuples = {"settings", "columns"}
-        data = {k: tuple(v) if k in tuples or (k == "wrench" and v is not None) else v for k, v in data.items()}
+        data = {k: tuple(v) if k in tuples or (k in ("wrench", "direction") and v is not None) else v
+                for k, v in data.items()}
         return cls(**data)
 
     def differences(self, other: "RunRecord") -> list[str]:
@@ -77,6 +82,8 @@ class RunRecord:
             out.append(f"wrench {_wrench(self.wrench)} there, {_wrench(other.wrench)} now")
         if self.point != other.point:
             out.append(f"point {self.point} there, {other.point} now")
+        if self.direction != other.direction:
+            out.append(f"--direction {_wrench(self.direction)} there, {_wrench(other.direction)} now")
         if self.columns != other.columns:
             out.append("other columns (--matrix, --wrench or the file's joints)")
         if self.version != other.version:

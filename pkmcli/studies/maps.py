@@ -19,8 +19,16 @@ import numpy as np
 
 from pkmcli.engine.batched import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
+from pkmcli.fem.principal import directional
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
-from pkmcli.io.map_columns import DISPLACEMENT_COLUMNS, DOF, INDEX_COLUMNS, MATRIX_COLUMNS, OUTPUT_COLUMNS
+from pkmcli.io.map_columns import (
+    DIRECTION_COLUMNS,
+    DISPLACEMENT_COLUMNS,
+    DOF,
+    INDEX_COLUMNS,
+    MATRIX_COLUMNS,
+    OUTPUT_COLUMNS,
+)
 
 #: Poses per chunk: the unit of work and of writing, two batches.
 CHUNK = 2 * BATCH
@@ -177,14 +185,17 @@ def poses_from_table(robot, table: Table, kinds: tuple[PoseKind, ...] = (PoseKin
     return Poses(kind, names, values)
 
 
-def columns(robot, wrench: bool, matrix: bool) -> list[str]:
-    """The columns of a map of ``robot``, in order."""
+def columns(robot, wrench: bool, matrix: bool, direction: bool = False) -> list[str]:
+    """The columns of a map of ``robot``, in order (``--direction``'s
+    last, so that the others keep their places)."""
     cols = list(_task_names(robot)) + list(robot.actuated) + ["status", "message"]
     if wrench:
         cols += DISPLACEMENT_COLUMNS
     cols += INDEX_COLUMNS
     if matrix:
         cols += MATRIX_COLUMNS
+    if direction:
+        cols += DIRECTION_COLUMNS
     return cols
 
 
@@ -214,12 +225,14 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
     return out
 
 
-def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool) -> dict[str, list | np.ndarray]:
+def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, matrix: bool,
+                   direction=None) -> dict[str, list | np.ndarray]:
     """Rows ``start:stop`` of a map as columns (name → a float array, NaN
     where undefined; status and message: lists of str), computed by the
-    compiled robot in its batches (:mod:`pkmcli.engine.batched`)."""
+    compiled robot in its batches (:mod:`pkmcli.engine.batched`); with
+    ``direction`` (3,) the stiffness along it."""
     task_names = _task_names(robot)
-    cols = columns(robot, wrench is not None, matrix)
+    cols = columns(robot, wrench is not None, matrix, direction is not None)
     given = poses.values[start:stop]
     if poses.kind is PoseKind.TASK:
         ref = dict(zip(task_names, robot.task_values(robot.batch_pose_solver.task_ref)))
@@ -249,6 +262,8 @@ def evaluate_chunk(robot, poses: Poses, start: int, stop: int, wrench, point, ma
         for i in range(6):
             for j in range(i, 6):
                 table[f"K_{DOF[i]}_{DOF[j]}"] = res.stiffness[:, i, j]
+    if direction is not None:
+        table["direction_stiffness"] = directional(res.compliance, direction)
     # float arrays, NaN where undefined (an empty CSV cell, a JSON null),
     # and the lists of statuses and messages: a failed pose keeps its
     # coordinates and its reason only
