@@ -16,12 +16,14 @@ import re
 
 import numpy as np
 import pytest
+from test_idle_and_planar import truss_doc
 
 from pkmcli.fem.principal import directional, principal, unit
 from pkmcli.io.map_columns import DIRECTION_COLUMNS, INDEX_COLUMNS, MATRIX_COLUMNS
+from pkmcli.robot import load
 from pkmcli.studies import maps
 
-from helpers import ROBOTS, ROOT, run, solve_json
+from helpers import ROBOTS, ROOT, run, solve_json, write_yaml
 
 GOLDEN_DIR = ROOT / "tests" / "golden"
 GOLDEN = {
@@ -230,8 +232,6 @@ def test_map_direction_equals_solve(tmp_path):
 
 
 def test_map_columns_without_direction_are_the_fixed_ones():
-    from pkmcli.robot import load
-
     robot = load(ROBOTS / "delta.yaml")
     fixed = maps.columns(robot, True, True)
     assert fixed[-len(MATRIX_COLUMNS):] == MATRIX_COLUMNS and "direction_stiffness" not in fixed
@@ -263,3 +263,16 @@ def test_json_is_strict_where_the_point_is_held(tmp_path):
     out = solve_json(ROOT / "tests" / "cases" / "two-span-beam.yaml")  # held along y and z
     assert out["inverse_compliance_diagonal"][1] is None and out["inverse_compliance_diagonal"][0] > 0
     json.dumps(out, allow_nan=False)
+
+
+def test_an_unbounded_compliance_has_no_principal_nor_direction_stiffness(tmp_path):
+    """A pin-jointed tripod's apex turns freely (its compliance is null):
+    the table and the JSON say so instead of inventing numbers."""
+    path = write_yaml(tmp_path, truss_doc())
+    out = solve_json(path, "--direction", "0,0,1")
+    assert out["compliance"] is None and out["principal_stiffness"] is None
+    assert out["inverse_compliance_diagonal"] is None
+    assert out["direction_stiffness"] == {"direction": [0.0, 0.0, 1.0], "stiffness": None}
+    r = run("solve", path, "--direction", "0,0,1")
+    assert r.exit_code == 0 and "1/(dᵀ C_tt d) = undefined: the compliance is unbounded" in r.stdout
+    assert "principal stiffnesses" not in r.stdout and "1/Cᵢᵢ " not in r.stdout
