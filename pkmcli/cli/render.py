@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from pkmcli.engine.exact import StaticResult
+from pkmcli.fem.principal import inverse_diagonal
 from pkmcli.io.display import MICRON, MICRORAD, MM, N_PER_MICRON, NM_PER_MICRORAD, joint_value, task_value
 
 
@@ -60,10 +61,7 @@ def stiffness_json(report) -> dict[str, Any]:
     ``direction_stiffness`` (``--direction``: the unit ``direction`` and
     1/(dᵀ C_tt d) in N/m; null without the option)."""
     C = report.result.static.compliance
-    inv = None
-    if C is not None:
-        d = np.diag(C)
-        inv = [1.0 / v if v > 0 else None for v in d.tolist()]
+    inv = None if C is None else [v if 0.0 < v < np.inf else None for v in inverse_diagonal(C).tolist()]
     principal = None if report.principal_t is None else {
         name: {"stiffness": _list(p.stiffness), "directions": _list(p.directions)}
         for name, p in (("translational", report.principal_t), ("rotational", report.principal_r))}
@@ -169,8 +167,7 @@ def _axis_lines(r: StaticResult) -> list[str]:
     cells = [["", *AXES[:3], "", *AXES[3:], ""],
              _dof_row("Kᵢᵢ", [N_PER_MICRON.of(v) for v in k[:3]] + [NM_PER_MICRORAD.of(v) for v in k[3:]], ".4g", units)]
     if r.compliance is not None:
-        with np.errstate(divide="ignore"):
-            inv = 1.0 / np.diag(r.compliance)  # 0 where held: inf, shown as held
+        inv = inverse_diagonal(r.compliance)  # inf where held, shown as held
         cells.append(_dof_row("1/Cᵢᵢ", [N_PER_MICRON.of(v) for v in inv[:3]]
                               + [NM_PER_MICRORAD.of(v) for v in inv[3:]], ".4g", units))
     held = "; held: infinite, exact relations hold the point" if len(r.held_directions) else ""

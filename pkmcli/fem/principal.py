@@ -116,6 +116,15 @@ def unit(direction) -> np.ndarray:
     return d / np.linalg.norm(d)
 
 
+def inverse_diagonal(compliance: np.ndarray) -> np.ndarray:
+    """1/Cᵢᵢ (..., 6) of ``compliance`` (..., 6, 6): the stiffness a force
+    (N/m) or a moment (N·m/rad) along each world axis meets, every other
+    direction free (a map's ``k_x`` .. ``k_rz``); inf where the point is
+    held (Cᵢᵢ = 0), NaN without compliance."""
+    with np.errstate(divide="ignore"):
+        return 1.0 / np.diagonal(np.asarray(compliance, dtype=float), axis1=-2, axis2=-1)
+
+
 def directional(compliance: np.ndarray, direction) -> np.ndarray:
     """The stiffness (N/m) that a force along ``direction`` (3,), any
     length, meets: 1 / (dᵀ C_tt d), d normalised; shape (...) of

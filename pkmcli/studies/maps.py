@@ -19,7 +19,7 @@ import numpy as np
 
 from pkmcli.engine.batched import BATCH, PoseKind, unit_diagonal
 from pkmcli.errors import InputError, Problem, did_you_mean
-from pkmcli.fem.principal import directional
+from pkmcli.fem.principal import directional, inverse_diagonal
 from pkmcli.io.csv_input import Columns, Table, raise_problems, read_table
 from pkmcli.io.map_columns import (
     DIRECTION_COLUMNS,
@@ -216,9 +216,9 @@ def indices(stiffness: np.ndarray, compliance: np.ndarray) -> dict[str, np.ndarr
         w = np.linalg.eigvalsh(M)
         out[f"{name}_min"] = np.where(ok, w[:, 0], np.nan)
         out[f"{name}_max"] = np.where(ok, w[:, -1], np.nan)
-    diag = np.diagonal(C, axis1=1, axis2=2)
+    inverse = inverse_diagonal(C)
     for i, n in enumerate(("k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz")):
-        out[n] = np.where(has_c, 1.0 / np.where(has_c, diag[:, i], 1.0), np.nan)
+        out[n] = np.where(has_c, inverse[:, i], np.nan)
     w = np.linalg.eigvalsh(unit_diagonal(K))
     good = has_k & (w[:, 0] > 0)
     out["stiffness_condition"] = np.where(good, w[:, -1] / np.where(good, w[:, 0], 1.0), np.nan) if P else np.zeros(0)
